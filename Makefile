@@ -36,6 +36,7 @@ bench: setup
 	$(BIN)/python benchmarks/heading.py
 	$(BIN)/python benchmarks/pipeline.py
 	$(BIN)/python benchmarks/sweep.py
+	$(BIN)/python benchmarks/startup.py
 
 accuracy: setup
 	$(BIN)/python scripts/accuracy.py --walks 20 --laps 10

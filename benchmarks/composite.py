@@ -40,7 +40,7 @@ sys.path.insert(0, ROOT)
 
 from PIL import Image  # noqa: E402
 
-from sims_core import composite as cp  # noqa: E402
+from sims_core.photos import composite as cp  # noqa: E402
 from sims_core.sim import options as sim_options, route as sim_route, scene  # noqa: E402
 from sims_core.sim.common import angle_of_view, rng_for  # noqa: E402
 

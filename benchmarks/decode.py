@@ -25,26 +25,10 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
 from sims_core.formats.walklog import (RECORD_SIZE, TICKS_PER_SECOND, decode_file,  # noqa: E402
-                                       empty_records, encode_records)
+                                       encode_records)
+from sims_core.sim.synthetic import random_records  # noqa: E402
 
 DATA = os.path.join(ROOT, "bench-data")
-
-
-def synth_block(n, rng):
-    r = empty_records(n)
-    r["camera_yaw"] = rng.uniform(0, 360, n)
-    r["camera_pitch"] = rng.uniform(-30, 30, n)
-    r["camera_roll"] = rng.uniform(-10, 10, n)
-    r["sonar_range"] = rng.integers(6, 255, n)
-    r["compass_heading"] = rng.uniform(0, 360, n)
-    r["gyro_angle_raw"] = rng.integers(0, 360, n)
-    r["left_leg_gyro"] = rng.integers(740, 1000, n)
-    r["right_leg_gyro"] = rng.integers(740, 1000, n)
-    r["gyro_rate"] = rng.normal(5, 20, n)
-    r["mag_x"], r["mag_y"], r["mag_z"] = rng.normal(0, 0.2, (3, n))
-    r["acc_x"], r["acc_y"] = rng.normal(0, 0.1, (2, n))
-    r["acc_z"] = rng.normal(-1, 0.1, n)
-    return r
 
 
 def make_logs(size_mb):
@@ -54,7 +38,7 @@ def make_logs(size_mb):
     n_total = size_mb * 1_000_000 // RECORD_SIZE
     if not os.path.exists(clean) or os.path.getsize(clean) != n_total * RECORD_SIZE:
         rng = np.random.default_rng(1)
-        block = synth_block(100_000, rng)
+        block = random_records(100_000, rng, jitter=0.0, snapshot_rate=0.0)
         t = 118_654_020_909_560_684
         with open(clean, "wb") as f:
             done = 0

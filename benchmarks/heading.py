@@ -29,13 +29,13 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from sims_core import heading as H  # noqa: E402
+from sims_core.processing import heading as H  # noqa: E402
 from sims_core._jit import HAVE_JIT  # noqa: E402
 from sims_core.formats.walklog import TICKS_PER_SECOND  # noqa: E402
-from sims_core.heading import filters as F  # noqa: E402
+from sims_core.processing.heading import filters as F  # noqa: E402
 from sims_core.settings import METHODS, Settings  # noqa: E402
 from sims_core.sim import SimOptions, simulate  # noqa: E402
-from sims_core.walk import Walk  # noqa: E402
+from sims_core.processing.walk import Walk  # noqa: E402
 
 
 def long_walk(n_records: int, seed: int = 1) -> Walk:

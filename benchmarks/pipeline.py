@@ -25,10 +25,10 @@ sys.path.insert(0, ROOT)
 
 from sims_core import sim  # noqa: E402
 from sims_core.formats.walklog import decode_file, encode_records  # noqa: E402
-from sims_core.pipeline import process  # noqa: E402
+from sims_core.processing.pipeline import process  # noqa: E402
 from sims_core.settings import Settings  # noqa: E402
-from sims_core.steps import detect_steps  # noqa: E402
-from sims_core.walk import Walk  # noqa: E402
+from sims_core.processing.steps import detect_steps  # noqa: E402
+from sims_core.processing.walk import Walk  # noqa: E402
 
 DATA = os.path.join(ROOT, "bench-data")
 
@@ -59,10 +59,10 @@ CHILD = """
 import sys, time
 sys.path.insert(0, %r)
 from sims_core.formats.walklog import decode_bytes
-from sims_core.pipeline import process
+from sims_core.processing.pipeline import process
 from sims_core.settings import METHODS, Settings
-from sims_core.steps import detect_steps
-from sims_core.walk import Walk
+from sims_core.processing.steps import detect_steps
+from sims_core.processing.walk import Walk
 
 def hwm():
     for line in open("/proc/self/status"):

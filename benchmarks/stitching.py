@@ -13,11 +13,11 @@ the "sensor" orientations of the simulator's camera-compass error model. Each se
   panorama). Its result can change from run to run (random sampling in its matcher): the
   table shows the run with the median count and the range over the runs; every run's
   status and images are in the JSON. Time: reading the JPEGs + `stitch`.
-- SIMS: sensor placement, `sims_core.composite.layout` at full resolution + `render_report`
+- SIMS: sensor placement, `sims_core.photos.composite.layout` at full resolution + `render_report`
   (decode, roll, paste) from the sensor orientations. Images used = photos drawn. Placement
   error: the angle between the direction at each photo's placed centre (the canvas's own
   x -> yaw, y -> pitch mapping) and the photo's true viewing direction, mean and max.
-- hybrid (thesis §5.6, `sims_core.hugin`): `write_pto` from the sensor orientations, `refine`
+- hybrid (thesis §5.6, `sims_core.photos.hugin`): `write_pto` from the sensor orientations, `refine`
   (cpfind --prealigned, sensor gate, autooptimiser -n; photos that share no control points
   keep their sensor placement), then the same layout and render from the refined
   orientations. Same error measure. Time: everything from writing the project.
@@ -45,11 +45,12 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 import photosets  # noqa: E402
 
-from sims_core import hugin  # noqa: E402
+from sims_core.photos import hugin  # noqa: E402
+from sims_core.photos import hugin_refine as R  # noqa: E402
 from sims_core.sim.common import body_axes  # noqa: E402
 
 try:
-    from sims_core import composite as _composite
+    from sims_core.photos import composite as _composite
     HAVE_LAYOUT = hasattr(_composite, "layout")
 except ImportError:                                  # being written: place directly
     _composite = None
@@ -153,7 +154,7 @@ def run_hybrid(meta, workroot, repeat):
                               p["sensor"]["pitch"], p["sensor"]["roll"], p["hfov"])
                for p in photos]
         pto = hugin.write_pto(ims, os.path.join(work, "set.pto"))
-        res = hugin.refine(pto, os.path.join(work, "hugin"))
+        res = R.refine(pto, os.path.join(work, "hugin"))
         orient = [{"yaw": i.yaw, "pitch": i.pitch, "roll": i.roll} for i in res.images]
         centres, image = _placed_centres(orient, meta)
         return res, centres, image
@@ -218,7 +219,7 @@ def main(argv=None):
             rows.append(row)
 
     res = {"sets": rows, "repeat": repeat, "data": os.path.relpath(a.data, ROOT),
-           "placement": "sims_core.composite.layout" if HAVE_LAYOUT else "direct",
+           "placement": "sims_core.photos.composite.layout" if HAVE_LAYOUT else "direct",
            "opencv": cv2.__version__, "python": platform.python_version(),
            "machine": platform.machine(), "cpus": os.cpu_count(),
            "photo_size": index.get("size"), "seed": index.get("seed")}

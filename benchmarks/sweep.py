@@ -15,10 +15,10 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from sims_core import evaluation as ev  # noqa: E402
+from sims_core.analysis import evaluation as ev  # noqa: E402
 from sims_core import sim  # noqa: E402
-from sims_core import sweep as sw  # noqa: E402
-from sims_core.pipeline import process  # noqa: E402
+from sims_core.analysis import sweep as sw  # noqa: E402
+from sims_core.processing.pipeline import process  # noqa: E402
 
 
 def main():

@@ -19,10 +19,10 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
 from sims_core import sim  # noqa: E402
-from sims_core.pipeline import process  # noqa: E402
+from sims_core.processing.pipeline import process  # noqa: E402
 from sims_core.settings import METHODS, Settings  # noqa: E402
-from sims_core.steps import detect_steps  # noqa: E402
-from sims_core.walk import Walk  # noqa: E402
+from sims_core.processing.steps import detect_steps  # noqa: E402
+from sims_core.processing.walk import Walk  # noqa: E402
 
 THESIS = {  # §7.6, Figure 78: loop-closure error as % of path length
     "compass": "≈ 9", "gyro": "≈ 11", "compass2d": "≈ 29", "complementary": "≈ 9",

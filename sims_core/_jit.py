@@ -1,31 +1,114 @@
-"""Optional compilation of the core's sequential loops with numba.
+"""Optional compilation of the core's sequential loops with numba, loaded only when it pays.
 
 Kernels are written once, in the subset of Python that numba compiles, and decorated with
-`kernel`. Where numba is not installed, or SIMS_NO_JIT=1 is set, the same functions run as
-plain Python and give identical results (tests compare the two through `.py_func`).
+`kernel`. They run as plain Python until a call passes an array of at least `MIN_ITEMS`
+items: then numba is imported, every kernel of the loaded `sims_core` modules is swapped for
+its compiled form (so compiled kernels call compiled kernels), and from then on every call
+in the process is compiled. Importing numba and loading the cached machine code costs about
+a second; plain Python decodes and processes the bundled sample walk in a fraction of that,
+so small inputs never pay it. The results are identical either way: the tests compare the
+two through `.py_func`.
+
+SIMS_NO_JIT=1 keeps everything plain Python; SIMS_JIT_MIN_ITEMS=N moves the threshold
+(0 compiles from the first call).
 """
+from __future__ import annotations
+
+import functools
+import importlib.util
 import os
+import sys
+import threading
 
-try:  # numba is a declared dependency; the fallback keeps the core usable without it
-    if os.environ.get("SIMS_NO_JIT") == "1":
-        raise ImportError("disabled by SIMS_NO_JIT")
-    import numba as _numba
-except ImportError:  # pragma: no cover - exercised by the SIMS_NO_JIT test
-    _numba = None
+DISABLED = os.environ.get("SIMS_NO_JIT") == "1"
+#: numba is installed (it is a declared dependency) and not disabled; nothing imported yet
+HAVE_JIT = not DISABLED and importlib.util.find_spec("numba") is not None
+#: a call passing an array of this many items or more switches to compiled. The decoder's
+#: plain-Python scan costs about 0.55 µs a byte and loading numba with its cached kernels
+#: about 0.9 s, so a 1 MB log (15,000 records) is near the break-even; the heading and step
+#: kernels cost 1-4 µs a record in Python, so they switch later than they would pay, but by
+#: then the decoder has switched. Heavy work over many small inputs (sweeps) calls
+#: `activate` itself. Figures: `benchmarks/startup.py`.
+MIN_ITEMS = int(os.environ.get("SIMS_JIT_MIN_ITEMS", 1_000_000))
 
-HAVE_JIT = _numba is not None
+_numba = None
+_active = False
+_lock = threading.Lock()
+
+
+class Kernel:
+    """A kernel that runs as Python until a large input switches the process to compiled."""
+
+    def __init__(self, fn, inline: bool):
+        functools.update_wrapper(self, fn)
+        self.py_func = fn
+        self._inline = inline
+        self._compiled = None
+
+    def compiled(self):
+        """The numba dispatcher of this kernel (created on first use; compiled lazily)."""
+        if self._compiled is None:
+            opts = {"inline": "always"} if self._inline else {}
+            self._compiled = _numba.njit(cache=True, nogil=True, **opts)(self.py_func)
+        return self._compiled
+
+    def __call__(self, *args):
+        if not _active:
+            if not (HAVE_JIT and _large(args)):
+                return self.py_func(*args)
+            activate()
+        return self.compiled()(*args)
+
+    def __repr__(self):
+        return f"<kernel {self.__module__}.{self.__name__}>"
+
+
+def _large(args) -> bool:
+    for a in args:
+        size = getattr(a, "size", 0)
+        if isinstance(size, int) and size >= MIN_ITEMS:
+            return True
+    return False
+
+
+def active() -> bool:
+    """Whether this process has switched to compiled kernels."""
+    return _active
+
+
+def activate() -> bool:
+    """Import numba and swap every loaded kernel for its compiled form; False without numba.
+
+    Kernels defined after this are compiled from the start (see `kernel`).
+    """
+    global _numba, _active
+    if not HAVE_JIT:
+        return False
+    with _lock:
+        if _active:
+            return True
+        import numba
+        _numba = numba
+        for name, mod in list(sys.modules.items()):
+            if mod is None or not (name == "sims_core" or name.startswith("sims_core.")):
+                continue
+            for attr, value in list(vars(mod).items()):
+                if isinstance(value, Kernel):
+                    setattr(mod, attr, value.compiled())
+        _active = True
+    return True
 
 
 def kernel(fn=None, *, inline=False):
-    """Compile `fn` with numba when available; keep the Python original as `.py_func`.
+    """Mark `fn` as a kernel: plain Python for small inputs, compiled by numba for large ones.
 
     `inline=True` marks small helpers that hot loops call: numba then inlines them where
-    they are used instead of calling them.
+    they are used instead of calling them. The Python original stays as `.py_func`.
     """
     if fn is None:
         return lambda f: kernel(f, inline=inline)
-    if _numba is None:
+    if not HAVE_JIT:
         fn.py_func = fn
         return fn
-    opts = {"inline": "always"} if inline else {}
-    return _numba.njit(cache=True, nogil=True, **opts)(fn)
+    k = Kernel(fn, inline)
+    return k.compiled() if _active else k

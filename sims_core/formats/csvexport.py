@@ -12,7 +12,7 @@ import os
 import numpy as np
 
 from ..errors import SimsError
-from .walklog import RECORD_DTYPE, TICKS_PER_SECOND, empty_records
+from .records import RECORD_DTYPE, TICKS_PER_SECOND, empty_records
 
 COLUMNS = [
     "Timestamp (ms)", "Camera Yaw", "Camera Pitch", "Camera Roll", "Sonar Range",

@@ -25,7 +25,7 @@ from datetime import date
 import numpy as np
 
 from ..errors import SimsError, read_bytes
-from .walklog import TICKS_PER_SECOND, empty_records
+from .records import TICKS_PER_SECOND, empty_records
 
 N_FIELDS = 6
 #: how much of a file `is_snapshot_csv` reads

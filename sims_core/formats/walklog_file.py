@@ -1,6 +1,6 @@
 """Decoding a walk-log file: two threads each read and scan one half as it arrives.
 
-The scans are those of `walklog._scan`, so the result is exactly `decode_bytes` of the
+The scans are those of `walklog_scan._scan`, so the result is exactly `decode_bytes` of the
 file's bytes (tests vary the chunk size and the meeting window to prove it).
 """
 from __future__ import annotations
@@ -11,9 +11,11 @@ import threading
 
 import numpy as np
 
+from .. import _jit
 from ..errors import SimsError
-from .walklog import (RECORD_SIZE, S_COUNT, S_EXC, S_RUNS, DecodeResult, _finish,
-                      _new_state, _outputs, _scan, explain_empty)
+from .records import RECORD_SIZE
+from .walklog_scan import (S_COUNT, S_EXC, S_RUNS, DecodeResult, _finish, _new_state, _outputs,
+                           _scan, clean_exceptions, decode_bytes, explain_empty)
 
 #: decode_file reads in chunks of this size and scans each while the next is read
 READ_CHUNK = 8 << 20
@@ -109,6 +111,10 @@ def _read_and_scan(f, buf: np.ndarray):
         runs, exc = _outputs(size)
         state = _new_state()
         n = f.readinto(memoryview(buf)) if size else 0
+        if n < _jit.MIN_ITEMS:  # as decode_bytes: the clean case without the scanner
+            clean = clean_exceptions(buf[:n])
+            if clean is not None:
+                return n, np.array([[0, n // RECORD_SIZE]], dtype=np.int64), clean
         _scan(buf, n, 0, True, True, runs, exc, state)
         return n, runs[: state[S_RUNS]], exc[: state[S_EXC]]
 
@@ -147,7 +153,6 @@ def _read_and_scan(f, buf: np.ndarray):
 
 
 def _decoded_or_fail(path: str, buf: np.ndarray) -> DecodeResult:
-    from .walklog import decode_bytes
     result = decode_bytes(buf)
     if len(result.records) == 0:
         raise SimsError(f"{path}: {explain_empty(buf)}")

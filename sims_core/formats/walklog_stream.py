@@ -1,15 +1,17 @@
 """Decoding a walk log as its bytes arrive (a live stream, a capture still being written).
 
-`StreamDecoder` resumes `walklog._scan` where it stopped and holds each candidate's time
-check until the neighbours `walklog._keep` looks at have arrived, so everything it returns
+`StreamDecoder` resumes `walklog_scan._scan` where it stopped and holds each candidate's time
+check until the neighbours `walklog_scan._keep` looks at have arrived, so everything it returns
 equals `decode_bytes` of all the bytes fed.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from .walklog import (RECORD_DTYPE, RECORD_SIZE, S_EXC, S_RUNS, TIME_WINDOW, DecodeResult,
-                      _expand, _keep, _new_state, _outputs, _runs_of, _scan, _stamp)
+from .records import RECORD_DTYPE, RECORD_SIZE
+from .walklog_scan import (S_EXC, S_RUNS, TIME_WINDOW, DecodeResult, _expand, _keep, _new_state,
+                           _outputs, _runs_of, _scan, _stamp)
+
 
 class StreamDecoder:
     """Decode a log as its bytes arrive; `feed` and `finish` return the new records.

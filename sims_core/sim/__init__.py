@@ -15,6 +15,14 @@
 The same seed and options give byte-identical files.
 """
 from .options import SimOptions, add_arguments, options_from_args
-from .writer import run, simulate
+
+
+def __getattr__(name):
+    # the writer pulls in the whole simulator (Pillow, scipy): only when a walk is written
+    if name in ("run", "simulate"):
+        from . import writer
+        return getattr(writer, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = ["SimOptions", "add_arguments", "options_from_args", "run", "simulate"]

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..formats.walklog import TICKS_PER_SECOND, empty_records
+from ..formats.records import TICKS_PER_SECOND, empty_records
 from .common import GYRO_LSB, body_axes, to_body
 from .sensors import MagModel, sample_times, tilt_compensated_heading
 

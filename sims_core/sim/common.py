@@ -15,7 +15,7 @@ import zlib
 
 import numpy as np
 
-from ..formats.walklog import TICKS_PER_SECOND
+from ..formats.records import TICKS_PER_SECOND
 
 G = 9.80665                      # m/s² per g
 EPOCH = _dt.datetime(1, 1, 1)    # .NET DateTime zero

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import SimsError
-from ..formats.walklog import RECORD_SIZE
+from ..formats.records import RECORD_SIZE
 
 
 def damage_log(data: bytes, o, rng: np.random.Generator):

@@ -24,7 +24,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 from PIL import Image
 
-from ..formats.walklog import TICKS_PER_SECOND
+from ..formats.records import TICKS_PER_SECOND
 from .common import EPOCH, FOCAL_WIDE_MM, angle_of_view, datetime_from_ticks, rng_for
 from .scene import _text, hash01, render_view
 
@@ -56,7 +56,7 @@ def exif_time(ticks: int) -> tuple[str, str]:
 def exif_bytes(cam_ticks: int, focal_mm: float, size, subsec: bool, exif_35mm: bool) -> bytes:
     """The EXIF segment payload of a simulated photo (what the ES15 would write), with the
     tags the EXIF standard requires, laid out on even offsets so exiftool validates it."""
-    from ..jpeg import ASCII, EXIF_HEADER, LONG, RATIONAL, SHORT, UNDEFINED, ExifBlock, Value
+    from ..photos.jpeg import ASCII, EXIF_HEADER, LONG, RATIONAL, SHORT, UNDEFINED, ExifBlock, Value
     stamp, ms = exif_time(cam_ticks)
     zoomed = focal_mm > FOCAL_WIDE_MM * 1.01
     text = lambda t: Value(ASCII, t.encode() + b"\x00")  # noqa: E731

@@ -37,7 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..formats.walklog import TICKS_PER_SECOND, empty_records
+from ..formats.records import TICKS_PER_SECOND, empty_records
 from .common import GYRO_LSB, body_axes, random_walk, to_body, wrap360
 
 FIELD_G = 0.489

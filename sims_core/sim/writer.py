@@ -40,7 +40,7 @@ import numpy as np
 from PIL import Image
 
 from ..errors import SimsError
-from ..formats.walklog import encode_records
+from ..formats.records import encode_records
 from .calibration import calibration_records, make_distortion
 from .camera import CameraModel
 from .common import datetime_from_ticks, rng_for, wrap360

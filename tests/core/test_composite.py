@@ -16,8 +16,8 @@ import pytest
 from PIL import Image, ImageFilter
 from scipy.ndimage import binary_erosion
 
-from sims_core import composite as cp
-from sims_core.composite import CompositeItem, CompositeOptions
+from sims_core.photos import composite as cp
+from sims_core.photos.composite import CompositeItem, CompositeOptions
 from sims_core.errors import SimsError
 from sims_core.sim import route as sim_route, scene as sim_scene
 from sims_core.sim.common import rng_for
@@ -397,7 +397,9 @@ def test_the_compiled_warp_matches_pillow_and_its_python_form(tmp_path, monkeypa
     inside = binary_erosion(pil.any(axis=2), iterations=2)
     assert inside.sum() > 0.8 * p.image_width * p.image_height
     assert np.abs(pil.astype(int) - jit.astype(int))[inside].max() <= 1
-    if hasattr(cp._warp_bilinear, "py_func"):
+    if cp.HAVE_JIT:
+        from sims_core import _jit
+        assert _jit.activate() and not isinstance(cp._warp_bilinear, _jit.Kernel)
         py = bg.copy()
         a, b, c, d, e, f = cp._photo_coeffs(p)
         small = np.asarray(img)[:40, :50].copy()

@@ -8,14 +8,14 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from sims_core import evaluation as ev
+from sims_core.analysis import evaluation as ev
 from sims_core.errors import SimsError
 from sims_core.formats.elan import Annotations
-from sims_core.pipeline import Processed, process
-from sims_core.route import build_route
+from sims_core.processing.pipeline import Processed, process
+from sims_core.processing.route import build_route
 from sims_core.settings import METHODS, Settings
-from sims_core.steps import Steps, detect_steps
-from sims_core.walk import Walk
+from sims_core.processing.steps import Steps, detect_steps
+from sims_core.processing.walk import Walk
 from tests.conftest import make_records, simulate_walks
 
 

@@ -13,14 +13,15 @@ import pytest
 from hypothesis import given, settings as hsettings, strategies as st
 from scipy.signal import lfilter
 
-from sims_core import heading as H
+from sims_core.processing import heading as H
+from sims_core import _jit
 from sims_core._jit import HAVE_JIT
 from sims_core.errors import SimsError
 from sims_core.formats.walklog import TICKS_PER_SECOND, empty_records
-from sims_core.heading import filters as F
+from sims_core.processing.heading import filters as F
 from sims_core.settings import METHODS, Settings
 from sims_core.sim import SimOptions, simulate
-from sims_core.walk import Walk
+from sims_core.processing.walk import Walk
 
 from ..conftest import T0
 
@@ -486,10 +487,10 @@ def test_bias_result_is_a_float_and_can_be_overridden(sim3):
 
 _DIGEST = """
 import hashlib, json, sys
-from sims_core import heading as H
+from sims_core.processing import heading as H
 from sims_core._jit import HAVE_JIT
 from sims_core.settings import Settings
-from sims_core.walk import Walk
+from sims_core.processing.walk import Walk
 walk = Walk.load(sys.argv[1])
 s = Settings(mag_calibration=sys.argv[2], gyro_bias="auto")
 out = {m: hashlib.sha256(h.tobytes()).hexdigest() for m, h in H.all_headings(walk, s).items()}
@@ -506,12 +507,15 @@ def test_compiled_and_pure_python_give_identical_headings(sim1):
     pure = json.loads(res.stdout)
     assert pure["jit"] is False
     s = Settings(mag_calibration=args[1], gyro_bias="auto")
+    assert _jit.activate() and _jit.active()  # this process compiled, whatever the size
     here = {m: hashlib.sha256(h.tobytes()).hexdigest()
             for m, h in H.all_headings(sim1["walk"], s).items()}
     assert here == pure["digests"]
 
 
+@pytest.mark.skipif(not HAVE_JIT, reason="numba not available: nothing to compare")
 def test_kernels_py_func_match_compiled(damaged, sim1):
+    assert _jit.activate()
     walk = Walk(damaged)
     p = H.prepare(walk, sim1["settings"])
     for kern, args in ((F.gyro_kernel, (p.compass, p.rate, p.dt)),
@@ -519,6 +523,7 @@ def test_kernels_py_func_match_compiled(damaged, sim1):
                        (F.compensating_kernel, (p.compass, p.rate, p.dt, p.anorm, p.mnorm,
                                                 0.489, 1.0))):
         a, b = np.empty(len(walk)), np.empty(len(walk))
+        assert not isinstance(kern, _jit.Kernel)  # the compiled dispatcher since activate()
         kern(*args, np.zeros(F.STATE_LEN), a)
         kern.py_func(*args, np.zeros(F.STATE_LEN), b)
         assert np.array_equal(a, b)

@@ -6,12 +6,12 @@ import json
 import numpy as np
 import pytest
 
-from sims_core import heading as H
+from sims_core.processing import heading as H
 from sims_core.errors import SimsError
-from sims_core.heading.magcal import MIN_SAMPLES, MagCalibration
+from sims_core.processing.heading.magcal import MIN_SAMPLES, MagCalibration
 from sims_core.settings import Settings
 from sims_core.sim import SimOptions, simulate
-from sims_core.walk import Walk
+from sims_core.processing.walk import Walk
 
 HARD = (0.08, -0.09, 0.04)
 

@@ -13,10 +13,10 @@ from hypothesis import given, settings, strategies as st
 
 from sims_core import sim
 from sims_core.formats.walklog import TICKS_PER_SECOND, empty_records
-from sims_core.matching import (PhotoMatch, align, apply_to_process_json, estimate_offset,
+from sims_core.photos.matching import (PhotoMatch, align, apply_to_process_json, estimate_offset,
                                 match_folder, match_photos)
-from sims_core.photos import PhotoInfo, PhotoOptions, scan_folder
-from sims_core.walk import Walk
+from sims_core.photos.exif import PhotoInfo, PhotoOptions, scan_folder
+from sims_core.processing.walk import Walk
 
 from ..conftest import SAMPLE, T0
 
@@ -131,8 +131,8 @@ def test_photos_of_another_walk_match_nothing(walks, walk_name, photos_name):
 
 
 def test_sample_walk_matches_and_fills_the_process_json(tmp_path):
-    from sims_core.cli import process_json
-    from sims_core.pipeline import process
+    from sims_core.cli.main import process_json
+    from sims_core.processing.pipeline import process
     from sims_core.settings import Settings
 
     walk = Walk.load(os.path.join(SAMPLE, "walk.dat"))
@@ -169,8 +169,8 @@ def test_sample_walk_matches_and_fills_the_process_json(tmp_path):
 
 
 def test_unmatched_viewpoint_photos_keep_their_nulls(walks):
-    from sims_core.cli import process_json
-    from sims_core.pipeline import process
+    from sims_core.cli.main import process_json
+    from sims_core.processing.pipeline import process
     from sims_core.settings import Settings
 
     d, walk, truth = walks["days"]

@@ -16,7 +16,7 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 from PIL import Image
 
 from sims_core.errors import SimsError
-from sims_core.photos import (CAMERA_TABLE, FULL_FRAME_DIAGONAL_MM, PhotoOptions, angle_of_view,
+from sims_core.photos.exif import (CAMERA_TABLE, FULL_FRAME_DIAGONAL_MM, PhotoOptions, angle_of_view,
                               camera_table, image_frame, lookup_sensor, read_photo,
                               scan_folder, sensor_from_35mm, ticks_of)
 

@@ -9,9 +9,9 @@ from hypothesis import given, settings as hsettings
 from hypothesis import strategies as st
 
 from sims_core.errors import SimsError
-from sims_core.pipeline import LiveProcessor, process
+from sims_core.processing.pipeline import LiveProcessor, process
 from sims_core.settings import METHODS, Settings
-from sims_core.walk import Walk
+from sims_core.processing.walk import Walk
 from tests.conftest import SAMPLE, SIMS, make_records
 
 

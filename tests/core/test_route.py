@@ -2,10 +2,10 @@
 import numpy as np
 import pytest
 
-from sims_core.route import group_viewpoints, positions
-from sims_core.steps import Steps
-from sims_core.route import build_route
-from sims_core.walk import Walk
+from sims_core.processing.route import group_viewpoints, positions
+from sims_core.processing.steps import Steps
+from sims_core.processing.route import build_route
+from sims_core.processing.walk import Walk
 from tests.conftest import make_records
 
 

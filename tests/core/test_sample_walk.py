@@ -5,7 +5,7 @@ import os
 import pytest
 
 from sims_core import sim
-from sims_core.walk import Walk
+from sims_core.processing.walk import Walk
 from tests.conftest import SAMPLE
 
 

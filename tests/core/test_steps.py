@@ -9,8 +9,8 @@ from hypothesis import strategies as st
 
 from sims_core.errors import SimsError
 from sims_core.settings import Settings
-from sims_core.steps import StepDetector, _threshold, detect_steps
-from sims_core.walk import Walk
+from sims_core.processing.steps import StepDetector, _threshold, detect_steps
+from sims_core.processing.walk import Walk
 from tests.conftest import SAMPLE
 
 

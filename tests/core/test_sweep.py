@@ -7,15 +7,16 @@ import json
 import numpy as np
 import pytest
 
-from sims_core import calibrate_cli as cc
-from sims_core import evaluation as ev
-from sims_core import sweep as sw
+from sims_core.cli import calibrate as cc
+from sims_core.analysis import evaluation as ev
+from sims_core import _jit
+from sims_core.analysis import sweep as sw
 from sims_core.errors import SimsError
-from sims_core.heading import heading_series
-from sims_core.pipeline import process
+from sims_core.processing.heading import heading_series
+from sims_core.processing.pipeline import process
 from sims_core.settings import Settings
-from sims_core.steps import detect_steps
-from sims_core.walk import Walk
+from sims_core.processing.steps import detect_steps
+from sims_core.processing.walk import Walk
 from tests.conftest import make_records, simulate_walks
 
 SEEDS = (401, 402, 403)
@@ -74,7 +75,10 @@ def test_threshold_kernel_counts_equal_detect_steps(cases, setting, values):
         assert len(set(want)) > 1, "the sweep should change the count"
 
 
+@pytest.mark.skipif(not _jit.HAVE_JIT, reason="numba not available: nothing to compare")
 def test_threshold_kernel_python_equals_compiled(cases):
+    assert _jit.activate()
+    assert not isinstance(sw._threshold_counts, _jit.Kernel)
     walk = cases[1].walk
     x = walk.records["left_leg_gyro"].astype(np.float64)
     thr = np.arange(5.0, 200.0, 5.0)

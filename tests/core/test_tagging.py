@@ -12,10 +12,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from PIL import Image, ImageCms
 
-from sims_core import tagging
+from sims_core.photos import tagging
 from sims_core.errors import SimsError
-from sims_core.jpeg import ExifBlock, read_jpeg
-from sims_core.tagging import (Reading, description_string, net_double, parse_description,
+from sims_core.photos.jpeg import ExifBlock, read_jpeg
+from sims_core.photos.tagging import (Reading, description_string, net_double, parse_description,
                                read_tags, tag_copy, tag_folder)
 
 APPENDIX_B = ("2011-08-18T16:21:45:247,-23.1000003814697,2.29999995231628,"

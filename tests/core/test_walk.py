@@ -5,7 +5,7 @@ import pytest
 from sims_core.errors import SimsError
 from sims_core.formats import csvexport
 from sims_core.formats.walklog import StreamDecoder, TICKS_PER_SECOND, encode_records
-from sims_core.walk import PAUSE_S, Walk
+from sims_core.processing.walk import PAUSE_S, Walk
 from tests.conftest import make_records
 
 

@@ -12,8 +12,9 @@ from hypothesis import strategies as st
 
 from sims_core.errors import SimsError
 from sims_core.formats import csvexport
-from sims_core.formats.walklog import (RECORD_SIZE, SHARED_TIMESTAMP, TICKS_PER_SECOND, StreamDecoder,
-                                       decode_bytes, decode_file, encode_records)
+from sims_core.formats.walklog import (RECORD_SIZE, TICKS_PER_SECOND, StreamDecoder, decode_bytes,
+                                       decode_file, encode_records)
+from sims_core.formats.walklog_scan import SHARED_TIMESTAMP
 from tests.conftest import ROOT, make_records
 
 # Thesis Appendix D, "FD Sensors.9.dat": four whole records and 40 bytes of a fifth.
@@ -242,6 +243,9 @@ def test_pure_python_decoder_gives_identical_results(tmp_path):
                                             ("flip", 5000, b"\x80"), ("insert", 9000, bytes(70))])
     path = tmp_path / "d.dat"
     path.write_bytes(data)
+    from sims_core import _jit
+    if _jit.HAVE_JIT:
+        assert _jit.activate()  # compiled here, plain Python in the child
     r = decode_file(path)
     script = ("import hashlib,json,sys; from sims_core.formats.walklog import decode_file;"
               "from sims_core import _jit; r=decode_file(sys.argv[1]);"
@@ -294,3 +298,48 @@ def test_reading_in_a_second_thread_gives_the_same_records(tmp_path, monkeypatch
     assert threaded.summary() == whole.summary()
     assert threaded.records.tobytes() == whole.records.tobytes()
     assert threaded.offsets.tolist() == whole.offsets.tolist()
+
+
+# --- the clean case without the scanner -----------------------------------------------------
+
+def _same(a, b):
+    assert a.summary() == b.summary()
+    assert a.runs.tolist() == b.runs.tolist()
+    assert a.records.tobytes() == b.records.tobytes()
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_clean_case_equals_the_scanner(seed):
+    """Clean logs of any length and tail, with pauses, clock jitter and single bad stamps
+    that are still plausible: the vectorised clean case gives the scanner's result."""
+    from sims_core.formats.walklog_scan import clean_exceptions, scan_bytes
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 400))
+    recs = make_records(n, seed=seed)
+    if n > 10:
+        recs["timestamp"][n // 2:] += int(rng.integers(6, 90)) * TICKS_PER_SECOND  # a pause
+        j = int(rng.integers(1, n - 1))
+        recs["timestamp"][j] += int(rng.integers(-3, 4)) * 10 * TICKS_PER_SECOND  # one stray
+    data = encode_records(recs) + bytes(rng.integers(0, 256, int(rng.integers(0, 66)),
+                                               dtype=np.uint8))
+    buf = np.frombuffer(data, np.uint8)
+    assert clean_exceptions(buf) is not None
+    _same(decode_bytes(data), scan_bytes(buf))
+
+
+def test_clean_case_declines_every_implausible_field():
+    from sims_core.formats.walklog_scan import clean_exceptions, scan_bytes
+    recs = make_records(50, seed=3)
+    for field, value in (("camera_yaw", 361.0), ("camera_pitch", np.nan), ("camera_roll", -181),
+                         ("sonar_range", 1024), ("compass_heading", np.inf),
+                         ("left_leg_gyro", 1024), ("right_leg_gyro", 4000), ("category", 16),
+                         ("gyro_rate", 2001.0), ("mag_y", 17.0), ("acc_z", -np.inf),
+                         ("timestamp", -5)):
+        bad = recs.copy()
+        bad[field][20] = value
+        buf = np.frombuffer(encode_records(bad), np.uint8)
+        assert clean_exceptions(buf) is None, field
+        _same(decode_bytes(buf), scan_bytes(buf))
+    data = bytearray(encode_records(recs))
+    data[66 * 7 + 65] = 0  # a broken marker
+    assert clean_exceptions(np.frombuffer(bytes(data), np.uint8)) is None

@@ -16,7 +16,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from sims_core import hugin as H
+from sims_core.photos import hugin as H
+from sims_core.photos import hugin_refine as R
+from sims_core.photos import pto as P
 from sims_core.errors import SimsError
 from sims_core.sim import SimOptions
 from sims_core.sim.common import angle_of_view, body_axes, rng_for
@@ -135,7 +137,7 @@ def test_set_straddling_north_stays_contiguous(tmp_path):
     ys = [float(t[1:]) for s in text.splitlines() if s.startswith("i ")
           for t in s.split() if t.startswith("y")]
     assert ys == pytest.approx([-20, -10, 0, 10, 20], abs=1e-6)   # one run, in order
-    p = H._tokens(next(s for s in text.splitlines() if s.startswith("p ")))
+    p = P._tokens(next(s for s in text.splitlines() if s.startswith("p ")))
     assert float(p["v"]) < 2 * (20 + HFOV / 2) * 1.1             # not a 360° canvas
     assert [round(b.yaw, 6) for b in H.read_pto(pto)] == [340, 350, 0, 10, 20]
 
@@ -159,10 +161,10 @@ def test_rectilinear_and_bad_requests(tmp_path):
 def test_pixel_directions_follow_the_simulator_camera():
     im = H.PtoImage("x.jpg", W, HT, 355.0, 12.0, 7.0, HFOV)
     r = _rotation(355.0, 12.0, 7.0)
-    assert np.allclose(H.pixel_direction(im, W / 2, HT / 2), r[:, 0], atol=1e-9)
+    assert np.allclose(R.pixel_direction(im, W / 2, HT / 2), r[:, 0], atol=1e-9)
     f = (W / 2) / np.tan(np.radians(HFOV) / 2)
     d = r[:, 0] + (W / 2 - 10.5) / f * r[:, 1] + (HT / 2 - 400.5) / f * r[:, 2]
-    assert np.allclose(H.pixel_direction(im, 10.5, 400.5), d / np.linalg.norm(d), atol=1e-9)
+    assert np.allclose(R.pixel_direction(im, 10.5, 400.5), d / np.linalg.norm(d), atol=1e-9)
 
 
 # --- signs, through Hugin's own remapper --------------------------------------------------
@@ -241,7 +243,7 @@ def test_refine_pulls_sensor_placements_towards_the_truth(photo_set, tmp_path):
     hashes = [_sha(p) for p in paths]
     pto = H.write_pto(sensed, tmp_path / "set.pto")
     pto_before = _sha(pto)
-    res = H.refine(pto, tmp_path / "work", align="anchor")
+    res = R.refine(pto, tmp_path / "work", align="anchor")
     # Hugin accepted the project: control points between every overlapping neighbour pair
     for pair in ((0, 1), (1, 2), (1, 3)):
         assert res.pairs.get(pair, 0) >= 6, res.pairs
@@ -274,8 +276,8 @@ def test_refine_aligned_to_all_sensors(photo_set, tmp_path):
     Hugin's relative placement and averages the compass errors in its absolute direction."""
     _, _, sensed = photo_set
     pto = H.write_pto(sensed, tmp_path / "set.pto")
-    held = H.refine(pto, tmp_path / "held", align="anchor")
-    fit = H.refine(pto, tmp_path / "fit")
+    held = R.refine(pto, tmp_path / "held", align="anchor")
+    fit = R.refine(pto, tmp_path / "fit")
     rel_held = _relative_errors([(i.yaw, i.pitch, i.roll) for i in held.images])
     rel_fit = _relative_errors([(i.yaw, i.pitch, i.roll) for i in fit.images])
     assert np.allclose(rel_fit, rel_held, atol=0.02)
@@ -289,21 +291,21 @@ def test_refine_aligned_to_all_sensors(photo_set, tmp_path):
     for a, b in zip(back, fit.images):
         assert (a.yaw, a.pitch, a.roll) == pytest.approx((b.yaw, b.pitch, b.roll), abs=1e-5)
     with pytest.raises(SimsError, match="align"):
-        H.refine(pto, tmp_path / "x", align="mean")
+        R.refine(pto, tmp_path / "x", align="mean")
 
 
 def test_rotation_round_trip_and_fit():
     rng = np.random.default_rng(4)
     for _ in range(20):
         y, p, r = rng.uniform(0, 360), rng.uniform(-80, 80), rng.uniform(-60, 60)
-        assert np.allclose(H.rotation(y, p, r), _rotation(y, p, r), atol=1e-12)
-        back = H.orientation(H.rotation(y, p, r))
+        assert np.allclose(R.rotation(y, p, r), _rotation(y, p, r), atol=1e-12)
+        back = R.orientation(R.rotation(y, p, r))
         assert (H.wrap180(back[0] - y), back[1], back[2]) == pytest.approx((0, p, r), abs=1e-9)
     truth = [H.PtoImage("a", W, HT, y, p, r, HFOV) for y, p, r in TRUTH]
-    q = H.rotation(4.0, 0.0, 0.0) @ H.rotation(0.0, 2.0, 1.0)      # a rigid turn of the group
-    turned = [H.PtoImage("a", W, HT, *H.orientation(q @ H.rotation(t.yaw, t.pitch, t.roll)),
+    q = R.rotation(4.0, 0.0, 0.0) @ R.rotation(0.0, 2.0, 1.0)      # a rigid turn of the group
+    turned = [H.PtoImage("a", W, HT, *R.orientation(q @ R.rotation(t.yaw, t.pitch, t.roll)),
                          HFOV) for t in truth]
-    assert np.allclose(H.fit_to_sensors(turned, truth) @ q, np.eye(3), atol=1e-9)
+    assert np.allclose(R.fit_to_sensors(turned, truth) @ q, np.eye(3), atol=1e-9)
 
 
 @needs_hugin
@@ -312,7 +314,7 @@ def test_unlinked_photo_keeps_its_sensor_placement(room, photo_set, tmp_path):
     _, paths, sensed = photo_set
     (far,) = _render(scene, origin, str(tmp_path), [(175.0, 0.0, 0.0)], seed=5)
     ims = sensed[:2] + [H.PtoImage(far, W, HT, 177.0, 1.0, -1.0, HFOV)]
-    res = H.refine(H.write_pto(ims, tmp_path / "gap.pto"), tmp_path / "work")
+    res = R.refine(H.write_pto(ims, tmp_path / "gap.pto"), tmp_path / "work")
     assert res.groups == [[0, 1], [2]] and res.anchors == [0, 2]
     assert res.corrections[2] == pytest.approx((0.0, 0.0, 0.0), abs=1e-9)
     assert (res.images[2].yaw, res.images[2].pitch) == pytest.approx((177.0, 1.0))
@@ -326,7 +328,7 @@ def test_no_control_points_means_no_optimisation(room, tmp_path):
     scene, origin = room
     paths = _render(scene, origin, str(tmp_path), [(0.0, 0.0, 0.0), (120.0, 0.0, 0.0)])
     ims = [H.PtoImage(p, W, HT, y, 0.0, 0.0, HFOV) for p, y in zip(paths, (0.0, 120.0))]
-    res = H.refine(H.write_pto(ims, tmp_path / "apart.pto"), tmp_path / "work")
+    res = R.refine(H.write_pto(ims, tmp_path / "apart.pto"), tmp_path / "work")
     assert res.control_points == 0 and not res.optimised
     assert res.groups == [[0], [1]] and res.corrections == [(0.0, 0.0, 0.0)] * 2
     assert not any(s.startswith("autooptimiser") for s in res.log)
@@ -349,7 +351,7 @@ def test_missing_tools_are_named(photo_set, tmp_path, monkeypatch):
     empty.mkdir()
     monkeypatch.setenv("PATH", str(empty))
     with pytest.raises(SimsError, match=r"^cpfind not found") as e:
-        H.refine(pto, tmp_path / "work")
+        R.refine(pto, tmp_path / "work")
     assert "\n" not in str(e.value)
     if shutil.which("cpfind", path=os.defpath + ":/usr/bin"):
         only = tmp_path / "only_cpfind"
@@ -357,7 +359,7 @@ def test_missing_tools_are_named(photo_set, tmp_path, monkeypatch):
         os.symlink(shutil.which("cpfind", path=os.defpath + ":/usr/bin"), only / "cpfind")
         monkeypatch.setenv("PATH", str(only))
         with pytest.raises(SimsError, match=r"^autooptimiser not found"):
-            H.refine(pto, tmp_path / "work")
+            R.refine(pto, tmp_path / "work")
     assert not (tmp_path / "work").exists()                  # failed before touching anything
 
 
@@ -371,7 +373,7 @@ def test_failing_tool_reports_its_last_error_line(photo_set, tmp_path, monkeypat
     _fake_tool(str(fake), "autooptimiser", "exit 0")
     monkeypatch.setenv("PATH", str(fake) + os.pathsep + os.environ.get("PATH", ""))
     with pytest.raises(SimsError) as e:
-        H.refine(pto, tmp_path / "work")
+        R.refine(pto, tmp_path / "work")
     assert str(e.value) == "cpfind failed (exit 3): ERROR: could not load image IMG_00.jpg"
 
 
@@ -384,7 +386,7 @@ def test_hanging_tool_times_out(photo_set, tmp_path, monkeypatch):
     _fake_tool(str(fake), "autooptimiser", "exit 0")
     monkeypatch.setenv("PATH", str(fake) + os.pathsep + os.environ.get("PATH", ""))
     with pytest.raises(SimsError, match=r"^cpfind timed out after 0.5 s$"):
-        H.refine(pto, tmp_path / "work", timeout_cpfind=0.5)
+        R.refine(pto, tmp_path / "work", timeout_cpfind=0.5)
 
 
 def test_unreadable_project_is_one_line(tmp_path):

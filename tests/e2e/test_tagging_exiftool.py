@@ -6,8 +6,8 @@ import subprocess
 import pytest
 
 from sims_core import sim
-from sims_core.jpeg import read_jpeg
-from sims_core.tagging import Reading, read_tags, tag_copy, tag_folder
+from sims_core.photos.jpeg import read_jpeg
+from sims_core.photos.tagging import Reading, read_tags, tag_copy, tag_folder
 from tests.core.test_tagging import APPENDIX_B, VARIANTS, appendix_b_reading
 
 EXIFTOOL = shutil.which("exiftool")

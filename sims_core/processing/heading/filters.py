@@ -28,9 +28,9 @@ import math
 
 import numpy as np
 
-from .._jit import kernel
-from ..errors import SimsError
-from ..settings import METHODS
+from ..._jit import kernel
+from ...errors import SimsError
+from ...settings import METHODS
 from .compass import (DEFAULT_GYRO_BIAS, U_STATE, compass2d_raw, nearest_branch,
                       unwrap_kernel, wrap180_scalar)
 from .magcal import MagCalibration
@@ -351,7 +351,7 @@ class HeadingFilter:
 
     def __init__(self, method: str | None = None, settings=None, *, bias=None,
                  calibration=None):
-        from ..settings import Settings
+        from ...settings import Settings
         self.settings = settings if settings is not None else Settings()
         self.method = method or self.method or self.settings.method
         if self.method not in METHODS:

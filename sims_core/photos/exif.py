@@ -38,8 +38,9 @@ from dataclasses import dataclass, field
 
 import piexif
 
-from .errors import SimsError
-from .formats.walklog import TICKS_PER_SECOND
+from ..errors import SimsError
+from ..resources import resource
+from ..formats.records import TICKS_PER_SECOND
 
 EPOCH = _dt.datetime(1, 1, 1)                     # .NET DateTime zero
 FULL_FRAME_DIAGONAL_MM = math.hypot(36.0, 24.0)   # 43.27 mm
@@ -48,8 +49,7 @@ FULL_FRAME_DIAGONAL_MM = math.hypot(36.0, 24.0)   # 43.27 mm
 DEFAULT_MAX_PIXELS = 2 * 89_478_485
 #: a sensor and an image whose aspect ratios differ by less than this are the same frame
 ASPECT_SLACK = 0.03
-CAMERA_TABLE = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
-                            "resources", "cameras.json")
+CAMERA_TABLE = resource("cameras.json")
 #: used when the table file is not installed: the rig's own camera (thesis §5.2.3)
 _BUILTIN_CAMERAS = [{"make": "SAMSUNG", "model": "ES15", "sensor_mm": [6.13, 4.60],
                      "type": '1/2.33"', "source": "thesis §5.2.3"}]

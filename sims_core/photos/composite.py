@@ -49,8 +49,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from PIL import Image, ImageDraw
 
-from ._jit import HAVE_JIT, kernel
-from .errors import SimsError
+from .._jit import HAVE_JIT, kernel
+from ..errors import SimsError
 
 #: category → RGB (1 red, 2 green, 3 blue, 4 orange)
 DEFAULT_CATEGORY_COLOURS = {1: (228, 26, 28), 2: (77, 175, 74), 3: (55, 126, 184),

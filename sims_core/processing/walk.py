@@ -13,8 +13,8 @@ from functools import cached_property
 
 import numpy as np
 
-from .errors import SimsError
-from .formats import csvexport, walklog
+from ..errors import SimsError
+from ..formats import csvexport, walklog
 
 #: an interval between records longer than this is a pause of the rig (start/stop button),
 #: not sampling: processing does not integrate across it
@@ -51,7 +51,7 @@ class Walk:
         if head.startswith(csvexport.COLUMNS[0].encode()) or head.startswith(
                 b"\xef\xbb\xbf" + csvexport.COLUMNS[0].encode()):
             return cls.from_csv(path)
-        from .formats import snapshot_csv
+        from ..formats import snapshot_csv
         if snapshot_csv.is_snapshot_csv(path):
             return cls.from_snapshot_csv(path)
         return cls.from_dat(path)
@@ -69,7 +69,7 @@ class Walk:
 
     @classmethod
     def from_snapshot_csv(cls, path) -> "Walk":
-        from .formats import snapshot_csv
+        from ..formats import snapshot_csv
         log = snapshot_csv.read_snapshot_csv(path)
         return cls(snapshot_csv.to_records(log), os.fspath(path), "snapshots")
 

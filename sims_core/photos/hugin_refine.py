@@ -16,9 +16,12 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .errors import SimsError
-from .hugin import (CPFIND_TIMEOUT_S, OPTIMISER_TIMEOUT_S, PtoImage, _num, _read_lines,
-                    read_control_points, read_pto, read_variables, read_yaw_offset, wrap180)
+from ..errors import SimsError
+from .pto import (PtoImage, _num, _read_lines, read_control_points, read_pto, read_variables,
+                  read_yaw_offset, wrap180)
+
+CPFIND_TIMEOUT_S = 600.0
+OPTIMISER_TIMEOUT_S = 300.0
 
 
 @dataclass

@@ -23,12 +23,9 @@ import os
 import sys
 import time
 
-import numpy as np
-
-from . import evaluation as ev
-from . import sweep as sw
-from .errors import SimsError
-from .settings import METHODS, Settings
+from ..analysis import metrics
+from ..errors import SimsError
+from ..settings import METHODS, Settings
 
 #: the most values one sweep may take
 MAX_VALUES = 10_000
@@ -45,7 +42,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "negative START write --range=-1.2:-0.6:0.02")
     parser.add_argument("--json", required=True, metavar="OUT.json",
                         help="write the sweep here ('-' for stdout)")
-    parser.add_argument("--metric", choices=ev.METRICS, default=None,
+    parser.add_argument("--metric", choices=metrics.METRICS, default=None,
                         help="what to minimise (default: step_error for step-detector "
                              "settings, loop_closure_percent otherwise)")
     parser.add_argument("--method", choices=METHODS, default=None,
@@ -55,7 +52,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="change a base setting (repeatable)")
 
 
-def parse_range(text: str) -> np.ndarray:
+def parse_range(text: str):
     """START:STOP:STEP as values; SimsError for a malformed or unreasonable range."""
     parts = str(text).split(":")
     if len(parts) != 3:
@@ -74,6 +71,7 @@ def parse_range(text: str) -> np.ndarray:
     if span + 1 > MAX_VALUES:
         raise SimsError(f"--range {text!r}: {math.floor(span + 1e-9) + 1} values; at most "
                         f"{MAX_VALUES} (use a larger STEP)")
+    import numpy as np
     n = int(math.floor(span + 1e-9)) + 1
     values = start + step * np.arange(n)
     # print-friendly values: 1.05 rather than 1.0500000000000003
@@ -86,6 +84,8 @@ def _say(msg: str) -> None:
 
 def run(args) -> dict:
     """Run the sweep of parsed `args`, write the JSON, return a summary dict."""
+    from ..analysis import evaluation as ev
+    from ..analysis import sweep as sw
     sw.check_setting(args.setting)
     values = parse_range(args.range)
     settings = Settings().with_assignments(args.set or [])

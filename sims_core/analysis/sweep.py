@@ -49,11 +49,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import evaluation as ev
-from ._jit import kernel
-from .errors import SimsError
-from .formats.elan import Annotations
-from .settings import METHODS, Settings, _unknown, names, numeric_names
-from .steps import StepDetector, detect_steps
+from .. import _jit
+from .._jit import kernel
+from ..errors import SimsError
+from ..formats.elan import Annotations
+from ..settings import METHODS, Settings, _unknown, names, numeric_names
+from ..processing.steps import StepDetector, detect_steps
 
 # --- which setting is what -----------------------------------------------------------------
 
@@ -207,7 +208,7 @@ def load_case(path, name: str | None = None, need_reference: bool = False) -> Ca
 
     Raises SimsError naming the walk when it cannot be read or holds no record, or when
     its reference is needed and missing or unreadable."""
-    from .walk import Walk
+    from ..processing.walk import Walk
 
     walk = Walk.load(path)
     if len(walk) == 0:
@@ -390,7 +391,7 @@ def threshold_counts(walk, per_value: list) -> np.ndarray:
         signals = [walk.records[f].astype(np.float64) for f in ("left_leg_gyro",
                                                                 "right_leg_gyro")]
     else:
-        from .steps import _signals
+        from ..processing.steps import _signals
         offset = np.zeros(len(per_value))
         signals = [np.ascontiguousarray(x) for _, x, _, _ in _signals(walk.records, s0)]
     for x in signals:
@@ -408,9 +409,9 @@ def heading_table(walk, plan: Plan) -> np.ndarray:
     gives with that value. (The loop over values stays in Python on purpose: a compiled
     driver calling the heading kernels would be cached by numba without noticing when those
     kernels change; the per-value call costs microseconds against the kernel's pass.)"""
-    from . import heading as hd
-    from .heading import filters as hf
-    from .heading.compass import unwrap_kernel
+    from ..processing import heading as hd
+    from ..processing.heading import filters as hf
+    from ..processing.heading.compass import unwrap_kernel
 
     method, setting, sv = plan.method, plan.setting, plan.per_value
     n = len(walk)
@@ -512,8 +513,8 @@ def _step_metric(metric, counts, ref):
 
 def _walk_row(case: Case, plan: Plan):
     """(row, signed row or None, notes) of one walk."""
-    from . import heading as hd
-    from .pipeline import process
+    from ..processing import heading as hd
+    from ..processing.pipeline import process
 
     walk, metric, sv = case.walk, plan.metric, plan.per_value
     notes = []
@@ -576,6 +577,8 @@ def sweep(walks, setting: str, values, metric: str | None = None,
     cases = _cases(walks, plan.metric in ev.REFERENCE_METRICS)
     if not cases:
         raise SimsError("a sweep needs at least one walk")
+    if len(cases) * len(plan.values) > 20:
+        _jit.activate()  # many small runs: worth the compiled kernels' one-off load
     rows, signed_rows, notes, used = [], [], list(plan.notes), []
     for i, case in enumerate(cases):
         try:

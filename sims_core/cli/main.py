@@ -11,8 +11,8 @@ import json
 import os
 import sys
 
-from . import __version__
-from .errors import SimsError
+from .. import __version__
+from ..errors import SimsError
 
 
 def _warn(msg: str) -> None:
@@ -31,9 +31,9 @@ def _not_the_input(output, *inputs) -> None:
 
 
 def cmd_decode(args) -> int:
-    from .formats import csvexport
-    from .walk import damage_notes
-    from .formats.walklog import decode_file
+    from ..formats import csvexport
+    from ..processing.walk import damage_notes
+    from ..formats.walklog import decode_file
 
     log = args.log
     if os.path.isdir(log) and os.path.exists(os.path.join(log, "walk.dat")):
@@ -56,7 +56,7 @@ def cmd_decode(args) -> int:
 
 
 def _settings_from(args):
-    from .settings import Settings, load
+    from ..settings import Settings, load
     base = load(args.settings) if getattr(args, "settings", None) else Settings()
     s = base.with_assignments(args.set or [])
     if getattr(args, "method", None):
@@ -106,8 +106,8 @@ def process_json(p, evaluation=None) -> dict:
 
 
 def cmd_process(args) -> int:
-    from .pipeline import process
-    from .walk import Walk
+    from ..processing.pipeline import process
+    from ..processing.walk import Walk
 
     _not_the_input(args.json, args.log, args.reference, args.settings)
     settings = _settings_from(args)
@@ -115,14 +115,14 @@ def cmd_process(args) -> int:
     p = process(walk, settings)
     evaluation = None
     if args.reference:
-        from .evaluation import evaluate
-        from .formats.elan import read_elan
+        from ..analysis.evaluation import evaluate
+        from ..formats.elan import read_elan
         evaluation = evaluate(p, read_elan(args.reference))
         for note in evaluation.get("notes", []):
             _warn(note)
     match = None
     if args.photos:
-        from . import photowalk
+        from ..photos import photowalk
         match = photowalk.match_folder(walk, args.photos, settings)
         for problem in match.problems:
             _warn(problem)
@@ -132,7 +132,7 @@ def cmd_process(args) -> int:
         _warn(note)
     out = process_json(p, evaluation)
     if match is not None:
-        from .matching import apply_to_process_json
+        from ..photos.matching import apply_to_process_json
         apply_to_process_json(out, match, args.photos)
     _write_json(out, args.json)
     if args.json not in (None, "-"):
@@ -167,9 +167,9 @@ def _write_json(obj, path):
 
 def _walk_and_photos(args):
     """Process the walk and match its photos (the start of composite and tag)."""
-    from . import photowalk
-    from .pipeline import process
-    from .walk import Walk
+    from ..photos import photowalk
+    from ..processing.pipeline import process
+    from ..processing.walk import Walk
 
     settings = _settings_from(args)
     walk = Walk.load(args.log)
@@ -184,8 +184,8 @@ def _walk_and_photos(args):
 
 
 def cmd_composite(args) -> int:
-    from . import photowalk
-    from .composite import CompositeOptions, composite
+    from ..photos import photowalk
+    from ..photos.composite import CompositeOptions, composite
 
     _not_the_input(args.output, args.log)
     _not_the_input(args.pto, args.log)
@@ -208,8 +208,8 @@ def cmd_composite(args) -> int:
                "viewpoint": args.viewpoint, "images": len(result["images"]),
                "canvas": result["canvas"]}
     if args.pto:
-        from .hugin import PtoImage, write_pto
-        from .photos import read_photo
+        from ..photos.hugin import PtoImage, write_pto
+        from ..photos.exif import read_photo
         images = []
         for it in items:
             info = read_photo(it.path)
@@ -220,7 +220,7 @@ def cmd_composite(args) -> int:
         if args.refine:
             import shutil
             import tempfile
-            from .hugin import refine
+            from ..photos.hugin_refine import refine
             with tempfile.TemporaryDirectory(prefix="sims-hugin-") as work:
                 r = refine(args.pto, work)
                 refined = os.path.splitext(args.pto)[0] + "-refined.pto"
@@ -236,8 +236,8 @@ def cmd_composite(args) -> int:
 
 
 def cmd_tag(args) -> int:
-    from . import photowalk
-    from .tagging import tag_folder
+    from ..photos import photowalk
+    from ..photos.tagging import tag_folder
 
     if os.path.realpath(args.output) == os.path.realpath(args.photos):
         raise SimsError(f"{args.output}: that is the photo folder itself; tagged copies go to "
@@ -259,7 +259,7 @@ def cmd_tag(args) -> int:
 
 
 def cmd_magcal(args) -> int:
-    from .heading.magcal import MagCalibration
+    from ..processing.heading.magcal import MagCalibration
 
     cal = MagCalibration.fit_file(args.recording)
     cal.to_json(args.output)
@@ -271,7 +271,7 @@ def cmd_magcal(args) -> int:
 
 
 def cmd_simulate(args) -> int:
-    from . import sim
+    from .. import sim
 
     summary = sim.run(args)
     print(json.dumps(summary))
@@ -299,7 +299,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help='print {"records", "partial_bytes", "skipped_bytes", "gaps"} as JSON')
     d.set_defaults(func=cmd_decode)
 
-    from .settings import METHODS
+    from ..settings import METHODS
     pr = sub.add_parser("process", help="the whole pipeline, headless: steps, heading, route",
                         description="Process a walk (a .dat log, its CSV export, a snapshot "
                                     "CSV or a folder holding walk.dat) and write the JSON of "
@@ -314,7 +314,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="write the JSON here (default: stdout)")
     pr.set_defaults(func=cmd_process)
 
-    from . import calibrate_cli
+    from . import calibrate as calibrate_cli
     ca = sub.add_parser("calibrate", help="sweep a setting across walks: mean ± sd of an error",
                         description="Sweep one numeric setting over a range across many walk "
                                     "folders (each with walk.dat and reference.txt) and report "
@@ -369,7 +369,7 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument("-o", "--output", required=True, metavar="CAL.json")
     mc.set_defaults(func=cmd_magcal)
 
-    from . import sim
+    from .. import sim
     s = sub.add_parser("simulate", help="write a synthetic walk with photos and ground truth",
                        description="Simulate the rig on a walk around a table (or a corridor): "
                                    "walk.dat, photos/, reference.txt (ELAN) and truth.json.")

@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import SimsError
-from ..settings import METHODS
+from ...errors import SimsError
+from ...settings import METHODS
 from .compass import (DEFAULT_GYRO_BIAS, GyroBias, compass2d_raw, effective_gyro_bias,
                       estimate_gyro_bias, fill_leading, gyro_bias_note, unwrap_deg, wrap180,
                       wrap360)

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import SimsError
+from ...errors import SimsError
 
 FORMAT = "sims-mag-calibration"
 #: fewer readings than this cannot pin down the nine ellipsoid parameters reliably

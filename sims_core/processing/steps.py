@@ -22,9 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._jit import kernel
-from .errors import SimsError
-from .settings import Settings
+from .._jit import kernel
+from ..errors import SimsError
+from ..settings import Settings
 
 LEG_DPS_PER_COUNT = 2.4  # ADIS16255 analogue output through the 10-bit ADC (§4.8.1.1)
 

@@ -52,7 +52,7 @@ from dataclasses import dataclass, field, fields
 from datetime import datetime
 
 from . import xmp
-from .errors import SimsError, read_bytes
+from ..errors import SimsError, read_bytes
 from .jpeg import (APP0, APP1, ASCII, BYTE, EXIF_HEADER, LONG, RATIONAL, SHORT, SRATIONAL,
                    UNDEFINED, ExifBlock, Segment, Value, jpeg_bytes, read_jpeg)
 from .xmp import POSE, XMP_HEADER

@@ -8,7 +8,7 @@ from __future__ import annotations
 import datetime as _dt
 import os
 
-from .errors import SimsError
+from ..errors import SimsError
 
 def rig_datetime(ticks: int) -> _dt.datetime:
     """A .NET tick count as a naive datetime (the rig clock; year 0377 when it was not set)."""
@@ -20,7 +20,7 @@ def rig_datetime(ticks: int) -> _dt.datetime:
 
 def photo_options(settings):
     """The photo reader's options from the settings."""
-    from .photos import PhotoOptions
+    from .exif import PhotoOptions
     sensor = None
     if settings.sensor_width_mm > 0 and settings.sensor_height_mm > 0:
         sensor = (settings.sensor_width_mm, settings.sensor_height_mm)

@@ -42,8 +42,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .formats.walklog import TICKS_PER_SECOND
-from .photos import EPOCH, PhotoInfo, PhotoOptions, scan_folder, sort_key
+from ..formats.records import TICKS_PER_SECOND
+from .exif import EPOCH, PhotoInfo, PhotoOptions, scan_folder, sort_key
 
 #: an estimated offset must pair at least this share of the smaller of photos and snapshots
 MIN_MATCHED_FRACTION = 0.5

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 import numpy as np
 
-from .._jit import kernel
+from ..._jit import kernel
 
 #: the thesis's calibrated offset (§7.4), the fallback when `gyro_bias=auto` finds no still period
 DEFAULT_GYRO_BIAS = -5.2

@@ -47,10 +47,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import SimsError
-from .formats.elan import Annotations, read_elan
-from .route import group_viewpoints
-from .settings import METHODS, Settings
+from ..errors import SimsError
+from .metrics import METRICS, REFERENCE_METRICS, ROUTE_METRICS, STEP_METRICS  # noqa: F401
+from ..formats.elan import Annotations, read_elan
+from ..processing.route import group_viewpoints
+from ..settings import METHODS, Settings
 
 #: an annotation may start this much before the first record or end this much after the last
 ANNOTATION_SLACK_S = 0.5
@@ -59,15 +60,6 @@ DEFAULT_TURN_DEG = 90.0
 #: the name of the reference file inside a walk folder (the simulator writes it)
 REFERENCE_FILE = "reference.txt"
 
-#: metrics that need reference annotations, and the tier each one reads
-REFERENCE_METRICS = {"step_error": "Steps", "step_error_percent": "Steps",
-                     "turn_error_deg": "Turns", "stability_deg": "Straights",
-                     "straight_heading_error_deg": "Straights"}
-#: metrics of the route alone
-ROUTE_METRICS = ("loop_closure_percent", "loop_closure_error", "path_length")
-METRICS = tuple(REFERENCE_METRICS) + ROUTE_METRICS
-#: metrics that depend on the detected steps only (no heading needed)
-STEP_METRICS = ("step_error", "step_error_percent")
 
 
 # --- the reference of one walk ------------------------------------------------------------
@@ -445,9 +437,9 @@ def compare_methods(walk_dirs, settings: Settings = None, metric: str = "loop_cl
     a missing value (a walk with no Turns for turn_error_deg) is None and leaves that walk
     out of the pairs it is in. `progress(i, n, name)` is called after each walk.
     """
-    from .pipeline import process
-    from .steps import detect_steps
-    from .walk import Walk
+    from ..processing.pipeline import process
+    from ..processing.steps import detect_steps
+    from ..processing.walk import Walk
 
     if metric not in METRICS:
         raise SimsError(f"unknown metric {metric!r}; choose one of {', '.join(METRICS)}")

@@ -13,9 +13,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import heading as headings
-from .formats import walklog
+from ..formats import walklog
 from .route import Route, build_route
-from .settings import Settings
+from ..settings import Settings
 from .steps import StepDetector, Steps, detect_steps
 from .walk import Walk, elapsed_ticks_from, intervals_s
 
