@@ -8,7 +8,6 @@ checks them.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 from dataclasses import dataclass, field
 
@@ -248,12 +247,9 @@ def _unknown(name):
 
 
 def load(path) -> Settings:
+    from .errors import load_json
+    d = load_json(path, "settings file")
     try:
-        with open(path) as f:
-            return Settings.from_dict(json.load(f))
-    except OSError as e:
-        raise SimsError(f"{path}: cannot read: {e.strerror}") from None
-    except ValueError as e:
-        raise SimsError(f"{path}: not a settings file: {e}") from None
+        return Settings.from_dict(d)
     except SimsError as e:
         raise SimsError(f"{path}: {e}") from None

@@ -25,6 +25,7 @@ import time
 
 from ..analysis import metrics
 from ..errors import SimsError
+from ..output import Outputs
 from ..settings import METHODS, Settings
 
 #: the most values one sweep may take
@@ -68,7 +69,10 @@ def parse_range(text: str):
     if start > stop:
         raise SimsError(f"--range {text!r}: START must not exceed STOP")
     span = (stop - start) / step
-    if span + 1 > MAX_VALUES:
+    if not math.isfinite(span) or span + 1 > MAX_VALUES:
+        if not math.isfinite(span):
+            raise SimsError(f"--range {text!r}: too many values; at most {MAX_VALUES} "
+                            f"(use a larger STEP)")
         raise SimsError(f"--range {text!r}: {math.floor(span + 1e-9) + 1} values; at most "
                         f"{MAX_VALUES} (use a larger STEP)")
     import numpy as np
@@ -93,6 +97,14 @@ def run(args) -> dict:
     # checks the setting, metric, method and every value before any walk is read
     plan = sw.plan_sweep(args.setting, values, metric, settings, args.method)
     need_ref = plan.metric in ev.REFERENCE_METRICS
+    guard = Outputs()
+    for path in args.walks:
+        for name in ("", "walk.dat", "reference.txt"):
+            guard.add_input(os.path.join(path, name) if name else path)
+    if isinstance(settings.mag_calibration, str):
+        guard.add_input(settings.mag_calibration)
+    if args.json not in (None, "-"):
+        guard.check(args.json)
 
     cases, skipped = [], []
     names = ev.unique_names(args.walks)
@@ -127,7 +139,11 @@ def run(args) -> dict:
     out = result.to_dict()
     out["skipped"] = skipped
     out["elapsed_s"] = round(time.perf_counter() - t0, 3)
-    _write(out, args.json)
+    if out["best"] is None or out["best"].get("value") is None:
+        raise SimsError(f"no walk could be scored: {plan.metric} is undefined for every walk "
+                        f"and value" + (f" ({result.notes[-1]})" if result.notes else "")
+                        + "; nothing was written")
+    _write(out, args.json, guard)
     best = out["best"]
     return {"setting": out["setting"], "metric": out["metric"], "method": out["method"],
             "values": len(values), "walks": len(result.walks), "skipped": len(skipped),
@@ -143,15 +159,9 @@ def cmd_calibrate(args) -> int:
     return 0
 
 
-def _write(obj, path) -> None:
+def _write(obj, path, guard) -> None:
     text = json.dumps(obj, indent=1)
     if path in (None, "-"):
         print(text)
         return
-    try:
-        d = os.path.dirname(os.path.abspath(path))
-        os.makedirs(d, exist_ok=True)
-        with open(path, "w") as f:
-            f.write(text + "\n")
-    except OSError as e:
-        raise SimsError(f"{path}: cannot write: {e.strerror}") from None
+    guard.write_text(path, text + "\n")

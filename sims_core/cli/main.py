@@ -19,15 +19,24 @@ def _warn(msg: str) -> None:
     print(f"sims: {msg}", file=sys.stderr)
 
 
-def _not_the_input(output, *inputs) -> None:
-    """Refuse an output path that is one of the inputs (it would destroy it)."""
-    if output in (None, "-"):
-        return
-    out = os.path.realpath(output)
-    paths = [i for i in inputs if i]
-    paths += [os.path.join(i, "walk.dat") for i in paths if os.path.isdir(i)]
-    if any(os.path.realpath(i) == out for i in paths):
-        raise SimsError(f"{output}: that is the input itself; write the output elsewhere")
+def _guard(args, settings=None):
+    """The command's outputs, guarded against every file and folder it reads."""
+    from ..output import Outputs
+    out = Outputs()
+    log = getattr(args, "log", None)
+    if log:
+        out.add_input(log)
+        if os.path.isdir(log):
+            out.add_input(os.path.join(log, "walk.dat"))
+    for name in ("reference", "settings", "recording"):
+        out.add_input(getattr(args, name, None))
+    cal = getattr(settings, "mag_calibration", None) if settings is not None else None
+    if isinstance(cal, str) and cal not in ("", "none"):
+        out.add_input(cal)
+    photos = getattr(args, "photos", None)
+    if photos:
+        out.add_folder(photos)
+    return out
 
 
 def cmd_decode(args) -> int:
@@ -38,12 +47,15 @@ def cmd_decode(args) -> int:
     log = args.log
     if os.path.isdir(log) and os.path.exists(os.path.join(log, "walk.dat")):
         log = os.path.join(log, "walk.dat")
-    _not_the_input(args.output, log)
-    result = decode_file(log)
-    for note in damage_notes(log, result):
+    out = _guard(args)
+    if args.output:
+        out.check(args.output)
+    from ..formats.walklog import without_repeats
+    result, repeats = without_repeats(decode_file(log), log)
+    for note in damage_notes(log, result) + repeats:
         _warn(note)
     if args.output:
-        csvexport.write_csv(result.records, args.output)
+        csvexport.write_csv(result.records, args.output, outputs=out)
     summary = result.summary()
     if args.json:
         summary.pop("bytes")
@@ -109,8 +121,10 @@ def cmd_process(args) -> int:
     from ..processing.pipeline import process
     from ..processing.walk import Walk
 
-    _not_the_input(args.json, args.log, args.reference, args.settings)
     settings = _settings_from(args)
+    out_guard = _guard(args, settings)
+    if args.json not in (None, "-"):
+        out_guard.check(args.json)
     walk = Walk.load(args.log)
     p = process(walk, settings)
     evaluation = None
@@ -134,7 +148,7 @@ def cmd_process(args) -> int:
     if match is not None:
         from ..photos.matching import apply_to_process_json
         apply_to_process_json(out, match, args.photos)
-    _write_json(out, args.json)
+    _write_json(out, args.json, out_guard)
     if args.json not in (None, "-"):
         r = p.route
         unit = "m" if settings.stride_mode != "unit" else "steps"
@@ -146,32 +160,31 @@ def cmd_process(args) -> int:
             line += (f"; photos: {len(match.pairs)} matched, offset "
                      + ("unknown" if match.offset_s is None else f"{match.offset_s:.1f} s"))
         if evaluation is not None:
-            line += (f"; against the reference: step error {evaluation['step_error']:+d}"
-                     + (f", turn error {evaluation['turn_error_deg']:.1f}°"
-                        if evaluation.get("turn_error_deg") is not None else ""))
+            parts = []
+            if evaluation.get("step_error") is not None:
+                parts.append(f"step error {evaluation['step_error']:+d}")
+            if evaluation.get("turn_error_deg") is not None:
+                parts.append(f"turn error {evaluation['turn_error_deg']:.1f}°")
+            if parts:
+                line += "; against the reference: " + ", ".join(parts)
         print(line + f"; JSON in {args.json}", file=sys.stderr)
     return 0
 
 
-def _write_json(obj, path):
+def _write_json(obj, path, outputs):
     text = json.dumps(obj, indent=1)
     if path in (None, "-"):
         print(text)
         return
-    try:
-        with open(path, "w") as f:
-            f.write(text + "\n")
-    except OSError as e:
-        raise SimsError(f"{path}: cannot write: {e.strerror}") from None
+    outputs.write_text(path, text + "\n")
 
 
-def _walk_and_photos(args):
+def _walk_and_photos(args, settings):
     """Process the walk and match its photos (the start of composite and tag)."""
     from ..photos import photowalk
     from ..processing.pipeline import process
     from ..processing.walk import Walk
 
-    settings = _settings_from(args)
     walk = Walk.load(args.log)
     processed = process(walk, settings)
     match = photowalk.match_folder(walk, args.photos, settings)
@@ -187,13 +200,22 @@ def cmd_composite(args) -> int:
     from ..photos import photowalk
     from ..photos.composite import CompositeOptions, composite
 
-    _not_the_input(args.output, args.log)
-    _not_the_input(args.pto, args.log)
     if args.refine and not args.pto:
         raise SimsError("--refine needs --pto OUT.pto (the project to refine)")
-    if args.pto and not os.path.isdir(os.path.dirname(os.path.abspath(args.pto))):
-        raise SimsError(f"{args.pto}: its folder does not exist")
-    processed, match = _walk_and_photos(args)
+    settings = _settings_from(args)
+    guard = _guard(args, settings)
+    guard.check(args.output)
+    placements = guard.sibling(args.output, ".json")
+    targets = {os.path.abspath(args.output), os.path.abspath(placements)}
+    if args.pto:
+        guard.check(args.pto)
+        if args.refine:
+            guard.sibling(args.pto, "-refined.pto")
+        if os.path.abspath(args.pto) in targets:
+            raise SimsError(f"{args.pto}: is also the composite's own output; name another file")
+        if not os.path.isdir(os.path.dirname(os.path.abspath(args.pto))):
+            raise SimsError(f"{args.pto}: its folder does not exist")
+    processed, match = _walk_and_photos(args, settings)
     items = photowalk.viewpoint_items(processed, match, args.viewpoint)
     options = CompositeOptions(canvas_width=args.width, highlight_category=args.highlight,
                                border_px=args.border, full_resolution=args.full_resolution)
@@ -201,7 +223,7 @@ def cmd_composite(args) -> int:
     def progress(i, n, name):
         print(f"sims composite: [{i}/{n}] {os.path.basename(str(name))}", file=sys.stderr)
 
-    result = composite(items, args.output, options, progress=progress)
+    result = composite(items, args.output, options, progress=progress, outputs=guard)
     for note in result.get("notes", []):
         _warn(note)
     summary = {"output": args.output, "placements": os.path.splitext(args.output)[0] + ".json",
@@ -216,15 +238,15 @@ def cmd_composite(args) -> int:
             if it.hfov is not None:
                 images.append(PtoImage(it.path, info.width, info.height, it.yaw, it.pitch,
                                        it.roll, it.hfov))
-        summary["pto"] = write_pto(images, args.pto)
+        summary["pto"] = write_pto(images, args.pto, outputs=guard)
         if args.refine:
-            import shutil
             import tempfile
+            from ..errors import read_bytes
             from ..photos.hugin_refine import refine
             with tempfile.TemporaryDirectory(prefix="sims-hugin-") as work:
                 r = refine(args.pto, work)
-                refined = os.path.splitext(args.pto)[0] + "-refined.pto"
-                shutil.copyfile(r.pto, refined)
+                refined = guard.write_bytes(guard.sibling(args.pto, "-refined.pto"),
+                                            read_bytes(r.pto))
             summary["refined"] = {
                 "pto": refined, "control_points": r.control_points, "optimised": r.optimised,
                 "linked_groups": [list(g) for g in r.groups],
@@ -239,30 +261,37 @@ def cmd_tag(args) -> int:
     from ..photos import photowalk
     from ..photos.tagging import tag_folder
 
-    if os.path.realpath(args.output) == os.path.realpath(args.photos):
-        raise SimsError(f"{args.output}: that is the photo folder itself; tagged copies go to "
-                        f"another folder (the originals are never written)")
-    processed, match = _walk_and_photos(args)
+    settings = _settings_from(args)
+    guard = _guard(args, settings)
+    guard.check_folder(args.output)
+    processed, match = _walk_and_photos(args, settings)
     pairs = photowalk.readings(processed, match)
 
     def progress(i, n, name):
         print(f"sims tag: [{i}/{n}] {name}", file=sys.stderr)
 
-    reports = tag_folder(pairs, args.output, progress=progress)
+    reports = tag_folder(pairs, args.output, progress=progress, outputs=guard)
     failed = [r for r in reports if not r.ok]
     for r in failed:
-        _warn(f"{r.src}: {r.problem}")
+        _warn(r.problem if str(r.src) in str(r.problem) else f"{r.src}: {r.problem}")
     print(json.dumps({"output": args.output, "tagged": len(reports) - len(failed),
                       "failed": [os.path.basename(str(r.src)) for r in failed],
                       "unmatched_photos": list(match.unmatched_photos)}))
-    return 0 if len(failed) < len(reports) else 1
+    if failed:
+        _warn(f"{len(failed)} of {len(reports)} cop{'y' if len(reports) == 1 else 'ies'} "
+              f"failed: {', '.join(os.path.basename(str(r.src)) for r in failed[:10])}"
+              + ("…" if len(failed) > 10 else ""))
+        return 1
+    return 0
 
 
 def cmd_magcal(args) -> int:
     from ..processing.heading.magcal import MagCalibration
 
+    guard = _guard(args)
+    guard.check(args.output)
     cal = MagCalibration.fit_file(args.recording)
-    cal.to_json(args.output)
+    cal.to_json(args.output, outputs=guard)
     print(json.dumps({"output": args.output, "samples": int(cal.samples),
                       "hard_iron_g": [round(float(v), 5) for v in cal.hard_iron],
                       "field_g": round(float(cal.field_g), 5),
@@ -379,6 +408,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    if os.environ.get("SIMS_DEBUG") != "1":
+        # numpy's and Pillow's warnings are not messages for a user: what a user should know
+        # reaches stderr as one line through _warn (SIMS_DEBUG=1 shows them)
+        import warnings
+        warnings.simplefilter("ignore")
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):

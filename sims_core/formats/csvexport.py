@@ -12,7 +12,7 @@ import os
 import numpy as np
 
 from ..errors import SimsError
-from .records import RECORD_DTYPE, TICKS_PER_SECOND, empty_records
+from .records import RECORD_DTYPE, TICKS_PER_SECOND, empty_records, repeated_mask
 
 COLUMNS = [
     "Timestamp (ms)", "Camera Yaw", "Camera Pitch", "Camera Roll", "Sonar Range",
@@ -53,16 +53,18 @@ def table(records: np.ndarray) -> np.ndarray:
     return out
 
 
-def write_csv(records: np.ndarray, path_or_file) -> None:
-    """Write the thesis's CSV: header line, then one row per record."""
+def write_csv(records: np.ndarray, path_or_file, outputs=None) -> None:
+    """Write the thesis's CSV: header line, then one row per record.
+
+    A path is written through `outputs` (an `output.Outputs` guarding the work's inputs;
+    by default one with none): never over an input, never half a file.
+    """
     fmt = ["%.7g" if c in _FLOAT_FIELDS else "%d" for c in range(len(COLUMNS))]
     rows = table(records)
     if isinstance(path_or_file, (str, os.PathLike)):
-        try:
-            with open(path_or_file, "w", newline="") as f:
-                _write(f, rows, fmt)
-        except OSError as e:
-            raise SimsError(f"{os.fspath(path_or_file)}: cannot write: {e.strerror}") from None
+        from ..output import Outputs
+        with (outputs or Outputs()).open(path_or_file, "w", newline="") as f:
+            _write(f, rows, fmt)
     else:
         _write(path_or_file, rows, fmt)
 
@@ -78,8 +80,51 @@ def format_csv(records: np.ndarray) -> str:
     return buf.getvalue()
 
 
+#: per column, the range the binary decoder's plausibility check accepts (SPEC §1.1);
+#: sonar -1 means no echo
+_RANGES = {1: (0, 360), 2: (-90, 90), 3: (-180, 180), 4: (-1, 1023), 5: (0, 360),
+           6: (0, 360), 7: (0, 1023), 8: (0, 1023), 9: (0, 15), 10: (0, 1),
+           11: (-2000, 2000), 12: (-16, 16), 13: (-16, 16), 14: (-16, 16), 15: (-16, 16),
+           16: (-16, 16), 17: (-16, 16)}
+
+
+def plausible_rows(rows: np.ndarray) -> np.ndarray:
+    """Rows whose every value lies where the binary decoder would accept it."""
+    ok = np.isfinite(rows).all(axis=1) & (rows[:, 0] >= 0)
+    for col, (lo, hi) in _RANGES.items():
+        ok &= (rows[:, col] >= lo) & (rows[:, col] <= hi)
+    return ok
+
+
+def in_time(t: np.ndarray) -> np.ndarray:
+    """Rows in time order: a row earlier than the last kept one is dropped, unless that
+    one was a lone stray stamp ahead of both its neighbours (then the stray is dropped)."""
+    keep = np.ones(len(t), dtype=bool)
+    if len(t) < 2 or (np.diff(t) >= 0).all():
+        return keep
+    kept = []
+    for i, ti in enumerate(t.tolist()):
+        if kept and ti < t[kept[-1]]:
+            if len(kept) >= 2 and t[kept[-2]] <= ti:
+                keep[kept.pop()] = False
+                kept.append(i)
+            else:
+                keep[i] = False
+        else:
+            kept.append(i)
+    return keep
+
+
 def read_csv(path) -> np.ndarray:
-    """Records from a CSV export (the inverse of `write_csv`, to its printed precision).
+    """Records from a CSV export (see `read_csv_report`)."""
+    return read_csv_report(path)[0]
+
+
+def read_csv_report(path) -> tuple:
+    """(records, notes) from a CSV export: the inverse of `write_csv`, to its printed
+    precision, with the binary decoder's checks. Rows with a value out of its range, rows
+    out of time order and rows that repeat an earlier stretch are dropped, and `notes` says
+    how many and where.
 
     The export keeps only relative time, so timestamps come back as ticks since
     0001-01-01 of a clock that starts at the first record; the gyro's raw angle comes back
@@ -99,13 +144,37 @@ def read_csv(path) -> np.ndarray:
                 raise SimsError(f"{path}: malformed row: {e}") from None
     except OSError as e:
         raise SimsError(f"{path}: cannot read: {e.strerror}") from None
+    except UnicodeDecodeError as e:
+        raise SimsError(f"{path}: not a SIMS walk CSV: not UTF-8 text ({e.reason})") from None
     if rows.size == 0:
         raise SimsError(f"{path}: the CSV has a header but no rows")
     if rows.shape[1] != len(COLUMNS):
         raise SimsError(f"{path}: rows have {rows.shape[1]} columns, expected {len(COLUMNS)}")
-    if not np.isfinite(rows).all():
-        bad = int(np.flatnonzero(~np.isfinite(rows).all(axis=1))[0]) + 2
-        raise SimsError(f"{path}: line {bad}: a value is not a finite number")
+    notes = []
+    ok = plausible_rows(rows)
+    if not ok.all():
+        bad = np.flatnonzero(~ok)
+        notes.append(f"{path}: dropped {len(bad)} row(s) with a value out of range, first at "
+                     f"line {int(bad[0]) + 2}")
+        rows = rows[ok]
+        if not len(rows):
+            raise SimsError(f"{path}: no row holds a plausible record")
+    order = in_time(rows[:, 0])
+    if not order.all():
+        bad = np.flatnonzero(~order)
+        notes.append(f"{path}: dropped {len(bad)} row(s) out of time order (the rig's clock "
+                     f"never runs backwards), the first {int(rows[bad[0], 0])} ms")
+        rows = rows[order]
+    r = _records_of(rows)
+    dup = repeated_mask(r)
+    if dup.any():
+        notes.append(f"{path}: {int(dup.sum())} row(s) repeat an earlier stretch (a duplicated "
+                     f"block): counted once")
+        r = r[~dup]
+    return r, notes
+
+
+def _records_of(rows: np.ndarray) -> np.ndarray:
     r = empty_records(len(rows))
     r["timestamp"] = rows[:, 0].astype(np.int64) * _TICKS_PER_MS + _TICKS_PER_MS
     for col, name in _FLOAT_FIELDS.items():

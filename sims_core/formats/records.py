@@ -50,3 +50,22 @@ def empty_records(n: int) -> np.ndarray:
     r["acc_z"] = -1.0
     r["marker"] = MARKER
     return r
+
+
+def repeated_mask(records: np.ndarray) -> np.ndarray:
+    """True for each record that repeats an earlier one byte for byte while the time does
+    not advance (a duplicated block: the rig's clock never runs backwards)."""
+    n = len(records)
+    out = np.zeros(n, dtype=bool)
+    if n < 2:
+        return out
+    t = records["timestamp"]
+    back = np.zeros(n, dtype=bool)
+    back[1:] = t[1:] <= np.maximum.accumulate(t)[:-1]
+    if not back.any():
+        return out
+    raw = np.ascontiguousarray(records).view(np.dtype((np.void, records.dtype.itemsize)))
+    _, first, inverse = np.unique(t, return_index=True, return_inverse=True)
+    f = first[inverse.reshape(-1)]
+    out[:] = back & (f < np.arange(n)) & (raw.reshape(-1) == raw.reshape(-1)[f])
+    return out

@@ -13,10 +13,11 @@ from .records import (MARKER, MAX_TICKS, RECORD_DTYPE, RECORD_SIZE,
                       TICKS_PER_SECOND, empty_records, encode_records)
 from .walklog_file import READ_CHUNK, SPLICE_BYTES, decode_file
 from .walklog_scan import (LOOKAHEAD, TIME_WINDOW, DecodeResult, decode_bytes,
-                           explain_empty)
+                           explain_empty, repeated_mask, without_repeats)
 from .walklog_stream import StreamDecoder
 
 __all__ = ["MARKER", "MAX_TICKS", "RECORD_DTYPE", "RECORD_SIZE", "TICKS_PER_SECOND",
            "empty_records", "encode_records", "READ_CHUNK", "SPLICE_BYTES", "decode_file",
            "LOOKAHEAD", "TIME_WINDOW", "DecodeResult", "decode_bytes", "explain_empty",
+           "repeated_mask", "without_repeats",
            "StreamDecoder"]

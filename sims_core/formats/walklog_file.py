@@ -19,6 +19,57 @@ from .walklog_scan import (S_COUNT, S_EXC, S_RUNS, DecodeResult, _finish, _new_s
 
 #: decode_file reads in chunks of this size and scans each while the next is read
 READ_CHUNK = 8 << 20
+#: a pipe, a device, or a file larger than memory is given up on after this many bytes
+#: without a record (/dev/zero, /dev/urandom, a sparse file of zeros)
+GIVE_UP_BYTES = 64 << 20
+#: pipes and devices are read through the stream decoder in pieces of this size
+STREAM_CHUNK = 4 << 20
+
+
+def _memory_bytes() -> int:
+    """Physical memory, or a very large number where the system does not say."""
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return 1 << 62
+
+
+def _decode_stream(path: str, f) -> DecodeResult:
+    """A pipe or device, read in pieces with bounded memory; SimsError when it gives
+    GIVE_UP_BYTES without a record (an endless device) or no record at all."""
+    from .walklog_stream import StreamDecoder
+    dec = StreamDecoder()
+    got = last = 0
+    head = b""
+    while True:
+        chunk = f.read(STREAM_CHUNK)
+        if not chunk:
+            break
+        if len(head) < 4096:
+            head += chunk[: 4096 - len(head)]
+        got += len(chunk)
+        if len(dec.feed(chunk)):
+            last = got
+        if got - last > GIVE_UP_BYTES:
+            raise SimsError(f"{path}: gave up after {GIVE_UP_BYTES >> 20} MiB without a "
+                            f"record (read {got} bytes): not a walk log, or an endless device")
+    dec.finish()
+    result = dec.result()
+    if len(result.records) == 0:
+        raise SimsError(f"{path}: {explain_empty(np.frombuffer(head, np.uint8))}"
+                        if got <= len(head) else f"{path}: no record in {got} bytes: "
+                        f"not a walk log")
+    return result
+
+
+def _refuse_too_large(path: str, f, size: int) -> None:
+    """A file larger than memory: say whether it is a log at all, and why it cannot open."""
+    head = np.frombuffer(f.read(GIVE_UP_BYTES), dtype=np.uint8)
+    if len(decode_bytes(head).records) == 0:
+        raise SimsError(f"{path}: no record in the first {GIVE_UP_BYTES >> 20} MiB of "
+                        f"{size / 1e9:.1f} GB: not a walk log")
+    raise SimsError(f"{path}: {size / 1e9:.1f} GB is larger than this machine's memory "
+                    f"({_memory_bytes() / 1e9:.1f} GB); split the log to open it")
 
 
 def decode_file(path) -> DecodeResult:
@@ -32,8 +83,14 @@ def decode_file(path) -> DecodeResult:
         with open(path, "rb") as f:
             st = os.fstat(f.fileno())
             if not stat.S_ISREG(st.st_mode):  # a pipe or device: its size is unknown
-                return _decoded_or_fail(path, np.frombuffer(f.read(), dtype=np.uint8))
-            buf = np.empty(st.st_size, dtype=np.uint8)
+                return _decode_stream(path, f)
+            if st.st_size > _memory_bytes():
+                _refuse_too_large(path, f, st.st_size)
+            try:
+                buf = np.empty(st.st_size, dtype=np.uint8)
+            except MemoryError:
+                raise SimsError(f"{path}: not enough memory to read {st.st_size / 1e9:.1f} "
+                                f"GB") from None
             n, runs, exc = _read_and_scan(f, buf)
     except OSError as e:
         raise SimsError(f"{path}: cannot read: {e.strerror or e}") from None
@@ -150,10 +207,3 @@ def _read_and_scan(f, buf: np.ndarray):
         _scan(buf, n, pos_a, sync_a, True, runs_a, exc_a, state_a)
         joined = runs_a[: state_a[S_RUNS]], exc_a[: state_a[S_EXC]]
     return n, joined[0], joined[1]
-
-
-def _decoded_or_fail(path: str, buf: np.ndarray) -> DecodeResult:
-    result = decode_bytes(buf)
-    if len(result.records) == 0:
-        raise SimsError(f"{path}: {explain_empty(buf)}")
-    return result

@@ -22,7 +22,8 @@ import numpy as np
 
 from .. import _jit
 from .._jit import kernel
-from .records import MARKER, MAX_TICKS, RECORD_DTYPE, RECORD_SIZE, TICKS_PER_SECOND
+from .records import (MARKER, MAX_TICKS, RECORD_DTYPE, RECORD_SIZE, TICKS_PER_SECOND,
+                      repeated_mask)
 
 #: bytes past a candidate block's start that a decision may look at (block, its confirming
 #: successor, and an alternative start up to one block later with its own successor)
@@ -606,3 +607,32 @@ def explain_empty(buf: np.ndarray) -> str:
     if markers == 0:
         return f"not a walk log: no end-of-record markers (AB AB) in {n} bytes"
     return f"not a walk log: no plausible 66-byte record among {markers} AB AB markers in {n} bytes"
+
+
+# --- repeated stretches -------------------------------------------------------------------
+
+def without_repeats(result: DecodeResult, name: str = "the log") -> tuple:
+    """(result, notes): the records of a duplicated block counted once, its bytes accounted
+    as skipped, and a line for the user per repeated stretch."""
+    dup = repeated_mask(result.records)
+    if not dup.any():
+        return result, []
+    offsets = result.offsets
+    runs = _runs_of(offsets[dup])
+    gaps = sorted(list(result.gaps) + [(int(o), int(c) * RECORD_SIZE) for o, c in runs])
+    merged = []
+    for o, length in gaps:
+        if merged and merged[-1][0] + merged[-1][1] == o:
+            merged[-1] = (merged[-1][0], merged[-1][1] + length)
+        else:
+            merged.append((o, length))
+    keep = ~dup
+    notes = [f"{name}: {int(c)} record(s) at byte {int(o)} repeat an earlier stretch of the "
+             f"log byte for byte (a duplicated block; the rig's clock never runs backwards): "
+             f"counted once" for o, c in runs[:5]]
+    if len(runs) > 5:
+        notes.append(f"{name}: {len(runs) - 5} more repeated stretch(es), {int(dup.sum())} "
+                     f"repeated records in all: counted once")
+    return DecodeResult(result.records[keep], _runs_of(offsets[keep]), result.total_bytes,
+                        result.partial_bytes, merged), notes
+

@@ -51,6 +51,7 @@ from PIL import Image, ImageDraw
 
 from .._jit import HAVE_JIT, kernel
 from ..errors import SimsError
+from ..output import Outputs
 
 #: category → RGB (1 red, 2 green, 3 blue, 4 orange)
 DEFAULT_CATEGORY_COLOURS = {1: (228, 26, 28), 2: (77, 175, 74), 3: (55, 126, 184),
@@ -585,18 +586,18 @@ def render(lay: Layout, options: CompositeOptions | None = None, progress=None,
 
 
 def composite(items, out_png: str, options: CompositeOptions | None = None, progress=None,
-              cancel=None) -> dict:
+              cancel=None, outputs: Outputs | None = None) -> dict:
     """Render the composite of `items` to OUT.png and its placements to OUT.json beside it
-    (SPEC §4); returns the JSON written."""
+    (SPEC §4); returns the JSON written. Both go through `outputs` (the work's inputs,
+    and the photos themselves, are never written; either both files land or neither)."""
     items = list(items)
     if not items:
         raise SimsError(f"{out_png}: no photos to composite (the set is empty)")
-    root, _ = os.path.splitext(out_png)
-    out_json = root + ".json"
-    outs = {os.path.realpath(out_png), os.path.realpath(out_json)}
+    guard = outputs if outputs is not None else Outputs()
     for it in items:
-        if os.path.realpath(it.path) in outs:
-            raise SimsError(f"{out_png}: the output would overwrite the photo {it.path}")
+        guard.add_input(it.path)
+    out_png = guard.check(out_png)
+    out_json = guard.sibling(out_png, ".json")
     folder = os.path.dirname(os.path.abspath(out_png))
     if not os.path.isdir(folder):
         raise SimsError(f"{out_png}: the folder {folder} does not exist")
@@ -612,10 +613,12 @@ def composite(items, out_png: str, options: CompositeOptions | None = None, prog
     result = {"canvas": lay.canvas_json(), "images": images, "notes": notes,
               "highlight_category": o.highlight_category,
               "centre_yaw": centre_yaw(lay), "png": os.path.basename(out_png)}
-    try:
-        image.save(out_png, "PNG", compress_level=1)
-        with open(out_json, "w", encoding="utf-8", newline="\n") as f:
+    with guard.replace(out_png) as tmp_png, guard.replace(out_json) as tmp_json:
+        try:
+            image.save(tmp_png, "PNG", compress_level=1)
+        except OSError as e:
+            raise SimsError(f"{out_png}: cannot write the composite ({_reason(e)}; nothing "
+                            f"was written)") from None
+        with open(tmp_json, "w", encoding="utf-8", newline="\n") as f:
             json.dump(result, f, indent=1)
-    except OSError as e:
-        raise SimsError(f"{out_png}: cannot write the composite ({_reason(e)})") from None
     return result

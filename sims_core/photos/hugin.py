@@ -44,6 +44,7 @@ from __future__ import annotations
 import math
 import os
 from ..errors import SimsError
+from ..output import Outputs
 from .pto import (OFFSET_COMMENT, PtoImage, _num, circular_mean,  # noqa: F401
                   read_control_points, read_pto, read_variables, read_yaw_offset, wrap180)
 
@@ -155,7 +156,8 @@ def variable_lines(n: int, anchor: int = 0, fov: bool = False) -> list:
 
 
 def write_pto(images, out_path, projection: str = "equirectangular",
-              fov: float | None = None, anchor: int = 0, optimise_fov: bool = False) -> str:
+              fov: float | None = None, anchor: int = 0, optimise_fov: bool = False,
+              outputs: Outputs | None = None) -> str:
     """Write a Hugin project placing `images` (PtoImage) at their sensor orientations.
 
     projection: "equirectangular" (p f2) or "rectilinear" (p f0); fov: the panorama's
@@ -175,9 +177,8 @@ def write_pto(images, out_path, projection: str = "equirectangular",
     lines += variable_lines(len(ims), anchor, optimise_fov)
     lines += ["", "# control points", "", f"#hugin_optimizeReferenceImage {anchor}", ""]
     out_path = os.fspath(out_path)
-    try:
-        with open(out_path, "w", encoding="utf-8", newline="\n") as f:
-            f.write("\n".join(lines))
-    except OSError as e:
-        raise SimsError(f"{out_path}: cannot write the Hugin project ({e.strerror})") from None
+    guard = outputs if outputs is not None else Outputs()
+    for im in ims:
+        guard.add_input(im.path)
+    guard.write_text(out_path, "\n".join(lines))
     return out_path

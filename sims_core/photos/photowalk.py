@@ -34,6 +34,10 @@ def match_folder(walk, photos_dir, settings):
     from . import matching
     if not os.path.isdir(photos_dir):
         raise SimsError(f"{photos_dir}: no such folder")
+    try:
+        os.listdir(photos_dir)
+    except OSError as e:
+        raise SimsError(f"{photos_dir}: cannot read the photo folder: {e.strerror or e}") from None
     return matching.match_folder(walk, photos_dir, photo_options(settings))
 
 

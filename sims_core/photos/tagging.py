@@ -41,18 +41,17 @@ A copy of a tagged copy replaces the reading; its EXIF segment grows by the repl
 """
 from __future__ import annotations
 
-import errno
 import json
 import math
 import os
 import re
-import secrets
 import struct
 from dataclasses import dataclass, field, fields
 from datetime import datetime
 
 from . import xmp
 from ..errors import SimsError, read_bytes
+from ..output import Outputs
 from .jpeg import (APP0, APP1, ASCII, BYTE, EXIF_HEADER, LONG, RATIONAL, SHORT, SRATIONAL,
                    UNDEFINED, ExifBlock, Segment, Value, jpeg_bytes, read_jpeg)
 from .xmp import POSE, XMP_HEADER
@@ -163,6 +162,8 @@ class Reading:
     def from_json(cls, text: str) -> "Reading":
         try:
             d = json.loads(text)
+        except RecursionError:
+            raise SimsError("reading: not JSON (nested too deeply)") from None
         except ValueError as e:
             raise SimsError(f"reading: not JSON ({e})") from None
         return cls.from_dict(d)
@@ -429,36 +430,8 @@ def _check_destination(src: str, dst: str, overwrite: bool) -> None:
         raise SimsError(f"{dst}: folder {folder} does not exist")
 
 
-def _write_copy(dst: str, data: bytes, times_ns, overwrite: bool) -> None:
-    folder = os.path.dirname(os.path.abspath(dst))
-    tmp = os.path.join(folder, f".{os.path.basename(dst)}.{secrets.token_hex(4)}.tmp")
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0), 0o666)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.utime(tmp, ns=times_ns)
-        if overwrite:
-            os.replace(tmp, dst)
-            return
-        try:
-            os.link(tmp, dst)          # fails if dst appeared meanwhile: never clobbers
-        except FileExistsError:
-            raise SimsError(f"{dst}: already exists (not overwritten)") from None
-        except OSError as e:
-            if e.errno not in (errno.EPERM, errno.ENOTSUP, errno.EOPNOTSUPP, errno.EXDEV,
-                               errno.EMLINK, errno.ENOSYS, errno.EACCES):
-                raise
-            if os.path.lexists(dst):   # no hard links here (FAT, some shares)
-                raise SimsError(f"{dst}: already exists (not overwritten)") from None
-            os.replace(tmp, dst)
-    finally:
-        if os.path.lexists(tmp):
-            os.unlink(tmp)
-
-
-def tag_copy(src, dst, reading: Reading, overwrite: bool = False) -> TagReport:
+def tag_copy(src, dst, reading: Reading, overwrite: bool = False,
+             outputs: Outputs | None = None) -> TagReport:
     """Write a copy of the JPEG `src` to `dst` with `reading` in its metadata.
 
     The copy's bytes from the first SOS marker on equal the original's; `src` is only ever
@@ -475,21 +448,24 @@ def tag_copy(src, dst, reading: Reading, overwrite: bool = False) -> TagReport:
     except OSError as e:
         raise SimsError(f"{src}: cannot read ({e.strerror or e})") from None
     out, warnings = tagged_bytes(data, reading, src)
-    try:
-        _write_copy(dst, out, (st.st_atime_ns, st.st_mtime_ns), overwrite)
-    except OSError as e:
-        raise SimsError(f"{dst}: cannot write ({e.strerror or e})") from None
+    guard = outputs if outputs is not None else Outputs()
+    guard.add_input(src)
+    guard.write_new(dst, out, (st.st_atime_ns, st.st_mtime_ns), overwrite)
     return TagReport(src=src, dst=dst, ok=True, warnings=warnings)
 
 
-def tag_folder(pairs, out_dir, progress=None, overwrite: bool = False) -> list:
+def tag_folder(pairs, out_dir, progress=None, overwrite: bool = False,
+               outputs: Outputs | None = None) -> list:
     """Tag a copy of each (photo path, Reading) into `out_dir` under the photo's own name.
 
     Returns one TagReport per pair, in order; a photo that cannot be tagged is reported and
-    the others go on. `progress(i, n, name)` is called after each photo.
+    the others go on. `progress(i, n, name)` is called after each photo. `outputs` guards
+    the inputs of the work (the photo folder: no copy lands in it).
     """
     out_dir = os.fspath(out_dir)
     pairs = list(pairs)
+    guard = outputs if outputs is not None else Outputs()
+    guard.check_folder(out_dir)
     try:
         os.makedirs(out_dir, exist_ok=True)
     except OSError as e:
@@ -506,7 +482,7 @@ def tag_folder(pairs, out_dir, progress=None, overwrite: bool = False) -> list:
                                      f"into {out_dir}"))
         else:
             try:
-                reports.append(tag_copy(src, dst, reading, overwrite=overwrite))
+                reports.append(tag_copy(src, dst, reading, overwrite=overwrite, outputs=guard))
                 written.add(os.path.normcase(name))
             except SimsError as e:
                 reports.append(TagReport(src, None, False, str(e)))

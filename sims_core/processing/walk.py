@@ -58,14 +58,15 @@ class Walk:
 
     @classmethod
     def from_dat(cls, path) -> "Walk":
-        result = walklog.decode_file(path)
+        result, repeats = walklog.without_repeats(walklog.decode_file(path), os.fspath(path))
         walk = cls(result.records, os.fspath(path), "log", result)
-        walk.notes.extend(damage_notes(os.fspath(path), result))
+        walk.notes.extend(damage_notes(os.fspath(path), result) + repeats)
         return walk
 
     @classmethod
     def from_csv(cls, path) -> "Walk":
-        return cls(csvexport.read_csv(path), os.fspath(path), "csv")
+        records, notes = csvexport.read_csv_report(path)
+        return cls(records, os.fspath(path), "csv", notes=notes)
 
     @classmethod
     def from_snapshot_csv(cls, path) -> "Walk":
@@ -76,8 +77,8 @@ class Walk:
     @classmethod
     def from_stream(cls, decoder: walklog.StreamDecoder, source="<live>") -> "Walk":
         """The walk so far of a live stream (records decided until now)."""
-        result = decoder.result()
-        return cls(result.records, source, "live", result)
+        result, notes = walklog.without_repeats(decoder.result(), source)
+        return cls(result.records, source, "live", result, notes)
 
     # --- derived fields ------------------------------------------------------------------
     def __len__(self) -> int:

@@ -7,6 +7,7 @@ share these names; `validate` is the one place that rejects bad values, with a o
 from __future__ import annotations
 
 import argparse
+import math
 import datetime as _dt
 from dataclasses import asdict, dataclass, fields
 
@@ -85,6 +86,11 @@ def validate(o: SimOptions) -> SimOptions:
         if not ok:
             raise SimsError(msg)
 
+    for f in fields(o):  # nan and inf pass every range check below: refuse them first
+        v = getattr(o, f.name)
+        vals = v if isinstance(v, (tuple, list)) else (v,)
+        if any(isinstance(x, float) and not math.isfinite(x) for x in vals):
+            need(False, f"--{f.name.replace('_', '-')} must be a finite number (got {v})")
     need(o.route in ROUTES, f"--route must be one of {', '.join(ROUTES)} (got {o.route!r})")
     need(1 <= o.laps <= 500, f"--laps must be 1..500 (got {o.laps})")
     need(1 <= o.legs <= 200, f"--legs must be 1..200 (got {o.legs})")

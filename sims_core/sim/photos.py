@@ -136,8 +136,8 @@ def plan_photos(motion, shots, o, start_ticks: int, offset_s: float, rng: np.ran
     return photos
 
 
-def write_photos(photos, shots, motion, scene, o, folder: str, progress=None) -> None:
-    """Render and save every photo that was not deleted."""
+def write_photos(photos, shots, motion, scene, o, folder: str, out, progress=None) -> None:
+    """Render and save every photo that was not deleted, each through `out` (`Outputs`)."""
     os.makedirs(folder, exist_ok=True)
     w, h = o.photo_size
     end = motion.state(np.array([motion.duration]))
@@ -154,8 +154,8 @@ def write_photos(photos, shots, motion, scene, o, folder: str, progress=None) ->
         else:
             img = render_view(scene, end_pos, p["yaw"], p["pitch"], 0.0, p["hfov"], w, h, rng)
         data = exif_bytes(p["cam_ticks"], p["focal_mm"], (w, h), o.subsec, o.exif_35mm)
-        Image.fromarray(img).save(os.path.join(folder, p["file"]), "JPEG",
-                                  quality=o.jpeg_quality, exif=data)
+        with out.replace(os.path.join(folder, p["file"])) as tmp:
+            Image.fromarray(img).save(tmp, "JPEG", quality=o.jpeg_quality, exif=data)
         return p["file"]
 
     todo = [p for p in photos if not p["deleted"]]

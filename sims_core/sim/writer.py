@@ -40,6 +40,7 @@ import numpy as np
 from PIL import Image
 
 from ..errors import SimsError
+from ..output import Outputs
 from ..formats.records import encode_records
 from .calibration import calibration_records, make_distortion
 from .camera import CameraModel
@@ -53,20 +54,43 @@ from .route import make_route
 from .scene import build_scene, panorama
 from .sensors import build_records, make_mag_model
 
+TRUTH_FORMAT = "sims-simulation-truth"
 OUR_FILES = ("walk.dat", "mag_calibration.dat", "reference.txt", "truth.json")
 PHOTO_NAME = re.compile(r"^SAM_\d{4}\.JPG$")
 PANO_NAME = re.compile(r"^spot\d+\.jpg$")
 
 
-def _prepare(outdir: str) -> None:
+def _made_by_us(outdir: str) -> bool:
+    """The folder holds the truth.json of an earlier simulation (so it is ours to rewrite)."""
+    path = os.path.join(outdir, "truth.json")
+    try:
+        if not os.path.isfile(path) or os.path.getsize(path) > 256 << 20:
+            return False
+        with open(path, encoding="utf-8") as f:
+            truth = json.load(f)
+    except (OSError, ValueError, RecursionError):
+        return False
+    return isinstance(truth, dict) and truth.get("format") == TRUTH_FORMAT
+
+
+def check_outdir(outdir: str) -> None:
+    """Refuse a folder that is neither new, empty, nor an earlier simulation's (SimsError)."""
     if os.path.exists(outdir) and not os.path.isdir(outdir):
         raise SimsError(f"{outdir}: exists and is not a folder")
     if os.path.isdir(outdir):
-        names = set(os.listdir(outdir))
-        ours = set(OUR_FILES) | {"photos", "panoramas"}
-        if "truth.json" not in names and not names <= ours:
-            raise SimsError(f"{outdir}: folder is not empty and holds no earlier simulation "
-                            "(no truth.json); choose an empty or new folder")
+        try:
+            names = os.listdir(outdir)
+        except OSError as e:
+            raise SimsError(f"{outdir}: cannot read the folder: {e.strerror or e}") from None
+        if names and not _made_by_us(outdir):
+            raise SimsError(f"{outdir}: the folder is not empty and was not made by sims "
+                            f"simulate (no truth.json of a simulation); nothing was written: "
+                            f"choose an empty or new folder")
+
+
+def _prepare(outdir: str) -> None:
+    check_outdir(outdir)
+    if os.path.isdir(outdir):
         for name in OUR_FILES:
             p = os.path.join(outdir, name)
             if os.path.isfile(p):
@@ -120,6 +144,7 @@ def simulate(outdir, options: SimOptions | None = None, progress=None) -> dict:
     o = validate(options if options is not None else SimOptions())
     say = progress or (lambda msg: None)
     outdir = os.fspath(outdir)
+    check_outdir(outdir)  # before the work, so a refusal is immediate
     seed = o.seed
     start_ticks = rig_start_ticks(o)
     say(f"simulating a {o.route} walk (seed {seed})")
@@ -140,40 +165,39 @@ def simulate(outdir, options: SimOptions | None = None, progress=None) -> dict:
         crec, calib = calibration_records(o, mag, start_ticks, rng_for(seed, "calibration"))
 
     _prepare(outdir)
-    with open(os.path.join(outdir, "walk.dat"), "wb") as f:
-        f.write(data)
+    out = Outputs()
+    out.write_bytes(os.path.join(outdir, "walk.dat"), data)
     say(f"wrote walk.dat: {len(rec)} records, {len(motion.steps.hs)} steps, "
         f"{len(motion.shots)} snapshots, {motion.duration:.1f} s")
     if crec is not None:
-        with open(os.path.join(outdir, "mag_calibration.dat"), "wb") as f:
-            f.write(encode_records(crec))
+        out.write_bytes(os.path.join(outdir, "mag_calibration.dat"), encode_records(crec))
         say(f"wrote mag_calibration.dat: {len(crec)} records")
     written = 0
     if o.photos:
         folder = os.path.join(outdir, "photos")
         todo = sum(not p["deleted"] for p in photos)
-        write_photos(photos, info["shots"], motion, scene, o, folder,
+        write_photos(photos, info["shots"], motion, scene, o, folder, out,
                      lambda i, n: say(f"photo {i}/{n}") if i == n or i % 10 == 0 else None)
         written = todo
 
     tiers = annotations(motion)
-    with open(os.path.join(outdir, "reference.txt"), "w", encoding="utf-8", newline="\n") as f:
-        f.write(elan_text(tiers, o.elan_time, o.elan_header))
+    out.write_text(os.path.join(outdir, "reference.txt"), elan_text(tiers, o.elan_time,
+                                                                    o.elan_header))
 
     spot_lap = _spots_and_laps(motion)
     if o.panoramas:
         pdir = os.path.join(outdir, "panoramas")
         os.makedirs(pdir, exist_ok=True)
         for spot, pos in _spot_positions(motion, info["shots"], spot_lap).items():
-            Image.fromarray(panorama(scene, pos, 2048)).save(
-                os.path.join(pdir, f"spot{spot}.jpg"), "JPEG", quality=85)
+            with out.replace(os.path.join(pdir, f"spot{spot}.jpg")) as tmp:
+                Image.fromarray(panorama(scene, pos, 2048)).save(tmp, "JPEG", quality=85)
         say("wrote panoramas/")
 
     truth = _truth(o, route, motion, rec, info, photos, offset, start_ticks, mag, damage, calib,
                    tiers, spot_lap)
-    with open(os.path.join(outdir, "truth.json"), "w", encoding="utf-8", newline="\n") as f:
-        json.dump(_clean(truth), f, sort_keys=True, indent=1)
-        f.write("\n")
+    # truth.json last: a folder without it was not finished, and is not taken for ours
+    out.write_text(os.path.join(outdir, "truth.json"),
+                   json.dumps(_clean(truth), sort_keys=True, indent=1) + "\n")
     say(f"wrote {outdir}")
     return {"records": int(len(rec)), "photos": int(written), "steps": int(len(motion.steps.hs)),
             "snapshots": int(len(motion.shots)), "duration_s": round(float(info["times"][-1]), 3),
@@ -228,7 +252,7 @@ def _truth(o, route, motion, rec, info, photos, offset, start_ticks, mag, damage
     subjects = [{"kind": s.kind, "az": s.az, "anchor": list(s.anchor), "width": s.width,
                  "height": s.height, "center_z": s.center_z} for s in route.subjects]
     return {
-        "format": "sims-simulation-truth", "version": 1, "seed": o.seed, "route": route.name,
+        "format": TRUTH_FORMAT, "version": 1, "seed": o.seed, "route": route.name,
         "options": o.to_json(), "duration_s": float(times[-1]), "records": int(len(rec)),
         "snapshots": int(len(motion.shots)),
         "rig_clock": {"start_ticks": int(start_ticks),

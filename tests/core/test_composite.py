@@ -460,7 +460,7 @@ def test_the_composite_file_and_its_placements_json(two_views, tmp_path):
     png = Image.open(out)
     assert png.mode == "RGB" and saved["canvas"]["width"] == 900
     assert png.size == (saved["canvas"]["width"], saved["canvas"]["height"])
-    with pytest.raises(SimsError, match="overwrite"):
+    with pytest.raises(SimsError, match="is the input itself"):
         cp.composite(two_views, two_views[0].path, CompositeOptions())
     assert after == {it.path: (sha(it.path), os.stat(it.path).st_mtime_ns)
                      for it in two_views}

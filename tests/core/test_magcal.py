@@ -115,21 +115,35 @@ def test_json_round_trip(spun, tmp_path):
 @pytest.mark.parametrize("text, why", [
     ("{not json", "not a magnetometer calibration file"),
     ('{"format": "other"}', "not a usable"),
-    ('{"format": "sims-mag-calibration", "soft_iron": [[1,0,0],[0,1,0],[0,0,1]]}',
+    ('{"format": "sims-mag-calibration", "version": 1, "soft_iron": [[1,0,0],[0,1,0],[0,0,1]]}',
      "hard_iron_g"),
-    ('{"format": "sims-mag-calibration", "hard_iron_g": [0, 0], '
+    ('{"format": "sims-mag-calibration", "version": 1, "hard_iron_g": [0, 0], '
      '"soft_iron": [[1,0,0],[0,1,0],[0,0,1]]}', "3 values"),
-    ('{"format": "sims-mag-calibration", "hard_iron_g": [0, 0, "x"], '
+    ('{"format": "sims-mag-calibration", "version": 1, "hard_iron_g": [0, 0, "x"], '
      '"soft_iron": [[1,0,0],[0,1,0],[0,0,1]]}', "bad value"),
-    ('{"format": "sims-mag-calibration", "hard_iron_g": [0, 0, NaN], '
+    ('{"format": "sims-mag-calibration", "version": 1, "hard_iron_g": [0, 0, NaN], '
      '"soft_iron": [[1,0,0],[0,1,0],[0,0,1]]}', "finite"),
-    ('{"format": "sims-mag-calibration", "hard_iron_g": [0, 0, 0], '
+    ('{"format": "sims-mag-calibration", "version": 1, "hard_iron_g": [0, 0, 0], '
      '"soft_iron": [[1,0,0],[0,1,0],[0,0,0]]}', "singular"),
     ("[1, 2]", "not a usable"),
+    ('{"format": "sims-mag-calibration", "hard_iron_g": [0, 0, 0], '
+     '"soft_iron": [[1,0,0],[0,1,0],[0,0,1]]}', "version None"),
+    ('{"format": "sims-mag-calibration", "version": 2, "hard_iron_g": [0, 0, 0], '
+     '"soft_iron": [[1,0,0],[0,1,0],[0,0,1]]}', "version 2 is not one"),
+    ('{"format": "sims-mag-calibration", "version": 1, "hard_iron_g": [0, 1e6, 0], '
+     '"soft_iron": [[1,0,0],[0,1,0],[0,0,1]]}', "within ±16 gauss"),
+    ('{"format": "sims-mag-calibration", "version": 1, "hard_iron_g": [0, 0, 0], '
+     '"soft_iron": [[-1,0,0],[0,1,0],[0,0,1]]}', "mirrored"),
+    ('{"format": "sims-mag-calibration", "version": 1, "hard_iron_g": [0, 0, 0], '
+     '"soft_iron": [[1000,0,0],[0,1,0],[0,0,1]]}', "plausible"),
+    ('{"format": "sims-mag-calibration", "version": 1, "hard_iron_g": [0, 0, 0], '
+     '"soft_iron": [[1,0,0],[0,1,0],[0,0,1]], "field_g": 1e9}', "field_g"),
+    ('{"a":' * 5000 + '1' + '}' * 5000, "nested too deeply"),
+    (b'{"format": "\xff"}', "not UTF-8"),
 ])
 def test_corrupt_calibration_file_is_a_one_line_error_naming_it(tmp_path, text, why):
     path = tmp_path / "corrupt.json"
-    path.write_text(text)
+    path.write_bytes(text if isinstance(text, bytes) else text.encode())
     with pytest.raises(SimsError, match=why) as e:
         MagCalibration.from_json(path)
     assert str(path) in str(e.value) and "\n" not in str(e.value)

@@ -463,7 +463,7 @@ def test_original_never_opened_for_writing(tmp_path, photo, monkeypatch):
     src_opens = [m for p, m in opened if isinstance(p, str) and os.path.exists(p)
                  and os.path.samefile(p, photo)]
     assert src_opens and all(m in ("rb", os.O_RDONLY) for m in src_opens), opened
-    assert any(isinstance(m, int) and m & os.O_WRONLY for p, m in opened)  # the spy saw writes
+    assert any(isinstance(m, int) and m & (os.O_WRONLY | os.O_RDWR) for p, m in opened)  # the spy saw writes
     assert photo.read_bytes() == before and os.stat(photo).st_mtime_ns == mtime
     copy = out / photo.name
     assert os.stat(copy).st_mtime_ns == mtime           # the copy carries the original's time

@@ -36,6 +36,10 @@ MIN_SAMPLES = 50
 #: the corrected readings' directions must spread this much along every axis (the second
 #: moment of unit vectors is 1/3 on every axis for full coverage, 0 along the axis of a
 #: recording that only turned in one plane)
+#: a loaded calibration's hard iron beyond this (gauss) is refused as damaged
+MAX_HARD_IRON_G = 16.0
+#: ... and a soft-iron matrix that stretches one axis more than this much over another
+MAX_SOFT_IRON_CONDITION = 100.0
 MIN_COVERAGE = 0.03
 #: the raw readings' smallest variance must be at least this fraction of the largest
 #: (a recording turned about one axis only lies nearly in a plane: ~0.003 for a level walk;
@@ -138,6 +142,23 @@ class MagCalibration:
         mag = np.stack([walk.field("mag_x"), walk.field("mag_y"), walk.field("mag_z")], axis=1)
         return cls.fit(mag, source=os.fspath(dat_path))
 
+    def check(self) -> None:
+        """SimsError for values no real calibration has (so a damaged file is refused)."""
+        h, s = self.hard_iron, self.soft_iron
+        if h.shape != (3,) or not np.isfinite(h).all() or np.abs(h).max() > MAX_HARD_IRON_G:
+            raise SimsError(f"hard_iron_g must be three finite values within "
+                            f"±{MAX_HARD_IRON_G:g} gauss")
+        if s.shape != (3, 3) or not np.isfinite(s).all():
+            raise SimsError("soft_iron must be a 3 × 3 matrix of finite values")
+        sv = np.linalg.svd(s, compute_uv=False)
+        if np.linalg.det(s) <= 0 or sv[-1] <= 0 or sv[0] / sv[-1] > MAX_SOFT_IRON_CONDITION \
+                or sv[0] > 1e3 or sv[-1] < 1e-3:
+            raise SimsError("soft_iron is not a plausible correction (singular, mirrored or "
+                            "stretching one axis more than "
+                            f"{MAX_SOFT_IRON_CONDITION:g} times another)")
+        if np.isfinite(self.field_g) and not 0 < self.field_g <= 16:
+            raise SimsError(f"field_g {self.field_g:g} is outside (0, 16] gauss")
+
     # --- files ----------------------------------------------------------------------------
     def to_dict(self) -> dict:
         return {"format": FORMAT, "version": 1,
@@ -151,37 +172,34 @@ class MagCalibration:
     def from_dict(cls, d: dict) -> "MagCalibration":
         if not isinstance(d, dict) or d.get("format") != FORMAT:
             raise SimsError(f"not a {FORMAT} file")
+        version = d.get("version")
+        if version != 1 or isinstance(version, bool):
+            raise SimsError(f"version {version!r} is not one this SIMS reads (1); it was "
+                            f"written by another version")
         try:
-            return cls(np.array(d["hard_iron_g"], dtype=np.float64),
-                       np.array(d["soft_iron"], dtype=np.float64),
-                       float(d.get("field_g") if d.get("field_g") is not None else "nan"),
-                       float(d.get("residual") if d.get("residual") is not None else "nan"),
-                       int(d.get("samples", 0)), str(d.get("source", "")))
+            cal = cls(np.array(d["hard_iron_g"], dtype=np.float64),
+                      np.array(d["soft_iron"], dtype=np.float64),
+                      float(d.get("field_g") if d.get("field_g") is not None else "nan"),
+                      float(d.get("residual") if d.get("residual") is not None else "nan"),
+                      int(d.get("samples", 0)), str(d.get("source", "")))
+            cal.check()
+            return cal
         except KeyError as e:
             raise SimsError(f"missing {e.args[0]!r}") from None
         except (TypeError, ValueError) as e:
             raise SimsError(f"bad value: {e}") from None
 
-    def to_json(self, path) -> None:
-        try:
-            with open(path, "w", encoding="utf-8", newline="\n") as f:
-                json.dump(self.to_dict(), f, indent=1)
-                f.write("\n")
-        except OSError as e:
-            raise SimsError(f"{path}: cannot write: {e.strerror}") from None
+    def to_json(self, path, outputs=None) -> None:
+        """Write the calibration through `outputs` (`output.Outputs`; never over an input)."""
+        from ...output import Outputs
+        (outputs or Outputs()).write_text(path, json.dumps(self.to_dict(), indent=1) + "\n")
 
     @classmethod
     def from_json(cls, path) -> "MagCalibration":
         """Read a calibration file; a missing, unreadable or corrupt one is a SimsError
         naming it."""
-        try:
-            with open(path, encoding="utf-8") as f:
-                d = json.load(f)
-        except OSError as e:
-            raise SimsError(f"{path}: cannot read the magnetometer calibration: "
-                            f"{e.strerror}") from None
-        except ValueError as e:
-            raise SimsError(f"{path}: not a magnetometer calibration file: {e}") from None
+        from ...errors import load_json
+        d = load_json(path, "magnetometer calibration file")
         try:
             return cls.from_dict(d)
         except SimsError as e:
