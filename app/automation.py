@@ -1,0 +1,213 @@
+"""The automation surface of SPEC §3.1: the real window, driven through one object.
+
+    from app.automation import open_window
+    win = open_window("resources/sample_walk", show=False)
+    win.select_viewpoint(0); win.hover_composite(100, 50); win.arrow_bearing()
+
+Every call goes through the same document and widgets as the mouse (the categories panel's
+checkboxes, a mouse-move event on the composite view, the window's export and session
+code) and returns only when the work it started has finished and the view has redrawn.
+Bad input raises SimsError with the one-line message the window would have shown.
+Set QT_QPA_PLATFORM=offscreen to run it without a screen.
+"""
+from __future__ import annotations
+
+import os
+import time
+
+from sims_core.errors import SimsError
+
+TIMEOUT_S = 300
+
+
+def _app():
+    from .main import application
+    return application()
+
+
+class Window:
+    """One open window (see the module). `window` is the QMainWindow itself."""
+
+    def __init__(self, window, timeout=TIMEOUT_S):
+        self.window = window
+        self.doc = window.doc
+        self.timeout = timeout
+
+    # --- waiting --------------------------------------------------------------------------
+    def wait(self):
+        """Return when no background work is left and the events it caused are handled."""
+        from PySide6.QtCore import QEventLoop
+        app = _app()
+        deadline = time.monotonic() + self.timeout
+        idle = 0
+        while idle < 3:
+            app.processEvents(QEventLoop.ProcessEventsFlag.AllEvents, 20)
+            if self.doc.busy:
+                idle = 0
+                time.sleep(0.001)
+            else:
+                idle += 1
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"the window was still busy after {self.timeout} s")
+        if self.window.isVisible():
+            self.window.route.plot.viewport().repaint()
+            self.window.composite.view.viewport().repaint()
+            app.processEvents()
+
+    def _call(self, fn, *args):
+        """Run fn, wait, and raise the first message it caused as a SimsError."""
+        before = len(self.window.messages)
+        try:
+            result = fn(*args)
+        except SimsError:
+            self.wait()
+            raise
+        self.wait()
+        new = self.window.messages[before:]
+        if new:
+            raise SimsError(new[0])
+        return result
+
+    # --- SPEC §3.1 ------------------------------------------------------------------------
+    def process_json(self) -> dict:
+        return self.doc.process_json()
+
+    def markers(self) -> list:
+        return self.doc.markers()
+
+    def set_category_visible(self, cat: int, on: bool) -> None:
+        row = self.window.categories.rows.get(int(cat))
+        if row is None:
+            self.doc._category(cat)     # raises the message naming the categories
+        self._call(row.check.setChecked, bool(on))
+
+    def set_category_colour(self, cat: int, colour: str) -> None:
+        self._call(self.doc.set_category_colour, cat, colour)
+
+    def select_viewpoint(self, i: int) -> None:
+        self._call(self.doc.select_viewpoint, int(i))
+
+    def composite_placements(self) -> dict | None:
+        s = self.doc.shown
+        return None if s is None else s.placements_json()
+
+    def hover_composite(self, x: float, y: float) -> None:
+        """A mouse move over the composite view at canvas pixel (x, y)."""
+        from PySide6.QtCore import QEvent, QPointF, Qt
+        from PySide6.QtGui import QMouseEvent
+        from PySide6.QtWidgets import QApplication
+        view = self.window.composite.view
+        if view.layout_ is None:
+            raise SimsError("no composite is shown: select a viewpoint first")
+        pt = QPointF(view.mapFromScene(QPointF(float(x), float(y))))
+        ev = QMouseEvent(QEvent.Type.MouseMove, pt, view.viewport().mapToGlobal(pt),
+                         Qt.MouseButton.NoButton, Qt.MouseButton.NoButton,
+                         Qt.KeyboardModifier.NoModifier)
+        QApplication.sendEvent(view.viewport(), ev)
+        self.wait()
+
+    def leave_composite(self) -> None:
+        from PySide6.QtCore import QEvent
+        from PySide6.QtWidgets import QApplication
+        QApplication.sendEvent(self.window.composite.view, QEvent(QEvent.Type.Leave))
+        self.wait()
+
+    def arrow_bearing(self) -> float | None:
+        a = self.window.route.arrow
+        if a.origin is None or a.bearing is None:
+            return None
+        return float(a.bearing) % 360.0
+
+    def settings(self) -> dict:
+        return self.doc.settings.to_dict()
+
+    def set_setting(self, name: str, value) -> None:
+        self._call(self.doc.set_setting, name, value)
+
+    def undo(self) -> None:
+        self._call(self.doc.undo_stack.undo)
+
+    def redo(self) -> None:
+        self._call(self.doc.undo_stack.redo)
+
+    def save_session(self, path) -> str:
+        return self._call(self.window.save_session, os.fspath(path))
+
+    def export_report(self, path) -> str:
+        self.export("report", path)
+        return os.fspath(path)
+
+    def export(self, kind: str, path) -> str:
+        """Any export of the File ▸ Export menu (`app.exports.KINDS`)."""
+        self._call(self.window.export, kind, os.fspath(path))
+        return os.fspath(path)
+
+    def grab(self, path) -> str:
+        from .exports import _save_qimage
+        self.wait()
+        image = self.window.grab().toImage()
+        out = self.doc.outputs() if self.doc.walk is not None else None
+        if out is None:
+            from sims_core.output import Outputs
+            out = Outputs()
+        return _save_qimage(image, out, os.fspath(path))
+
+    def close(self) -> None:
+        self.wait()
+        self.window.close()
+        self.window.deleteLater()
+        _app().processEvents()
+
+    # --- beyond SPEC §3.1 -----------------------------------------------------------------
+    def open(self, path, photos=None) -> None:
+        """What File ▸ Open does with a path (a folder, a log, a CSV, a session)."""
+        self._call(self.window.open_path, os.fspath(path),
+                   None if photos is None else os.fspath(photos), lambda logs, folder: logs[0])
+
+    def load_plan(self, path, alignment: dict | None = None) -> None:
+        self._call(self.doc.load_plan, os.fspath(path), alignment)
+
+    def problems(self) -> list:
+        return [{"kind": p.kind, "file": p.subject, "text": p.text} for p in self.doc.problems]
+
+    def summary(self) -> str:
+        return self.doc.summary()
+
+    # --- later issues ---------------------------------------------------------------------
+    def run_sweep(self, walk_dirs, setting, start, stop, step, metric="step_error"):
+        raise NotImplementedError("the sweeps panel comes with part 2 of the window; until "
+                                  "then use `sims calibrate`")
+
+    def replay_to(self, t_s):
+        raise NotImplementedError("the replay slider comes with part 2 of the window")
+
+    def replay_position(self):
+        raise NotImplementedError("the replay slider comes with part 2 of the window")
+
+    def start_live(self, port, baud=115200, capture=None):
+        raise NotImplementedError("live mode comes with the live issue; until then use "
+                                  "`sims capture`")
+
+    def live_stats(self):
+        raise NotImplementedError("live mode comes with the live issue")
+
+    def stop_live(self):
+        raise NotImplementedError("live mode comes with the live issue")
+
+
+def open_window(path=None, photos=None, show=False, timeout=TIMEOUT_S) -> Window:
+    """The real window on `path` (a walk folder, .dat, CSV, session, or None), with the
+    photos of `photos` (default: found beside the walk), shown on screen if `show`."""
+    _app()
+    from .window import MainWindow
+    mw = MainWindow(quiet=True)
+    w = Window(mw, timeout)
+    if show:
+        mw.show()
+    try:
+        if path is not None:
+            w.open(path, photos)
+    except BaseException:
+        w.close()
+        raise
+    return w

@@ -1,0 +1,66 @@
+"""Preferences remembered across walks (QSettings): category names and colours, recent
+files, the window's layout, the palette.
+
+`SIMS_PREFS` (an .ini path) replaces the user's own store; the tests set it so they never
+read or write a real user's preferences.
+"""
+from __future__ import annotations
+
+import os
+
+from PySide6.QtCore import QSettings
+
+MAX_RECENT = 10
+
+
+def store() -> QSettings:
+    path = os.environ.get("SIMS_PREFS")
+    if path:
+        return QSettings(path, QSettings.Format.IniFormat)
+    return QSettings(QSettings.Format.IniFormat, QSettings.Scope.UserScope, "SIMS", "sims")
+
+
+def get(key: str, default=None):
+    v = store().value(key, default)
+    return default if v is None else v
+
+
+def put(key: str, value) -> None:
+    s = store()
+    s.setValue(key, value)
+    s.sync()
+
+
+def category_name(cat: int) -> str:
+    return str(get(f"categories/{cat}/name", f"Category {cat}"))
+
+
+def category_colour(cat: int, default: str) -> str:
+    c = str(get(f"categories/{cat}/colour", default))
+    return c.lower() if len(c) == 7 and c.startswith("#") else default.lower()
+
+
+def set_category_name(cat: int, name: str) -> None:
+    put(f"categories/{cat}/name", name)
+
+
+def set_category_colour(cat: int, colour: str) -> None:
+    put(f"categories/{cat}/colour", colour)
+
+
+def recent() -> list:
+    v = get("recent", [])
+    if isinstance(v, str):
+        v = [v]
+    return [p for p in (v or []) if isinstance(p, str)]
+
+
+def add_recent(path: str) -> list:
+    path = os.path.abspath(path)
+    items = [path] + [p for p in recent() if p != path]
+    put("recent", items[:MAX_RECENT])
+    return items[:MAX_RECENT]
+
+
+def dark() -> bool:
+    return str(get("view/dark", "false")).lower() == "true"

@@ -1,0 +1,256 @@
+"""The walk report: a printable PDF made with Qt's own PDF writer.
+
+Page one: the walk, its route (on the floor plan when one is aligned), and the figures of
+the route. Then the settings and the clock offset used. Then every viewpoint: its composite
+and its photos (file, time, heading, pitch, category). The route image is drawn by the
+route view on the GUI thread; the composites and the PDF itself are made on the thread
+pool (painting on a QPdfWriter is allowed off the GUI thread), and the file goes through
+the core's `Outputs` like every other.
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import os
+
+from PySide6.QtCore import QMarginsF, QRectF, Qt
+from PySide6.QtGui import QColor, QFont, QPageLayout, QPageSize, QPainter, QPdfWriter, QPen
+
+from sims_core import __version__
+from sims_core.errors import SimsError
+
+DPI = 200
+COMPOSITE_WIDTH = 1400        # px of each composite in the report
+
+
+class _Pages:
+    """A cursor down A4 pages: text lines, tables and images that flow to new pages."""
+
+    def __init__(self, writer: QPdfWriter, title: str):
+        self.w = writer
+        self.p = QPainter()
+        if not self.p.begin(writer):
+            raise SimsError("the PDF could not be started")
+        self.rect = QRectF(writer.pageLayout().paintRectPixels(DPI))
+        self.width = self.rect.width()
+        self.y = 0.0
+        self.page = 1
+        self.title = title
+        self.pt = DPI / 72.0
+        self._footer()
+
+    def font(self, size, bold=False):
+        f = QFont("Helvetica")
+        f.setPointSizeF(size)
+        f.setBold(bold)
+        self.p.setFont(f)
+        return self.p.fontMetrics()
+
+    def _footer(self):
+        self.font(7.5)
+        self.p.setPen(QColor("#666666"))
+        h = self.rect.height()
+        self.p.drawText(QRectF(0, h - 14 * self.pt, self.width, 14 * self.pt),
+                        Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignBottom, self.title)
+        self.p.drawText(QRectF(0, h - 14 * self.pt, self.width, 14 * self.pt),
+                        Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignBottom,
+                        f"page {self.page}")
+        self.p.setPen(QColor("#000000"))
+
+    @property
+    def bottom(self):
+        return self.rect.height() - 20 * self.pt
+
+    def new_page(self):
+        self.w.newPage()
+        self.page += 1
+        self.y = 0.0
+        self._footer()
+
+    def need(self, h):
+        if self.y + h > self.bottom and self.y > 0:
+            self.new_page()
+
+    def text(self, s, size=10, bold=False, gap=2, colour="#000000"):
+        fm = self.font(size, bold)
+        r = fm.boundingRect(QRectF(0, 0, self.width, 10000).toRect(),
+                            int(Qt.TextFlag.TextWordWrap), s)
+        self.need(r.height())
+        self.p.setPen(QColor(colour))
+        self.p.drawText(QRectF(0, self.y, self.width, r.height() + 2),
+                        int(Qt.TextFlag.TextWordWrap), s)
+        self.p.setPen(QColor("#000000"))
+        self.y += r.height() + gap * self.pt
+
+    def table(self, header, rows, widths, size=8.5):
+        fm = self.font(size)
+        lh = fm.height() * 1.25
+        xs = [0.0]
+        for wf in widths:
+            xs.append(xs[-1] + wf * self.width)
+
+        def line(cells, bold=False):
+            self.need(lh)
+            fm = self.font(size, bold)
+            for k, cell in enumerate(cells):
+                text = fm.elidedText(str(cell), Qt.TextElideMode.ElideMiddle,
+                                     int(xs[k + 1] - xs[k] - 4 * self.pt))
+                self.p.drawText(QRectF(xs[k], self.y, xs[k + 1] - xs[k], lh),
+                                Qt.AlignmentFlag.AlignVCenter, text)
+            self.y += lh
+        line(header, True)
+        self.p.setPen(QPen(QColor("#999999"), 0.6 * self.pt))
+        self.p.drawLine(0, int(self.y), int(self.width), int(self.y))
+        self.p.setPen(QColor("#000000"))
+        for r in rows:
+            line(r)
+        self.y += 4 * self.pt
+
+    def image(self, img, max_h_frac=0.5):
+        if img is None or img.isNull():
+            return
+        w = self.width
+        h = w * img.height() / img.width()
+        hmax = self.rect.height() * max_h_frac
+        if h > hmax:
+            w, h = w * hmax / h, hmax
+        self.need(h)
+        self.p.drawImage(QRectF((self.width - w) / 2, self.y, w, h), img)
+        self.p.setPen(QPen(QColor("#bbbbbb"), 0.5 * self.pt))
+        self.p.drawRect(QRectF((self.width - w) / 2, self.y, w, h))
+        self.p.setPen(QColor("#000000"))
+        self.y += h + 6 * self.pt
+
+    def end(self):
+        self.p.end()
+
+
+def gather(doc) -> dict:
+    """What the report says, taken from the document on the GUI thread."""
+    if doc.processed is None:
+        raise SimsError("no walk is open: nothing to report")
+    r = doc.processed.route
+    unit = "m" if doc.settings.stride_mode != "unit" else "steps"
+    vps = []
+    for i, vp in enumerate(r.viewpoints):
+        rows = []
+        for rec, ph in doc.viewpoint_photos(i):
+            rd = doc.reading(rec)
+            cat = doc.categories.get(rd["category"])
+            rows.append([ph.name if ph else "(no photo)", rd["rig_time"],
+                         f"{rd['t_s']:.1f} s", f"{rd['yaw']:.1f}°", f"{rd['pitch']:+.1f}°",
+                         f"{rd['category']} {cat.name if cat else ''}".strip()])
+        vps.append({"index": i, "x": vp.x, "y": vp.y, "t_s": vp.t_s, "rows": rows,
+                    "matched": any(ph is not None for _, ph in doc.viewpoint_photos(i))})
+    m = doc.match
+    if m is None:
+        offset = "no photo folder"
+    elif m.offset_s is None:
+        offset = "not found (no photo matches a snapshot)"
+    else:
+        offset = (f"{m.offset_s:.3f} s (camera − rig), {m.method}; {m.matched} photo(s) "
+                  f"matched" + ("" if m.residual_s is None else
+                                f", median residual {m.residual_s:.3f} s"))
+    defaults = type(doc.settings)().to_dict()
+    settings = [[k, str(v), "" if defaults.get(k) == v else "changed"]
+                for k, v in doc.settings.to_dict().items()]
+    return {
+        "title": f"SIMS walk report — {doc.name}",
+        "facts": [
+            ("Walk log", doc.log_path), ("Photos", doc.photos_dir or "none"),
+            ("Records", f"{len(doc.walk):,} over {doc.walk.duration_s:.1f} s"),
+            ("Heading method", doc.processed.method),
+            ("Steps", f"{len(r.steps)}; path {r.path_length:.1f} {unit}"),
+            ("Viewpoints", str(len(r.viewpoints))),
+            ("Loop closure", f"{r.loop_closure_error:.2f} {unit} ({r.loop_closure_percent:.1f} % "
+                             f"of the path)"),
+            ("Clock offset", offset),
+            ("Floor plan", "none" if doc.plan is None else
+             f"{os.path.basename(doc.plan.path)} ({doc.plan.scale():.4g} {unit}/px, turned "
+             f"{doc.plan.rotation_deg():.1f}°)"),
+            ("Made", f"{_dt.datetime.now().isoformat(sep=' ', timespec='seconds')} by SIMS "
+                     f"{__version__}")],
+        "settings": settings, "viewpoints": vps,
+        "categories": [(c.number, c.name, c.colour, c.visible) for c in doc.categories.values()],
+    }
+
+
+def _job(job, info, route_img, processed, match, options, outputs, path):
+    from sims_core.photos import photowalk
+    from sims_core.photos.composite import layout, render_report
+    from .document import _pil_to_qimage
+    with outputs.replace(path) as tmp:
+        writer = QPdfWriter(tmp)
+        writer.setResolution(DPI)
+        writer.setPageLayout(QPageLayout(QPageSize(QPageSize.PageSizeId.A4),
+                                         QPageLayout.Orientation.Portrait,
+                                         QMarginsF(15, 15, 15, 15),
+                                         QPageLayout.Unit.Millimeter))
+        writer.setTitle(info["title"])
+        writer.setCreator(f"SIMS {__version__}")
+        pg = _Pages(writer, info["title"])
+        try:
+            pg.text(info["title"], 16, True, 6)
+            pg.table(["", ""], [[k, v] for k, v in info["facts"]], [0.22, 0.78], 9)
+            pg.text("Route (north up; markers split into one sector per category present; "
+                    "dashed: the loop-closure gap from the final viewpoint to the start)",
+                    8.5, colour="#444444")
+            pg.image(route_img, 0.55)
+            pg.table(["category", "name", "colour", "shown"],
+                     [[n, name, col, "yes" if vis else "no"]
+                      for n, name, col, vis in info["categories"]], [0.15, 0.45, 0.2, 0.2])
+            pg.new_page()
+            pg.text("Settings used", 13, True, 4)
+            pg.table(["setting", "value", ""], info["settings"], [0.4, 0.4, 0.2], 8)
+            vps = info["viewpoints"]
+            pg.new_page()
+            for k, vp in enumerate(vps):
+                job.check()
+                job.progress(k, len(vps), f"viewpoint {vp['index'] + 1}")
+                pg.need(pg.rect.height() * 0.3)
+                pg.text(f"Viewpoint {vp['index'] + 1} at ({vp['x']:.1f}, {vp['y']:.1f}), "
+                        f"{vp['t_s']:.1f} s", 11, True, 3)
+                img = None
+                if match is not None and vp["matched"]:
+                    try:
+                        items = photowalk.viewpoint_items(processed, match, vp["index"])
+                        lay = layout(items, options)
+                        pil, drawn, notes = render_report(lay, options, cancel=job.cancelled)
+                        img = _pil_to_qimage(pil) if drawn else None
+                        for note in lay.notes + notes:
+                            pg.text(note, 8, colour="#a00000")
+                    except SimsError as e:
+                        pg.text(str(e), 8, colour="#a00000")
+                if img is not None:
+                    pg.image(img, 0.32)
+                elif match is None:
+                    pg.text("(no photo folder: no composite)", 8.5, colour="#666666")
+                pg.table(["photo", "rig time", "into walk", "heading", "pitch", "category"],
+                         vp["rows"], [0.2, 0.27, 0.12, 0.11, 0.1, 0.2], 8)
+            if not vps:
+                pg.text("The walk has no viewpoints (no snapshots).", 10)
+            job.progress(len(vps), len(vps), "writing the PDF")
+        finally:
+            pg.end()
+    return path
+
+
+def export(doc, route_view, path: str, done):
+    """Make the report at `path`; `done(path)` once it is in place."""
+    from .exports import route_image
+    outputs = doc.outputs()
+    outputs.check(path)
+    info = gather(doc)
+    was_dark = route_view.colours is not None and route_view.colours.get("background") != \
+        "#fbfbf8"
+    if was_dark:
+        route_view.set_dark(False)
+    try:
+        img = route_image(route_view, 1800)
+    finally:
+        if was_dark:
+            route_view.set_dark(True)
+    options = doc.composite_options()
+    options.canvas_width = COMPOSITE_WIDTH
+    options.border_px = max(3, COMPOSITE_WIDTH // 160) if doc.border else 0
+    return doc.run(_job, info, img, doc.processed, doc.match, options, outputs, path,
+                   done=done, name=f"the report {path}")

@@ -1,0 +1,171 @@
+"""Saved sessions: a walk with its photo folder, settings, clock offset, categories (names,
+colours, visibility), floor plan and its alignment, as one JSON file with a format version.
+
+Written atomically through the core's `Outputs` (never over the log, never into the photo
+folder, never half a file). Reading checks everything before anything is changed, and a
+damaged file, a file of another kind or one saved by a newer SIMS gives one line naming it.
+"""
+from __future__ import annotations
+
+import json
+import os
+
+from sims_core import __version__
+from sims_core.errors import SimsError
+from sims_core.output import Outputs
+from sims_core.settings import Settings
+
+FORMAT_VERSION = 1
+KEY = "sims_session"
+ENDING = ".sims.json"
+
+
+def _paths(path: str, session_dir: str) -> dict:
+    if path is None:
+        return {"path": None, "relative": None}
+    a = os.path.abspath(path)
+    try:
+        rel = os.path.relpath(a, session_dir)
+    except ValueError:     # another drive (Windows)
+        rel = None
+    return {"path": a, "relative": rel}
+
+
+def to_dict(doc, session_path: str) -> dict:
+    if doc.walk is None:
+        raise SimsError("no walk is open: nothing to save")
+    here = os.path.dirname(os.path.abspath(session_path))
+    plan = None
+    if doc.plan is not None:
+        plan = {**doc.plan.to_json(), "image": _paths(doc.plan.path, here)}
+    return {
+        KEY: FORMAT_VERSION, "saved_by": f"sims {__version__}",
+        "walk": {"log": _paths(doc.log_path, here), "photos": _paths(doc.photos_dir, here)},
+        "settings": doc.settings.to_dict(),
+        "clock_offset_s": None if doc.match is None else doc.match.offset_s,
+        "categories": [{"number": c.number, "name": c.name, "colour": c.colour,
+                        "visible": c.visible} for c in doc.categories.values()],
+        "floor_plan": plan,
+        "view": {"selected_viewpoint": doc.selected, "border": doc.border,
+                 "highlight": doc.highlight},
+    }
+
+
+def save(doc, path: str) -> str:
+    path = os.fspath(path)
+    data = to_dict(doc, path)
+    out = Outputs(inputs=[doc.log_path] + ([doc.plan.path] if doc.plan else []),
+                  folders=[doc.photos_dir] if doc.photos_dir else [])
+    out.write_text(path, json.dumps(data, indent=1) + "\n")
+    doc.session_path = path
+    return path
+
+
+class Session:
+    """A session file read and checked (nothing opened yet)."""
+
+    def __init__(self, path, log, photos, settings, clock_offset_s, categories, plan, view):
+        self.path, self.log, self.photos, self.settings = path, log, photos, settings
+        self.clock_offset_s, self.categories, self.plan, self.view = (
+            clock_offset_s, categories, plan, view)
+
+
+def _find(entry, here, what, name) -> str | None:
+    if entry is None:
+        return None
+    if isinstance(entry, str):
+        entry = {"path": entry, "relative": None}
+    if not isinstance(entry, dict):
+        raise SimsError(f"{name}: damaged session ({what} is not a path)")
+    tried = []
+    for p in (entry.get("path"), entry.get("relative")):
+        if not p:
+            continue
+        if not isinstance(p, str):
+            raise SimsError(f"{name}: damaged session ({what} is not a path)")
+        full = p if os.path.isabs(p) else os.path.join(here, p)
+        if os.path.exists(full):
+            return full
+        tried.append(full)
+    if not tried:
+        return None
+    raise SimsError(f"{name}: its {what} {tried[0]} is missing (moved or on another drive?)")
+
+
+def read(path: str) -> Session:
+    name = os.fspath(path)
+    try:
+        with open(name, "rb") as f:
+            raw = f.read()
+    except OSError as e:
+        raise SimsError(f"{name}: cannot read: {e.strerror or e}") from None
+    try:
+        data = json.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise SimsError(f"{name}: not a SIMS session (not text)") from None
+    except ValueError as e:
+        raise SimsError(f"{name}: damaged session file (not valid JSON: {e})") from None
+    if not isinstance(data, dict) or KEY not in data:
+        raise SimsError(f"{name}: not a SIMS session (no {KEY!r} version)")
+    version = data[KEY]
+    if not isinstance(version, int) or isinstance(version, bool) or version < 1:
+        raise SimsError(f"{name}: damaged session file (format version {version!r})")
+    if version > FORMAT_VERSION:
+        raise SimsError(f"{name}: saved by a newer SIMS ({data.get('saved_by', '?')}, session "
+                        f"format {version}); this SIMS {__version__} reads format "
+                        f"{FORMAT_VERSION}: update SIMS to open it")
+    here = os.path.dirname(os.path.abspath(name))
+    walk = data.get("walk")
+    if not isinstance(walk, dict) or walk.get("log") is None:
+        raise SimsError(f"{name}: damaged session file (no walk log)")
+    log = _find(walk.get("log"), here, "walk log", name)
+    photos = _find(walk.get("photos"), here, "photo folder", name)
+    try:
+        settings = Settings.from_dict(data.get("settings") or {})
+    except SimsError as e:
+        raise SimsError(f"{name}: {e}") from None
+    cats = []
+    for c in data.get("categories") or []:
+        try:
+            cats.append({"number": int(c["number"]), "name": str(c["name"]),
+                         "colour": str(c["colour"]), "visible": bool(c["visible"])})
+        except (KeyError, TypeError, ValueError):
+            raise SimsError(f"{name}: damaged session file (a category entry)") from None
+    plan = data.get("floor_plan")
+    if plan is not None:
+        if not isinstance(plan, dict):
+            raise SimsError(f"{name}: damaged session file (floor_plan)")
+        plan = dict(plan)
+        plan["image"] = _find(plan.get("image"), here, "floor plan", name)
+    offset = data.get("clock_offset_s")
+    if offset is not None and not isinstance(offset, (int, float)):
+        raise SimsError(f"{name}: damaged session file (clock_offset_s)")
+    view = data.get("view") if isinstance(data.get("view"), dict) else {}
+    return Session(name, log, photos, settings, offset, cats, plan, view)
+
+
+def restore(doc, s: Session) -> None:
+    """Apply what the walk itself does not carry, once the walk is loaded (doc.open's
+    `after`)."""
+    from .document import Problem, valid_colour
+    for c in s.categories:
+        cat = doc.categories.get(c["number"])
+        if cat is None:
+            continue
+        cat.name = c["name"]
+        try:
+            cat.colour = valid_colour(c["colour"])
+        except SimsError:
+            pass
+        cat.visible = c["visible"]
+    doc.border = bool(s.view.get("border", False))
+    h = s.view.get("highlight")
+    doc.highlight = h if h in (1, 2, 3, 4) else None
+    doc.session_path = s.path
+    if s.clock_offset_s is not None and doc.match is not None and doc.match.offset_s is not None \
+            and abs(doc.match.offset_s - s.clock_offset_s) > 1e-3:
+        doc.problems.append(Problem("clock offset", os.path.basename(s.path),
+                                    f"the session was saved with offset {s.clock_offset_s:.3f} s; "
+                                    f"the photos now give {doc.match.offset_s:.3f} s"))
+    if s.plan is not None and s.plan.get("image"):
+        doc.load_plan(s.plan["image"], s.plan)

@@ -1,0 +1,1 @@
+"""What the user looks at: the route, the composite and its photos."""

@@ -1,0 +1,590 @@
+"""The main window: the route in the middle, categories and problems on the left, the
+composite on the right; menus, toolbar, shortcuts, drag and drop, recent files, sessions,
+exports and the floor plan. Everything it shows comes from its `Document`."""
+from __future__ import annotations
+
+import os
+
+from PySide6.QtCore import QByteArray, Qt, QTimer
+from PySide6.QtGui import QAction, QKeySequence, QPalette, QColor
+from PySide6.QtWidgets import (QApplication, QComboBox, QDockWidget, QFileDialog,
+                               QInputDialog, QLabel, QMainWindow, QMessageBox,
+                               QProgressDialog, QToolBar)
+
+from sims_core import __version__
+from sims_core.errors import SimsError
+from sims_core.settings import METHODS
+
+from . import discover, exports, prefs, report, session
+from .document import Document
+from .panels.categories import CategoriesPanel
+from .panels.problems import ProblemsPanel
+from .views.composite import CompositePanel
+from .views.route import RouteView
+
+LOG_FILTER = "Walks and sessions (*.dat *.DAT *.csv *.CSV *.json);;Walk logs (*.dat *.DAT);;" \
+             "CSV (*.csv *.CSV);;Sessions (*.sims.json *.json);;All files (*)"
+
+
+def apply_palette(app: QApplication, dark: bool) -> None:
+    """Fusion with a light or a dark palette (the same look on every platform)."""
+    app.setStyle("Fusion")
+    if not dark:
+        app.setPalette(app.style().standardPalette())
+        return
+    p = QPalette()
+    base, window, text = QColor("#232629"), QColor("#2d3034"), QColor("#e8e8e8")
+    p.setColor(QPalette.ColorRole.Window, window)
+    p.setColor(QPalette.ColorRole.WindowText, text)
+    p.setColor(QPalette.ColorRole.Base, base)
+    p.setColor(QPalette.ColorRole.AlternateBase, window)
+    p.setColor(QPalette.ColorRole.ToolTipBase, QColor("#3a3d41"))
+    p.setColor(QPalette.ColorRole.ToolTipText, text)
+    p.setColor(QPalette.ColorRole.Text, text)
+    p.setColor(QPalette.ColorRole.Button, window)
+    p.setColor(QPalette.ColorRole.ButtonText, text)
+    p.setColor(QPalette.ColorRole.BrightText, QColor("#ff6f6f"))
+    p.setColor(QPalette.ColorRole.Highlight, QColor("#3d8ee6"))
+    p.setColor(QPalette.ColorRole.HighlightedText, QColor("#ffffff"))
+    p.setColor(QPalette.ColorRole.Link, QColor("#6fb3ff"))
+    for role in (QPalette.ColorRole.Text, QPalette.ColorRole.ButtonText,
+                 QPalette.ColorRole.WindowText):
+        p.setColor(QPalette.ColorGroup.Disabled, role, QColor("#7f7f7f"))
+    app.setPalette(p)
+
+
+class MainWindow(QMainWindow):
+    def __init__(self, quiet: bool = False):
+        super().__init__()
+        self.setObjectName("simsMainWindow")
+        self.quiet = quiet              # automation: messages are recorded, not shown
+        self.messages: list[str] = []
+        self.doc = Document(self)
+        self.route = RouteView(self.doc)
+        self.setCentralWidget(self.route)
+        self.categories = CategoriesPanel(self.doc)
+        self.problems = ProblemsPanel(self.doc)
+        self.composite = CompositePanel(self.doc)
+        self.docks = {}
+        for key, title, widget, area in (
+                ("categories", "Categories", self.categories, Qt.DockWidgetArea.LeftDockWidgetArea),
+                ("composite", "Composite", self.composite, Qt.DockWidgetArea.RightDockWidgetArea),
+                ("problems", "Problems", self.problems, Qt.DockWidgetArea.BottomDockWidgetArea)):
+            d = QDockWidget(title, self)
+            d.setObjectName(f"{key}Dock")
+            d.setWidget(widget)
+            self.addDockWidget(area, d)
+            self.docks[key] = d
+        self.resizeDocks([self.docks["composite"]], [560], Qt.Orientation.Horizontal)
+        self.resizeDocks([self.docks["problems"]], [150], Qt.Orientation.Vertical)
+        self.summary = QLabel()
+        self.summary.setObjectName("statusSummary")
+        self.busy_label = QLabel("")
+        self.statusBar().addWidget(self.summary, 1)
+        self.statusBar().addPermanentWidget(self.busy_label)
+        self.progress: QProgressDialog | None = None
+        self._build_actions()
+        self.setAcceptDrops(True)
+        self.resize(1400, 860)
+
+        d = self.doc
+        d.loaded.connect(self._loaded)
+        d.routeChanged.connect(self._summary)
+        d.photosChanged.connect(self._summary)
+        d.settingsChanged.connect(self._settings)
+        d.failed.connect(self.show_error)
+        d.busyChanged.connect(lambda b: self.busy_label.setText("working…" if b else ""))
+        d.progress.connect(self._progress)
+        d.compositeChanged.connect(self._actions_state)
+        d.floorPlanChanged.connect(self._actions_state)
+        self.route.status.connect(lambda t: self.statusBar().showMessage(t, 15000))
+        self.problems.offsetRequested.connect(self.ask_offset)
+        self._restore_layout()
+        self._title()
+        self._summary()
+        self._actions_state()
+
+    # --- actions and menus ----------------------------------------------------------------
+    def _act(self, text, slot, shortcut=None, tip=None, name=None, checkable=False):
+        a = QAction(text, self)
+        if shortcut is not None:
+            if isinstance(shortcut, (list, tuple)):
+                a.setShortcuts([QKeySequence(s) for s in shortcut])
+            else:
+                a.setShortcut(QKeySequence(shortcut))
+        if tip:
+            a.setStatusTip(tip)
+            a.setToolTip(tip)
+        a.setCheckable(checkable)
+        a.setObjectName(name or text.replace("…", "").replace("&", "").strip())
+        a.triggered.connect(slot)
+        self.addAction(a)
+        return a
+
+    def _build_actions(self):
+        A = self._act
+        self.a_open = A("&Open…", self.ask_open, QKeySequence.StandardKey.Open,
+                        "Open a walk log, a CSV or a saved session", "open")
+        self.a_open_folder = A("Open &folder…", self.ask_open_folder, "Ctrl+Shift+O",
+                               "Open a USB drive or walk folder: its logs and photos are found",
+                               "openFolder")
+        self.a_photos = A("Open &photo folder…", self.ask_photos, None,
+                          "Match a folder of photos to the open walk", "openPhotos")
+        self.a_save = A("&Save session", self.save, QKeySequence.StandardKey.Save,
+                        "Save the walk, photos, settings, categories and plan", "save")
+        self.a_save_as = A("Save session &as…", self.save_as, QKeySequence.StandardKey.SaveAs,
+                           name="saveAs")
+        self.a_quit = A("&Quit", self.close, QKeySequence.StandardKey.Quit, name="quit")
+        self.ex = {
+            "route_png": A("Route as PNG…", lambda: self.ask_export("route_png"), name="exportRoutePng"),
+            "route_svg": A("Route as SVG…", lambda: self.ask_export("route_svg"), name="exportRouteSvg"),
+            "composite_png": A("Composite shown (full resolution PNG)…",
+                               lambda: self.ask_export("composite_png"), name="exportComposite"),
+            "csv": A("Decoded CSV…", lambda: self.ask_export("csv"), name="exportCsv"),
+            "tagged": A("Tagged copies of the photos…", lambda: self.ask_export("tagged"),
+                        name="exportTagged"),
+            "hugin": A("Hugin project of the viewpoint shown…", lambda: self.ask_export("hugin"),
+                       name="exportHugin"),
+            "report": A("Walk report (PDF)…", lambda: self.ask_export("report"), "Ctrl+P",
+                        "A printable report: route, every composite with its photos, settings",
+                        name="exportReport"),
+        }
+        self.a_undo = self.doc.undo_stack.createUndoAction(self, "&Undo")
+        self.a_undo.setShortcut(QKeySequence.StandardKey.Undo)
+        self.a_redo = self.doc.undo_stack.createRedoAction(self, "&Redo")
+        self.a_redo.setShortcuts([QKeySequence("Ctrl+Shift+Z"), QKeySequence("Ctrl+Y")])
+        self.a_undo.setObjectName("undo")
+        self.a_redo.setObjectName("redo")
+        self.addAction(self.a_undo)
+        self.addAction(self.a_redo)
+        self.a_fit = A("&Fit route", self.route.fit, ["F", "Ctrl+0"], "Show the whole route", "fit")
+        self.a_zoom_in = A("Zoom &in", lambda: self.route.zoom(1.25), QKeySequence.StandardKey.ZoomIn,
+                           name="zoomIn")
+        self.a_zoom_out = A("Zoom &out", lambda: self.route.zoom(0.8), QKeySequence.StandardKey.ZoomOut,
+                            name="zoomOut")
+        self.a_next = A("&Next viewpoint", lambda: self.doc.step_viewpoint(1), ["N", "]"],
+                        "Show the next visible viewpoint's composite", "nextViewpoint")
+        self.a_prev = A("&Previous viewpoint", lambda: self.doc.step_viewpoint(-1), ["P", "["],
+                        "Show the previous visible viewpoint's composite", "previousViewpoint")
+        self.a_dark = A("&Dark palette", self.set_dark, "Ctrl+Shift+D", name="dark",
+                        checkable=True)
+        self.a_plan = A("&Load floor plan…", self.ask_plan, None,
+                        "Show a building plan image under the route", "loadPlan")
+        self.a_align = A("&Align floor plan", self.route.begin_alignment, "Ctrl+L",
+                         "Click where the walk started on the plan, then drag a second point",
+                         "alignPlan")
+        self.a_unplan = A("&Remove floor plan", self.doc.remove_plan, name="removePlan")
+        self.a_offset = A("&Clock offset…", self.ask_offset, None,
+                          "Give the camera − rig clock offset by hand, or 'auto'", "clockOffset")
+        self.a_about = A("&About SIMS", self.about, name="about")
+        self.a_keys = A("&Keyboard shortcuts", self.shortcuts_help, "F1", name="shortcuts")
+
+        mb = self.menuBar()
+        f = mb.addMenu("&File")
+        for a in (self.a_open, self.a_open_folder, self.a_photos):
+            f.addAction(a)
+        self.recent_menu = f.addMenu("Open &recent")
+        self.recent_menu.setObjectName("recentMenu")
+        f.addSeparator()
+        f.addAction(self.a_save)
+        f.addAction(self.a_save_as)
+        f.addSeparator()
+        em = f.addMenu("&Export")
+        for k in exports.KINDS:
+            em.addAction(self.ex[k])
+        f.addSeparator()
+        f.addAction(self.a_quit)
+        e = mb.addMenu("&Edit")
+        e.addAction(self.a_undo)
+        e.addAction(self.a_redo)
+        v = mb.addMenu("&View")
+        for a in (self.a_fit, self.a_zoom_in, self.a_zoom_out):
+            v.addAction(a)
+        v.addSeparator()
+        v.addAction(self.a_next)
+        v.addAction(self.a_prev)
+        v.addSeparator()
+        for d in self.docks.values():
+            v.addAction(d.toggleViewAction())
+        v.addSeparator()
+        v.addAction(self.a_dark)
+        ph = mb.addMenu("&Photos")
+        ph.addAction(self.a_photos)
+        ph.addAction(self.a_offset)
+        pl = mb.addMenu("Floor &plan")
+        for a in (self.a_plan, self.a_align, self.a_unplan):
+            pl.addAction(a)
+        op = pl.addMenu("Plan &opacity")
+        for pct in (25, 50, 60, 75, 100):
+            op.addAction(f"{pct} %", lambda p=pct: self.doc.set_plan_opacity(p / 100))
+        h = mb.addMenu("&Help")
+        h.addAction(self.a_keys)
+        h.addAction(self.a_about)
+
+        tb = QToolBar("Main", self)
+        tb.setObjectName("mainToolbar")
+        self.addToolBar(tb)
+        for a in (self.a_open, self.a_save, self.a_fit, self.a_prev, self.a_next):
+            tb.addAction(a)
+        tb.addSeparator()
+        tb.addWidget(QLabel(" Heading method: "))
+        self.method = QComboBox()
+        self.method.setObjectName("methodCombo")
+        self.method.addItems(list(METHODS))
+        self.method.setToolTip("The heading method (§6.3); the route is recomputed")
+        self.method.setCurrentText(self.doc.settings.method)
+        self.method.currentTextChanged.connect(self._method_chosen)
+        tb.addWidget(self.method)
+        tb.addSeparator()
+        tb.addAction(self.a_undo)
+        tb.addAction(self.a_redo)
+        tb.addSeparator()
+        tb.addAction(self.a_plan)
+        tb.addAction(self.a_align)
+        self._recent()
+
+    def _actions_state(self):
+        has = self.doc.processed is not None
+        for a in (self.a_save, self.a_save_as, self.a_photos, self.a_plan, self.a_offset,
+                  self.ex["route_png"], self.ex["route_svg"], self.ex["csv"], self.ex["report"]):
+            a.setEnabled(has)
+        shown = self.doc.shown is not None
+        self.ex["composite_png"].setEnabled(shown)
+        self.ex["hugin"].setEnabled(shown)
+        self.ex["tagged"].setEnabled(self.doc.match is not None)
+        self.a_align.setEnabled(self.doc.plan is not None)
+        self.a_unplan.setEnabled(self.doc.plan is not None)
+
+    # --- document → window ----------------------------------------------------------------
+    def _loaded(self):
+        if self.progress is not None:
+            self.progress.reset()
+            self.progress = None
+        self._title()
+        self._summary()
+        self._settings()
+        self._actions_state()
+        if self.doc.session_path:
+            prefs.add_recent(self.doc.session_path)
+        elif self.doc.log_path:
+            prefs.add_recent(getattr(self, "_opened_path", None) or self.doc.log_path)
+        self._recent()
+
+    def _title(self):
+        self.setWindowTitle(f"SIMS — {self.doc.name}" if self.doc.name else "SIMS")
+
+    def _summary(self):
+        self.summary.setText(self.doc.summary())
+        self._actions_state()
+
+    def _settings(self):
+        self.method.blockSignals(True)
+        self.method.setCurrentText(self.doc.settings.method)
+        self.method.blockSignals(False)
+
+    def _method_chosen(self, m):
+        if self.doc.walk is None:
+            return
+        try:
+            self.doc.set_setting("method", m)
+        except SimsError as e:
+            self.show_error(str(e))
+
+    def _progress(self, i, n, text):
+        if self.quiet:
+            return
+        if self.progress is None:
+            self.progress = QProgressDialog(text, "Cancel", 0, n, self)
+            self.progress.setObjectName("importProgress")
+            self.progress.setWindowTitle("SIMS — opening")
+            self.progress.setMinimumDuration(400)
+            self.progress.setWindowModality(Qt.WindowModality.WindowModal)
+            self.progress.canceled.connect(self._cancel_open)
+        self.progress.setMaximum(n)
+        self.progress.setValue(i)
+        self.progress.setLabelText(text)
+
+    def _cancel_open(self):
+        self.doc.cancel_open()
+        self.progress = None
+        self.statusBar().showMessage("Opening cancelled", 5000)
+
+    def show_error(self, message: str):
+        self.messages.append(message)
+        if self.progress is not None:
+            self.progress.reset()
+            self.progress = None
+        self.statusBar().showMessage(message, 20000)
+        if self.quiet:
+            return
+        box = QMessageBox(QMessageBox.Icon.Warning, "SIMS", message, QMessageBox.StandardButton.Ok,
+                          self)
+        box.setObjectName("errorBox")
+        box.setAttribute(Qt.WidgetAttribute.WA_DeleteOnClose)
+        box.open()
+
+    # --- opening --------------------------------------------------------------------------
+    def open_path(self, path: str, photos: str | None = None, choose=None):
+        """Open what the user pointed at: a session, a folder (USB drive), a log or CSV.
+        `choose(logs)` picks one when a folder holds several (default: ask)."""
+        path = os.fspath(path)
+        try:
+            if not os.path.exists(path):
+                raise SimsError(f"{path}: no such file or folder")
+            self._opened_path = path
+            self.route.cancel_alignment()
+            if os.path.isfile(path) and (discover.is_session(path)
+                                         or path.endswith(session.ENDING)):
+                return self.open_session(path)
+            if os.path.isdir(path):
+                found = discover.discover(path)
+                if not found.logs:
+                    raise SimsError(f"{path}: no walk log (.dat or walk CSV) in this folder or "
+                                    f"the {discover.MAX_DEPTH} levels below it")
+                log = found.logs[0]
+                if len(found.logs) > 1:
+                    log = (choose or self._choose_log)(found.logs, path)
+                    if log is None:
+                        return None
+                if photos is None:
+                    photos = found.photos
+            else:
+                log = path
+                if photos is None:
+                    photos = discover.photos_beside(log)
+            return self.doc.open(log, photos)
+        except SimsError as e:
+            self.show_error(str(e))
+            return None
+
+    def _choose_log(self, logs, folder):
+        labels = [os.path.relpath(p, folder) for p in logs]
+        if self.quiet:
+            return logs[0]
+        item, ok = QInputDialog.getItem(self, "SIMS — several walks",
+                                        f"{folder} holds {len(logs)} walk logs. Open which?",
+                                        labels, 0, False)
+        return logs[labels.index(item)] if ok else None
+
+    def open_session(self, path: str):
+        try:
+            s = session.read(path)
+        except SimsError as e:
+            self.show_error(str(e))
+            return None
+        sel = s.view.get("selected_viewpoint", -1)
+
+        def then(doc, sel=sel):
+            if isinstance(sel, int) and 0 <= sel < len(doc.marker_cats):
+                doc.select_viewpoint(sel)
+            self.categories._refresh()
+            self.composite._categories()
+            self.composite.border.setChecked(doc.border)
+        return self.doc.open(s.log, s.photos, s.settings,
+                             after=lambda doc: session.restore(doc, s), then=then)
+
+    def ask_open(self):
+        path, _ = QFileDialog.getOpenFileName(self, "Open a walk", self._last_dir(), LOG_FILTER)
+        if path:
+            self._remember_dir(path)
+            self.open_path(path)
+
+    def ask_open_folder(self):
+        path = QFileDialog.getExistingDirectory(self, "Open a walk folder or USB drive",
+                                                self._last_dir())
+        if path:
+            self._remember_dir(path)
+            self.open_path(path)
+
+    def ask_photos(self):
+        if self.doc.walk is None:
+            return
+        path = QFileDialog.getExistingDirectory(self, "The walk's photos", self._last_dir())
+        if path:
+            self.open_photos(path)
+
+    def open_photos(self, folder: str):
+        try:
+            return self.doc.open(self.doc.log_path, folder, self.doc.settings)
+        except SimsError as e:
+            self.show_error(str(e))
+
+    def _last_dir(self):
+        return str(prefs.get("paths/last", os.path.expanduser("~")))
+
+    def _remember_dir(self, path):
+        prefs.put("paths/last", os.path.dirname(os.path.abspath(path))
+                  if os.path.isfile(path) else path)
+
+    def _recent(self):
+        self.recent_menu.clear()
+        items = prefs.recent()
+        for p in items:
+            a = self.recent_menu.addAction(p)
+            a.triggered.connect(lambda _=False, p=p: self.open_path(p))
+        self.recent_menu.setEnabled(bool(items))
+
+    def dragEnterEvent(self, ev):
+        if ev.mimeData().hasUrls() and any(u.isLocalFile() for u in ev.mimeData().urls()):
+            ev.acceptProposedAction()
+
+    def dropEvent(self, ev):
+        for u in ev.mimeData().urls():
+            if u.isLocalFile():
+                self.open_path(u.toLocalFile())
+                ev.acceptProposedAction()
+                return
+
+    # --- sessions -------------------------------------------------------------------------
+    def save(self):
+        if self.doc.session_path:
+            return self.save_session(self.doc.session_path)
+        return self.save_as()
+
+    def save_as(self):
+        if self.doc.walk is None:
+            return None
+        start = os.path.join(self._last_dir(), f"{self.doc.name or 'walk'}{session.ENDING}")
+        path, _ = QFileDialog.getSaveFileName(self, "Save session", start,
+                                              "SIMS sessions (*.sims.json)")
+        if path:
+            if not path.endswith(".json"):
+                path += session.ENDING
+            return self.save_session(path)
+        return None
+
+    def save_session(self, path: str):
+        try:
+            session.save(self.doc, path)
+        except SimsError as e:
+            self.show_error(str(e))
+            return None
+        prefs.add_recent(path)
+        self._recent()
+        self.statusBar().showMessage(f"Session saved to {path}", 8000)
+        return path
+
+    # --- exports --------------------------------------------------------------------------
+    _EX_FILTERS = {"route_png": ("route.png", "PNG images (*.png)"),
+                   "route_svg": ("route.svg", "SVG images (*.svg)"),
+                   "composite_png": ("composite.png", "PNG images (*.png)"),
+                   "csv": ("walk.csv", "CSV (*.csv)"),
+                   "hugin": ("viewpoint.pto", "Hugin projects (*.pto)"),
+                   "report": ("report.pdf", "PDF (*.pdf)")}
+
+    def ask_export(self, kind: str):
+        if kind == "tagged":
+            path = QFileDialog.getExistingDirectory(self, "Folder for the tagged copies",
+                                                    self._last_dir())
+        else:
+            name, filt = self._EX_FILTERS[kind]
+            if kind == "composite_png" and self.doc.shown is not None:
+                name = f"viewpoint-{self.doc.shown.viewpoint + 1}.png"
+            path, _ = QFileDialog.getSaveFileName(self, "Export",
+                                                  os.path.join(self._last_dir(), name), filt)
+        if path:
+            self.export(kind, path)
+
+    def export(self, kind: str, path: str, done=None):
+        """Export one kind (exports.KINDS) to path; messages go to the user."""
+        def finished(result, kind=kind):
+            where = result[0] if isinstance(result, tuple) else result
+            msg = f"Exported to {where}"
+            if kind == "tagged":
+                msg = f"{result[1]} tagged copies written to {result[0]}"
+                for problem in result[2]:
+                    self.show_error(problem)
+            self.statusBar().showMessage(msg, 10000)
+            if done is not None:
+                done(result)
+        try:
+            if kind == "route_png":
+                finished(exports.route_png(self.doc, self.route, path))
+            elif kind == "route_svg":
+                finished(exports.route_svg(self.doc, self.route, path))
+            elif kind == "hugin":
+                finished(exports.hugin(self.doc, path))
+            elif kind == "composite_png":
+                exports.composite_png(self.doc, path, finished)
+            elif kind == "csv":
+                exports.csv(self.doc, path, finished)
+            elif kind == "tagged":
+                exports.tagged(self.doc, path, finished)
+            elif kind == "report":
+                report.export(self.doc, self.route, path, finished)
+            else:
+                raise SimsError(f"unknown export {kind!r}")
+        except SimsError as e:
+            self.show_error(str(e))
+
+    # --- photos and plan ------------------------------------------------------------------
+    def ask_offset(self):
+        if self.doc.walk is None:
+            return
+        cur = self.doc.settings.photo_offset_s
+        if cur == "auto" and self.doc.match is not None and self.doc.match.offset_s is not None:
+            shown = f"{self.doc.match.offset_s:.3f}"
+        else:
+            shown = str(cur)
+        text, ok = QInputDialog.getText(self, "SIMS — clock offset",
+                                        "Camera clock minus rig clock, in seconds (or 'auto' "
+                                        "to estimate it from the photo times):", text=shown)
+        if ok:
+            try:
+                self.doc.set_setting("photo_offset_s", text.strip())
+            except SimsError as e:
+                self.show_error(str(e))
+
+    def ask_plan(self):
+        path, _ = QFileDialog.getOpenFileName(self, "Floor plan image", self._last_dir(),
+                                              "Images (*.png *.jpg *.jpeg *.bmp *.tif *.tiff "
+                                              "*.gif);;All files (*)")
+        if path:
+            self.doc.load_plan(path)
+            self.statusBar().showMessage("Floor plan loaded: Floor plan ▸ Align (Ctrl+L) to "
+                                         "place it under the route", 15000)
+
+    # --- polish ---------------------------------------------------------------------------
+    def set_dark(self, dark: bool):
+        dark = bool(dark)
+        self.a_dark.setChecked(dark)
+        apply_palette(QApplication.instance(), dark)
+        self.route.set_dark(dark)
+        prefs.put("view/dark", "true" if dark else "false")
+
+    def about(self):
+        QMessageBox.about(self, "About SIMS",
+                          f"<h3>SIMS {__version__}</h3><p>Spatial Image Management System: "
+                          f"maps where indoor photos were taken, and which way they looked, "
+                          f"from a wearable sensor rig's walk log.</p><p>The system of the "
+                          f"thesis <i>Sensor-Enhanced Imaging</i>. Originals are never "
+                          f"altered.</p>")
+
+    def shortcuts_help(self):
+        rows = [(a.text().replace("&", ""), ", ".join(s.toString(QKeySequence.SequenceFormat.NativeText)
+                                                       for s in a.shortcuts()))
+                for a in (self.a_open, self.a_open_folder, self.a_save, self.a_undo, self.a_redo,
+                          self.a_fit, self.a_zoom_in, self.a_zoom_out, self.a_next, self.a_prev,
+                          self.a_align, self.ex["report"], self.a_dark)]
+        html = "<table>" + "".join(f"<tr><td>{t}</td><td><b>{k}</b></td></tr>" for t, k in rows) \
+            + "</table>"
+        QMessageBox.information(self, "SIMS — keyboard shortcuts", html)
+
+    def _restore_layout(self):
+        geo, state = prefs.get("window/geometry"), prefs.get("window/state")
+        if isinstance(geo, QByteArray):
+            self.restoreGeometry(geo)
+        if isinstance(state, QByteArray):
+            self.restoreState(state)
+        if prefs.dark():
+            QTimer.singleShot(0, lambda: self.set_dark(True))
+
+    def save_layout(self):
+        prefs.put("window/geometry", self.saveGeometry())
+        prefs.put("window/state", self.saveState())
+
+    def closeEvent(self, ev):
+        self.save_layout()
+        for d in self.composite.dialogs:
+            d.close()
+        super().closeEvent(ev)

@@ -1,0 +1,106 @@
+"""Background work for the window: thread-pool tasks with progress and cancel.
+
+A `Task` runs a plain function on `QThreadPool.globalInstance()`; the function gets a
+`Job` to report progress (`job.progress(i, n, text)`) and to ask whether it was cancelled
+(`job.cancelled()`). Results, failures and progress come back to the GUI thread through
+Qt signals (queued connections), so no widget is ever touched from a worker.
+
+A SimsError is a user's problem (bad input): its one-line message is delivered through
+`failed`. Anything else is a bug: its traceback is printed and a one-line summary is
+delivered through `failed` too, so the window never dies of it.
+"""
+from __future__ import annotations
+
+import threading
+import traceback
+
+from PySide6.QtCore import QObject, QRunnable, QThreadPool, Signal
+
+from sims_core.errors import SimsError
+
+
+class Cancelled(Exception):
+    """Raised inside a task function to stop it (`Job.check()` does)."""
+
+
+class Job:
+    """What a task function sees: progress reporting and the cancel flag."""
+
+    def __init__(self, signals: "TaskSignals"):
+        self._signals = signals
+        self._cancel = threading.Event()
+
+    def progress(self, i: int, n: int, text: str = "") -> None:
+        self._signals.progress.emit(int(i), int(n), str(text))
+
+    def cancelled(self) -> bool:
+        return self._cancel.is_set()
+
+    def check(self) -> None:
+        if self._cancel.is_set():
+            raise Cancelled()
+
+
+class TaskSignals(QObject):
+    progress = Signal(int, int, str)
+    done = Signal(object)
+    failed = Signal(str)
+    cancelled = Signal()
+    finished = Signal()          # after done, failed or cancelled
+
+
+class Task(QRunnable):
+    """`fn(job, *args)` on the thread pool. Connect to `signals` before `start()`."""
+
+    def __init__(self, fn, *args, name: str = ""):
+        super().__init__()
+        self.setAutoDelete(False)
+        self.fn, self.args, self.name = fn, args, name or getattr(fn, "__name__", "task")
+        self.signals = TaskSignals()
+        self.job = Job(self.signals)
+        self.running = False
+
+    def cancel(self) -> None:
+        self.job._cancel.set()
+
+    @property
+    def is_cancelled(self) -> bool:
+        return self.job.cancelled()
+
+    def start(self, pool: QThreadPool | None = None) -> "Task":
+        self.running = True
+        _LIVE.add(self)
+        (pool or QThreadPool.globalInstance()).start(self)
+        return self
+
+    def run(self) -> None:  # on a worker thread
+        s = self.signals
+        try:
+            result = self.fn(self.job, *self.args)
+            if self.job.cancelled():
+                s.cancelled.emit()
+            else:
+                s.done.emit(result)
+        except Cancelled:
+            s.cancelled.emit()
+        except SimsError as e:
+            s.failed.emit(str(e))
+        except MemoryError:
+            s.failed.emit(f"{self.name}: not enough memory")
+        except Exception as e:  # a bug: keep the window alive, say what happened
+            traceback.print_exc()
+            first = (str(e).splitlines() or [""])[0][:200]
+            s.failed.emit(f"{self.name} failed: {type(e).__name__}: {first}")
+        finally:
+            self.running = False
+            s.finished.emit()
+            _LIVE.discard(self)
+
+
+#: tasks that are queued or running (kept alive until they finish)
+_LIVE: set = set()
+
+
+def busy() -> bool:
+    """True while any task is queued or running."""
+    return bool(_LIVE)

@@ -1,0 +1,241 @@
+"""The route view and the categories panel, driven with the mouse and the keyboard."""
+import json
+import math
+import subprocess
+
+import numpy as np
+import pytest
+from PySide6.QtCore import QPoint, Qt
+from PySide6.QtGui import QColor
+from PySide6.QtWidgets import QColorDialog
+
+from tests.app.conftest import PHOTOS
+from tests.conftest import SAMPLE, SIMS
+
+
+def _expected_cats():
+    """Each viewpoint's categories, from `sims process --json` (the core, not the window)."""
+    out = subprocess.run([SIMS, "process", SAMPLE, "--photos", PHOTOS], capture_output=True,
+                         text=True, check=True)
+    d = json.loads(out.stdout)
+    return d, [sorted({p["category"] for p in vp["photos"]}) for vp in d["viewpoints"]]
+
+
+def _marker_pos(w, i):
+    m = w.markers()[i]
+    return w.window.route.data_to_widget(m["x"], m["y"]).toPoint()
+
+
+def _pixel(w, pos):
+    plot = w.window.route.plot
+    img = plot.viewport().grab().toImage()
+    dpr = img.devicePixelRatio()
+    return QColor(img.pixel(int(pos.x() * dpr), int(pos.y() * dpr)))
+
+
+def _close(c: QColor, hexcolour: str, tol=12):
+    e = QColor(hexcolour)
+    return max(abs(c.red() - e.red()), abs(c.green() - e.green()), abs(c.blue() - e.blue())) <= tol
+
+
+def test_opens_the_sample_with_a_marker_per_viewpoint(win):
+    d, cats = _expected_cats()
+    assert win.window.windowTitle() == "SIMS — sample_walk"
+    markers = win.markers()
+    assert len(markers) == len(d["viewpoints"]) == 20
+    assert [m["categories"] for m in markers] == cats
+    for m, vp in zip(markers, d["viewpoints"]):
+        assert m["x"] == pytest.approx(vp["x"], abs=1e-3)
+        assert m["y"] == pytest.approx(vp["y"], abs=1e-3)
+    assert "20 viewpoints" in win.window.summary.text()
+    assert "30 photos matched" in win.window.summary.text()
+    # the path: start plus one vertex per step; dots one per step
+    xs, ys = win.window.route.path.getData()
+    assert len(xs) == d["step_count"] + 1 and (xs[0], ys[0]) == (0, 0)
+    assert len(win.window.route.dots._x) == d["step_count"]
+    # the loop-closure gap runs from the final viewpoint to the start
+    gx, gy = win.window.route.gap.getData()
+    assert (gx[0], gy[0]) == pytest.approx((d["viewpoints"][-1]["x"], d["viewpoints"][-1]["y"]),
+                                           abs=1e-3)
+    assert (gx[1], gy[1]) == (0, 0)
+    # equal aspect: one data unit is as many pixels across as up
+    px = win.window.route.vb.viewPixelSize()
+    assert px[0] == pytest.approx(px[1], rel=1e-6)
+
+
+def test_unticking_a_category_hides_its_markers(win, qtbot):
+    _, cats = _expected_cats()
+    check = win.window.categories.rows[2].check
+    assert check.isChecked()
+    qtbot.mouseClick(check, Qt.MouseButton.LeftButton)
+    assert not check.isChecked()
+    expect = [any(c != 2 for c in cs) for cs in cats]       # shown if another is ticked
+    assert [m["visible"] for m in win.markers()] == expect
+    assert sum(expect) == 11 and len(expect) == 20
+    assert list(win.window.route.markers.visible) == expect
+    # a hidden marker is not drawn: its centre shows the background, a shown one its colour
+    hidden = expect.index(False)
+    shown = expect.index(True)
+    assert not _close(_pixel(win, _marker_pos(win, hidden)), win.doc.colour_of(2))
+    assert _close(_pixel(win, _marker_pos(win, shown)), win.doc.colour_of(cats[shown][0]))
+    # and cannot be clicked
+    qtbot.mouseClick(win.window.route.plot.viewport(), Qt.MouseButton.LeftButton,
+                     pos=_marker_pos(win, hidden))
+    win.wait()
+    assert win.doc.selected != hidden
+    qtbot.mouseClick(check, Qt.MouseButton.LeftButton)
+    assert all(m["visible"] for m in win.markers())
+
+
+def test_picking_a_colour_repaints_the_markers(win, qtbot, monkeypatch):
+    asked = []
+
+    def fake(initial, parent=None, title=""):
+        asked.append(initial.name())
+        return QColor("#123456")
+    monkeypatch.setattr(QColorDialog, "getColor", staticmethod(fake))
+    before = win.doc.colour_of(1)
+    qtbot.mouseClick(win.window.categories.rows[1].colour, Qt.MouseButton.LeftButton)
+    assert asked == [before]
+    one = [m for m in win.markers() if m["categories"] == [1]][0]
+    assert one["colours"] == ["#123456"]
+    i = one["viewpoint"]
+    assert win.window.route.markers.brush_of(i, 0).color().name() == "#123456"
+    assert _close(_pixel(win, _marker_pos(win, i)), "#123456")
+    # remembered for the next walk (QSettings)
+    from app import prefs
+    assert prefs.category_colour(1, "#000000") == "#123456"
+
+
+def test_a_two_category_marker_is_split_into_sectors(win):
+    m = [m for m in win.markers() if len(m["categories"]) == 2][0]
+    assert m["categories"] == [2, 3]
+    c = _marker_pos(win, m["viewpoint"])
+    # sectors run clockwise from north: the first category on the right half, the second
+    # on the left
+    right = _pixel(win, c + QPoint(5, 0))
+    left = _pixel(win, c - QPoint(5, 0))
+    assert _close(right, m["colours"][0]) and _close(left, m["colours"][1])
+
+
+def test_clicking_a_marker_shows_its_composite(win, qtbot):
+    d, _ = _expected_cats()
+    i = 4
+    qtbot.mouseClick(win.window.route.plot.viewport(), Qt.MouseButton.LeftButton,
+                     pos=_marker_pos(win, i))
+    win.wait()
+    assert win.doc.selected == i
+    pl = win.composite_placements()
+    files = sorted(p["file"] for p in d["viewpoints"][i]["photos"] if p["file"])
+    assert sorted(im["file"] for im in pl["images"]) == files
+    view = win.window.composite.view
+    pm = view.pixmap.pixmap()
+    assert (pm.width(), pm.height()) == (pl["canvas"]["width"], pl["canvas"]["height"])
+    assert win.window.composite.strip.count() == len(d["viewpoints"][i]["photos"])
+    assert f"Viewpoint {i + 1}" in win.window.composite.title.text()
+    # the arrow starts at the marker and points to the composite's horizontal middle
+    arrow = win.window.route.arrow
+    assert arrow.origin == pytest.approx((d["viewpoints"][i]["x"], d["viewpoints"][i]["y"]),
+                                         abs=1e-3)
+    mid = ((pl["canvas"]["yaw_min"] + pl["canvas"]["yaw_max"]) / 2) % 360
+    assert win.arrow_bearing() == pytest.approx(mid, abs=1e-6)
+
+
+def test_hovering_and_clicking_empty_space(win, qtbot):
+    route = win.window.route
+    i = 2
+    text = route.tooltip(i)
+    for _, ph in win.doc.viewpoint_photos(i):
+        assert ph.name in text
+    # a click away from every marker selects nothing
+    far = route.data_to_widget(-50, -50).toPoint()
+    qtbot.mouseClick(route.plot.viewport(), Qt.MouseButton.LeftButton, pos=far)
+    win.wait()
+    assert win.doc.selected == -1 and win.arrow_bearing() is None
+
+
+def test_the_method_chooser_recomputes_the_route(win, qtbot):
+    before = win.window.route.path.getData()[0].copy()
+    combo = win.window.method
+    combo.setFocus()
+    combo.setCurrentIndex(combo.findText("compass"))
+    win.wait()
+    assert win.settings()["method"] == "compass"
+    after = win.window.route.path.getData()[0]
+    assert not np.allclose(before, after)
+    assert "compass" in win.window.summary.text()
+    # undo (Ctrl+Z) puts the kalman route back, redo takes it again
+    qtbot.keyClick(win.window.route.plot, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier)
+    win.wait()
+    assert win.settings()["method"] == "kalman" and combo.currentText() == "kalman"
+    assert np.allclose(win.window.route.path.getData()[0], before)
+    qtbot.keyClick(win.window.route.plot, Qt.Key.Key_Z,
+                   Qt.KeyboardModifier.ControlModifier | Qt.KeyboardModifier.ShiftModifier)
+    win.wait()
+    assert win.settings()["method"] == "compass"
+
+
+def test_settings_undo_and_redo_drive_one_settings_object(win):
+    from sims_core.errors import SimsError
+    win.set_setting("leg_threshold", 150)
+    win.set_setting("method", "gyro")
+    assert win.settings()["leg_threshold"] == 150 and win.settings()["method"] == "gyro"
+    assert win.doc.processed.settings is win.doc.settings
+    win.undo()
+    assert win.settings()["method"] == "kalman" and win.settings()["leg_threshold"] == 150
+    win.undo()
+    assert win.settings()["leg_threshold"] == 110
+    win.redo()
+    assert win.settings()["leg_threshold"] == 150
+    with pytest.raises(SimsError, match="leg_threshold"):
+        win.set_setting("leg_threshold", -3)
+    with pytest.raises(SimsError, match="unknown setting"):
+        win.set_setting("leg_treshold", 3)
+    assert win.settings()["leg_threshold"] == 150
+
+
+def test_next_and_previous_viewpoint_keys(win, qtbot):
+    qtbot.keyClick(win.window.route.plot, Qt.Key.Key_N)
+    win.wait()
+    assert win.doc.selected == 0
+    qtbot.keyClick(win.window.route.plot, Qt.Key.Key_N)
+    win.wait()
+    assert win.doc.selected == 1
+    qtbot.keyClick(win.window.route.plot, Qt.Key.Key_P)
+    qtbot.keyClick(win.window.route.plot, Qt.Key.Key_P)
+    win.wait()
+    assert win.doc.selected == 19          # wraps
+    win.set_category_visible(1, False)     # odd viewpoints hold only category 1
+    qtbot.keyClick(win.window.route.plot, Qt.Key.Key_N)
+    win.wait()
+    assert win.doc.selected == 0
+
+
+def test_fit_shows_the_whole_route(win, qtbot):
+    route = win.window.route
+    route.zoom(8)
+    qtbot.keyClick(route.plot, Qt.Key.Key_F)
+    (x0, x1), (y0, y1) = route.vb.viewRange()
+    xs, ys = route.path.getData()
+    assert x0 <= xs.min() and xs.max() <= x1 and y0 <= ys.min() and ys.max() <= y1
+
+
+def test_later_issue_calls_say_so(win):
+    for call, args in (("run_sweep", ([], "leg_threshold", 1, 2, 1)), ("replay_to", (1.0,)),
+                       ("replay_position", ()), ("start_live", ("loop://",)),
+                       ("live_stats", ()), ("stop_live", ())):
+        with pytest.raises(NotImplementedError, match="part 2|live issue"):
+            getattr(win, call)(*args)
+
+
+def test_angles_are_compass_bearings(win):
+    """The arrow's drawn direction: bearing b is (sin b, cos b) in route coordinates, i.e.
+    up on screen for north and right for east."""
+    win.select_viewpoint(0)
+    a = win.window.route.arrow
+    tr = win.window.route.vb.childGroup.sceneTransform()
+    for b, (sx, sy) in ((0, (0, -1)), (90, (1, 0)), (180, (0, 1)), (270, (-1, 0))):
+        a.set_arrow(a.origin, b)
+        x0, y0, x1, y1 = a.device_segment(tr)
+        n = math.hypot(x1 - x0, y1 - y0)
+        assert ((x1 - x0) / n, (y1 - y0) / n) == pytest.approx((sx, sy), abs=1e-9)
