@@ -585,6 +585,5 @@ class MainWindow(QMainWindow):
 
     def closeEvent(self, ev):
         self.save_layout()
-        for d in self.composite.dialogs:
-            d.close()
+        self.composite.close_dialogs()
         super().closeEvent(ev)

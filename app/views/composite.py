@@ -350,8 +350,16 @@ class CompositePanel(QWidget):
         self.message.setText("\n".join(s.notes))
 
     def open_photo(self, record: int):
+        for old in [x for x in self.dialogs if not x.isVisible()]:
+            old.deleteLater()
+        self.dialogs = [x for x in self.dialogs if x.isVisible()]
         d = PhotoDialog(self.doc, record, self)
-        d.setAttribute(Qt.WidgetAttribute.WA_DeleteOnClose)
-        self.dialogs = [x for x in self.dialogs if x.isVisible()] + [d]
+        self.dialogs.append(d)
         d.show()
         return d
+
+    def close_dialogs(self):
+        for d in self.dialogs:
+            d.close()
+            d.deleteLater()
+        self.dialogs = []

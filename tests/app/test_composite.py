@@ -1,0 +1,113 @@
+"""The composite viewer: the direction arrow under the mouse, borders, highlight, photos."""
+import math
+
+import pytest
+from PySide6.QtCore import QEvent, QPointF, Qt
+from PySide6.QtWidgets import QApplication
+
+
+def _drawn_bearing(w):
+    """The bearing of the arrow as drawn on the route (device pixels, y down)."""
+    route = w.window.route
+    x0, y0, x1, y1 = route.arrow.device_segment(route.vb.childGroup.sceneTransform())
+    return math.degrees(math.atan2(x1 - x0, -(y1 - y0))) % 360
+
+
+def _canvas_x_for(canvas, yaw):
+    """Canvas x of a yaw (any turn), from the placements' canvas alone."""
+    ppd = canvas["width"] / (canvas["yaw_max"] - canvas["yaw_min"])
+    mid = (canvas["yaw_min"] + canvas["yaw_max"]) / 2
+    y = mid + ((yaw - mid + 180) % 360 - 180)
+    return (y - canvas["yaw_min"]) * ppd
+
+
+def test_the_arrow_follows_the_mouse_over_the_composite_across_north(win, qtbot):
+    win.select_viewpoint(0)
+    canvas = win.composite_placements()["canvas"]
+    assert canvas["yaw_min"] < 360 < canvas["yaw_max"] or canvas["yaw_min"] < 0 < canvas["yaw_max"]
+    view = win.window.composite.view
+    ppd = canvas["width"] / (canvas["yaw_max"] - canvas["yaw_min"])
+    seen = []
+    for yaw in (330, 355, 5, 20):
+        x = _canvas_x_for(canvas, yaw)
+        pos = view.mapFromScene(QPointF(x, canvas["height"] / 2))
+        qtbot.mouseMove(view.viewport(), pos)
+        win.wait()
+        under = view.mapToScene(pos).x()            # the canvas x the event landed on
+        expect = (canvas["yaw_min"] + under / ppd) % 360
+        assert win.arrow_bearing() == pytest.approx(expect, abs=1e-6)
+        assert win.arrow_bearing() == pytest.approx(yaw, abs=1.5 / (ppd * view.transform().m11()) + 0.5)
+        assert _drawn_bearing(win) == pytest.approx(expect, abs=1e-6)
+        seen.append(win.arrow_bearing())
+    assert all(0 <= b < 360 for b in seen)
+    assert seen[2] < 10 and seen[1] > 350          # wrapped at north, not 365°
+    # the yaw is shown on the composite too
+    assert view.cursor_line.isVisible() and "°" in view.cursor_text.text()
+    # leaving the composite puts the arrow back on its horizontal middle
+    QApplication.sendEvent(view, QEvent(QEvent.Type.Leave))
+    win.wait()
+    mid = ((canvas["yaw_min"] + canvas["yaw_max"]) / 2) % 360
+    assert win.arrow_bearing() == pytest.approx(mid, abs=1e-6)
+    assert _drawn_bearing(win) == pytest.approx(mid, abs=1e-6)
+
+
+def test_hover_composite_call_matches_the_mouse(win):
+    win.select_viewpoint(3)
+    c = win.composite_placements()["canvas"]
+    ppd = c["width"] / (c["yaw_max"] - c["yaw_min"])
+    win.hover_composite(c["width"] * 0.25, c["height"] / 2)
+    b = win.arrow_bearing()
+    assert b == pytest.approx((c["yaw_min"] + c["width"] * 0.25 / ppd) % 360, abs=2 / ppd)
+
+
+def test_borders_and_highlight_change_the_composite(win, qtbot):
+    i = [m["viewpoint"] for m in win.markers() if m["categories"] == [2, 3]][0]
+    win.select_viewpoint(i)
+    plain = win.window.composite.view.pixmap.pixmap().toImage()
+    order = [im["category"] for im in win.composite_placements()["images"]]
+    qtbot.mouseClick(win.window.composite.border, Qt.MouseButton.LeftButton)
+    win.wait()
+    bordered = win.window.composite.view.pixmap.pixmap().toImage()
+    assert bordered.size() == plain.size() and bordered != plain
+    combo = win.window.composite.highlight
+    combo.setCurrentIndex(combo.findData(3))
+    win.wait()
+    images = win.composite_placements()["images"]
+    assert images[-1]["category"] == 3                    # drawn last, on top
+    combo.setCurrentIndex(combo.findData(2))
+    win.wait()
+    assert win.composite_placements()["images"][-1]["category"] == 2
+    assert sorted(order) == [2, 3]
+
+
+def test_the_photo_strip_and_the_full_size_photo(win, qtbot):
+    win.select_viewpoint(0)
+    strip = win.window.composite.strip
+    assert strip.count() == 2
+    assert not strip.item(0).icon().isNull()          # the thumbnail arrived
+    rect = strip.visualItemRect(strip.item(1))
+    qtbot.mouseClick(strip.viewport(), Qt.MouseButton.LeftButton, pos=rect.center())
+    qtbot.mouseDClick(strip.viewport(), Qt.MouseButton.LeftButton, pos=rect.center())
+    win.wait()
+    dialog = win.window.composite.dialogs[-1]
+    record = int(strip.item(1).data(Qt.ItemDataRole.UserRole))
+    rd = win.doc.reading(record)
+    assert dialog.readings["Yaw (heading)"].startswith(f"{rd['yaw']:.1f}°")
+    assert dialog.readings["Record"] == str(record)
+    assert dialog.readings["File"].endswith(strip.item(1).text())
+    assert "mm" in dialog.readings["Focal length"]
+    pm = dialog.image.pixmap()
+    assert pm is not None and not pm.isNull() and pm.width() > 100
+    dialog.close()
+
+
+def test_double_clicking_the_composite_opens_the_photo_on_top(win, qtbot):
+    win.select_viewpoint(0)
+    view = win.window.composite.view
+    top = view.drawn[-1]
+    pos = view.mapFromScene(QPointF(top.cx, top.cy))
+    qtbot.mouseDClick(view.viewport(), Qt.MouseButton.LeftButton, pos=pos)
+    win.wait()
+    dialog = win.window.composite.dialogs[-1]
+    assert dialog.readings["Record"] == str(top.item.record)
+    dialog.close()
