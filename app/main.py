@@ -48,3 +48,16 @@ def run(path=None, photos=None) -> int:
     if path:
         win.open_path(path, photos)
     return app.exec()
+
+
+def quiet_platform_noise() -> None:
+    """Drop the offscreen platform's notice that it cannot pass size hints to a window
+    manager (it has none) so a command's stderr holds only what concerns the user; every
+    other Qt message still goes to stderr."""
+    from PySide6.QtCore import qInstallMessageHandler
+
+    def handler(mode, context, message):
+        if "propagateSizeHints" in message:
+            return
+        sys.stderr.write(message + "\n")
+    qInstallMessageHandler(handler)

@@ -234,23 +234,48 @@ def _job(job, info, route_img, processed, match, options, outputs, path):
     return path
 
 
-def export(doc, route_view, path: str, done):
+def export(doc, route_view, path: str, done, progress=None):
     """Make the report at `path`; `done(path)` once it is in place."""
     from .exports import route_image
+    from .views.route import LIGHT
     outputs = doc.outputs()
     outputs.check(path)
     info = gather(doc)
-    was_dark = route_view.colours is not None and route_view.colours.get("background") != \
-        "#fbfbf8"
+    was_dark = route_view.colours.get("background") != LIGHT["background"]
+    view_range = route_view.vb.viewRange()
     if was_dark:
         route_view.set_dark(False)
     try:
+        route_view.fit()              # the whole route (and the plan under it)
         img = route_image(route_view, 1800)
     finally:
+        route_view.vb.setRange(xRange=view_range[0], yRange=view_range[1], padding=0)
         if was_dark:
             route_view.set_dark(True)
     options = doc.composite_options()
     options.canvas_width = COMPOSITE_WIDTH
     options.border_px = max(3, COMPOSITE_WIDTH // 160) if doc.border else 0
     return doc.run(_job, info, img, doc.processed, doc.match, options, outputs, path,
-                   done=done, name=f"the report {path}")
+                   done=done, name=f"the report {path}", progress=progress)
+
+
+def make_report(log, photos, output, session_path=None, settings=None, progress=None) -> dict:
+    """`sims report`: the report of a walk made by the window's own views (offscreen)."""
+    from . import session
+    from .automation import open_window
+    s = session.read(session_path) if session_path else None
+    if s is not None and settings is None:
+        settings = s.settings
+    w = open_window(None, show=True)
+    try:
+        doc = w.doc
+        w._call(doc.open, os.fspath(log), os.fspath(photos), settings,
+                (lambda d: session.restore(d, s)) if s is not None else None)
+        w._call(export, doc, w.window.route, os.fspath(output), lambda path: None, progress)
+        return {"output": os.fspath(output), "viewpoints": len(doc.marker_cats),
+                "photos_matched": 0 if doc.match is None else doc.match.matched,
+                "clock_offset_s": None if doc.match is None else doc.match.offset_s,
+                "method": doc.processed.method,
+                "floor_plan": None if doc.plan is None else doc.plan.path}
+    finally:
+        w.close()

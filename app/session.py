@@ -99,6 +99,8 @@ def read(path: str) -> Session:
             raw = f.read()
     except OSError as e:
         raise SimsError(f"{name}: cannot read: {e.strerror or e}") from None
+    if not raw.lstrip().startswith(b"{"):
+        raise SimsError(f"{name}: not a SIMS session (a session is a JSON object)")
     try:
         data = json.loads(raw.decode("utf-8"))
     except UnicodeDecodeError:

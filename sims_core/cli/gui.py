@@ -1,0 +1,102 @@
+"""The window's subcommands: `sims gui [PATH]`, `sims demo`, `sims report` (SPEC §4).
+
+Qt is imported only inside the functions these subcommands run (the window lives in `app/`),
+so `sims --help` and every other subcommand stay light and `sims_core` imports without Qt.
+"""
+from __future__ import annotations
+
+import json
+import os
+import sys
+
+from ..errors import SimsError
+
+
+def _need_qt():
+    try:
+        import PySide6  # noqa: F401
+        import pyqtgraph  # noqa: F401
+    except ImportError as e:
+        raise SimsError(f"the window needs PySide6 and pyqtgraph ({e}); install SIMS with "
+                        f"its dependencies (make setup)") from None
+
+
+def _open_window(path, photos):
+    _need_qt()
+    from app.main import display_problem
+    problem = display_problem()
+    if problem:
+        raise SimsError(problem)
+    from app.main import run
+    return run(path, photos)
+
+
+def cmd_gui(args) -> int:
+    if args.path is not None and not os.path.exists(args.path):
+        raise SimsError(f"{args.path}: no such file or folder")
+    if args.photos is not None and not os.path.isdir(args.photos):
+        raise SimsError(f"{args.photos}: no such folder")
+    return _open_window(args.path, args.photos)
+
+
+def cmd_demo(args) -> int:
+    from ..resources import resource
+    sample = resource("sample_walk")
+    if not os.path.isdir(sample):
+        raise SimsError(f"{sample}: the bundled sample walk is missing from this installation")
+    return _open_window(sample, os.path.join(sample, "photos"))
+
+
+def cmd_report(args) -> int:
+    _need_qt()
+    os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+    from ..settings import Settings
+    settings = None
+    if args.set or args.method:
+        settings = Settings().with_assignments(args.set or [])
+        if args.method:
+            settings = settings.replace(method=args.method)
+    from app.main import quiet_platform_noise
+    from app.report import make_report
+    quiet_platform_noise()
+
+    def progress(i, n, text):
+        print(f"sims report: [{i}/{n}] {text}", file=sys.stderr)
+
+    summary = make_report(args.log, args.photos, args.output, session_path=args.session,
+                          settings=settings, progress=progress)
+    print(json.dumps(summary))
+    return 0
+
+
+def add_parsers(sub) -> None:
+    """Add `gui`, `demo` and `report` to the `sims` command's subparsers."""
+    g = sub.add_parser("gui", help="open the window (on a walk folder, log or session)",
+                       description="Open the SIMS window. PATH: a walk folder or USB drive "
+                                   "(its logs and photos are found), a .dat log, a CSV, or a "
+                                   "saved session. Without a display, set "
+                                   "QT_QPA_PLATFORM=offscreen.")
+    g.add_argument("path", nargs="?", metavar="PATH")
+    g.add_argument("--photos", metavar="DIR", help="the walk's photos (default: found beside it)")
+    g.set_defaults(func=cmd_gui)
+
+    d = sub.add_parser("demo", help="open the window on the bundled sample walk",
+                       description="Open the SIMS window on the sample walk shipped in "
+                                   "resources/ (a simulated ten-lap walk with 31 photos).")
+    d.set_defaults(func=cmd_demo)
+
+    from ..settings import METHODS
+    r = sub.add_parser("report", help="the inspector's walk report as a PDF (offscreen)",
+                       description="Make the walk report (route, every viewpoint's composite "
+                                   "with its photos, the settings and the clock offset) as a "
+                                   "PDF, rendered offscreen by the window's own views. With "
+                                   "--session, its settings, categories and floor plan are "
+                                   "used.")
+    r.add_argument("log", metavar="LOG")
+    r.add_argument("--photos", required=True, metavar="DIR")
+    r.add_argument("-o", "--output", required=True, metavar="OUT.pdf")
+    r.add_argument("--session", metavar="S", help="a saved session (settings, categories, plan)")
+    r.add_argument("--method", choices=METHODS, help="heading method")
+    r.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="change a setting (repeatable)")
+    r.set_defaults(func=cmd_report)

@@ -1,0 +1,226 @@
+"""Sessions, exports, the report and the process JSON, read back and checked."""
+import json
+import os
+import subprocess
+import xml.etree.ElementTree as ET
+
+import pytest
+from PySide6.QtCore import Qt
+from PySide6.QtGui import QImage
+from PySide6.QtWidgets import QMessageBox
+
+from sims_core.errors import SimsError
+from tests.app.conftest import PHOTOS
+from tests.conftest import SAMPLE, SIMS
+
+
+def test_process_json_equals_sims_process(win, tmp_path):
+    out = tmp_path / "p.json"
+    subprocess.run([SIMS, "process", SAMPLE, "--photos", PHOTOS, "--json", str(out)],
+                   check=True, capture_output=True)
+    cli = json.loads(out.read_text())
+    assert win.process_json() == cli
+    assert cli["photo_match"]["matched"] == 30
+
+
+def test_process_json_follows_the_settings(win, tmp_path):
+    win.set_setting("method", "compass2d")
+    win.set_setting("leg_threshold", 140)
+    out = tmp_path / "p.json"
+    subprocess.run([SIMS, "process", SAMPLE, "--photos", PHOTOS, "--method", "compass2d",
+                    "--set", "leg_threshold=140", "--json", str(out)], check=True,
+                   capture_output=True)
+    assert win.process_json() == json.loads(out.read_text())
+
+
+def test_a_session_restores_everything(win, tmp_path, qtbot):
+    from app.automation import open_window
+    win.set_setting("method", "compass")
+    win.set_category_colour(1, "#aa0011")
+    win.set_category_visible(3, False)
+    qtbot.mouseClick(win.window.composite.border, Qt.MouseButton.LeftButton)
+    name = win.window.categories.rows[2].name
+    name.clear()
+    qtbot.keyClicks(name, "Fire extinguishers")
+    qtbot.keyClick(name, Qt.Key.Key_Return)
+    win.select_viewpoint(5)
+    path = tmp_path / "inspection.sims.json"
+    win.save_session(path)
+    saved = json.loads(path.read_text())
+    assert saved["sims_session"] == 1
+    expect_json = win.process_json()
+    expect_markers = win.markers()
+    offset = win.doc.match.offset_s
+    win.close()
+
+    again = open_window(path)
+    try:
+        assert again.settings()["method"] == "compass"
+        assert again.process_json() == expect_json
+        assert again.markers() == expect_markers
+        cats = again.doc.categories
+        assert cats[1].colour == "#aa0011" and cats[3].visible is False
+        assert cats[2].name == "Fire extinguishers"
+        assert again.window.categories.rows[2].name.text() == "Fire extinguishers"
+        assert not again.window.categories.rows[3].check.isChecked()
+        assert again.doc.match.offset_s == offset
+        assert again.doc.selected == 5 and again.composite_placements() is not None
+        assert again.doc.border and again.window.composite.border.isChecked()
+        assert again.window.windowTitle() == "SIMS — sample_walk"
+    finally:
+        again.close()
+
+
+def test_a_session_written_again_keeps_the_previous_file_whole(win, tmp_path):
+    path = tmp_path / "s.sims.json"
+    win.save_session(path)
+    first = path.read_text()
+    win.set_setting("method", "gyro")
+    win.save_session(path)
+    assert json.loads(path.read_text())["settings"]["method"] == "gyro"
+    assert json.loads(first)["settings"]["method"] == "kalman"
+    assert not [p for p in os.listdir(tmp_path) if p.endswith(".part")]
+
+
+@pytest.mark.parametrize("content, message", [
+    (b'{"sims_session": 1, "walk": {"log": ', "damaged session file"),
+    (b"\x00\x01\x02garbage", "not a SIMS session"),
+    (b'{"something": "else"}', "not a SIMS session"),
+    (b'{"sims_session": 7, "saved_by": "sims 9.0", "walk": {}}', "newer SIMS"),
+    (b'{"sims_session": 1, "walk": {"log": {"path": "/nowhere/walk.dat"}}}', "missing"),
+    (b'{"sims_session": 1, "walk": {"log": {"path": "%s"}}, "settings": {"leg_treshold": 1}}'
+     % os.path.join(SAMPLE, "walk.dat").encode(), "unknown setting"),
+])
+def test_a_bad_session_file_gives_one_line_naming_it(tmp_path, content, message, qtbot):
+    from app.automation import open_window
+    bad = tmp_path / "bad.sims.json"
+    bad.write_bytes(content)
+    with pytest.raises(SimsError) as e:
+        open_window(bad)
+    text = str(e.value)
+    assert str(bad) in text and message in text and "\n" not in text
+
+
+def test_the_window_shows_a_bad_session_in_a_message_box(win, tmp_path, qtbot):
+    bad = tmp_path / "newer.sims.json"
+    bad.write_text('{"sims_session": 99, "walk": {}}')
+    win.window.quiet = False
+    win.window.open_path(str(bad))
+    box = win.window.findChild(QMessageBox, "errorBox")
+    assert box is not None and "newer SIMS" in box.text() and str(bad) in box.text()
+    box.close()
+    assert win.doc.name == "sample_walk"          # the open walk is untouched
+
+
+def test_route_png_and_svg(win, tmp_path):
+    png, svg = tmp_path / "route.png", tmp_path / "route.svg"
+    win.export("route_png", png)
+    img = QImage(str(png))
+    assert img.width() >= 1600 and img.height() > 100
+    colours = {img.pixel(x, y) for x in range(0, img.width(), 7) for y in range(0, img.height(), 7)}
+    assert len(colours) > 20
+    win.export("route_svg", svg)
+    root = ET.parse(svg).getroot()
+    assert root.tag.endswith("svg")
+    assert len(list(root.iter())) > 50          # the path, dots, markers as drawing elements
+
+
+def test_composite_png_at_full_resolution(win, tmp_path):
+    from PIL import Image
+    win.select_viewpoint(0)
+    screen = win.composite_placements()["canvas"]
+    out = tmp_path / "vp1.png"
+    win.export("composite_png", out)
+    placements = json.loads((tmp_path / "vp1.json").read_text())
+    with Image.open(out) as im:
+        assert im.size == (placements["canvas"]["width"], placements["canvas"]["height"])
+    # full resolution: the sharpest photo at its native pixels per degree
+    photo = win.doc.match.photo_for(placements["images"][0]["record"])
+    native = photo.width / photo.hfov
+    assert placements["canvas"]["px_per_deg"] >= native * 0.999
+    assert placements["canvas"]["px_per_deg"] != pytest.approx(screen["px_per_deg"])
+
+
+def test_decoded_csv_equals_sims_decode(win, tmp_path):
+    ours, theirs = tmp_path / "ours.csv", tmp_path / "theirs.csv"
+    win.export("csv", ours)
+    subprocess.run([SIMS, "decode", os.path.join(SAMPLE, "walk.dat"), "-o", str(theirs)],
+                   check=True, capture_output=True)
+    assert ours.read_bytes() == theirs.read_bytes()
+    assert ours.read_text().count("\n") == 5404 + 1
+
+
+def test_tagged_copies(win, tmp_path):
+    from sims_core.photos.tagging import read_tags
+    out = tmp_path / "tagged"
+    win.export("tagged", out)
+    names = sorted(os.listdir(out))
+    assert len(names) == 30 and "SAM_0001.JPG" not in names       # the unmatched one
+    rec = [r for r, p in win.doc.match.pairs if p.name == names[0]][0]
+    tags = read_tags(out / names[0])
+    assert tags["GPSImgDirectionRef"] == "M"
+    assert tags["GPSImgDirection"] == pytest.approx(win.doc.reading(rec)["yaw"] % 360, abs=0.01)
+
+
+def test_hugin_project_of_the_viewpoint_shown(win, tmp_path):
+    from sims_core.photos.pto import read_pto
+    win.select_viewpoint(0)
+    out = tmp_path / "vp.pto"
+    win.export("hugin", out)
+    images = read_pto(out)
+    files = sorted(os.path.basename(i.path) for i in images)
+    assert files == sorted(im["file"] for im in win.composite_placements()["images"])
+
+
+def test_the_walk_report(win, tmp_path):
+    out = tmp_path / "report.pdf"
+    win.select_viewpoint(2)
+    win.export_report(out)
+    data = out.read_bytes()
+    assert data.startswith(b"%PDF")
+    info = subprocess.run(["pdfinfo", str(out)], capture_output=True, text=True, check=True)
+    pages = int([ln for ln in info.stdout.splitlines() if ln.startswith("Pages:")][0].split()[1])
+    assert pages >= 2 + 20 // 2
+    text = subprocess.run(["pdftotext", str(out), "-"], capture_output=True, text=True,
+                          check=True).stdout
+    assert "Viewpoint 20" in text and "SAM_0031.JPG" in text and "leg_threshold" in text
+    assert "51583556546.089" in text                   # the clock offset used
+    # the route image sits on page 1: rendered, it is not blank
+    subprocess.run(["pdftoppm", "-f", "1", "-l", "1", "-r", "40", "-png", str(out),
+                    str(tmp_path / "p")], check=True)
+    page = QImage(str(tmp_path / "p-01.png") if (tmp_path / "p-01.png").exists()
+                  else str(tmp_path / "p-1.png"))
+    colours = {page.pixel(x, y) for x in range(0, page.width(), 3) for y in range(0, page.height(), 3)}
+    assert len(colours) > 30
+
+
+def test_an_export_over_an_input_is_refused(sample_copy, tmp_path, qtbot):
+    from app.automation import open_window
+    log = sample_copy / "walk.dat"
+    before = log.read_bytes()
+    w = open_window(sample_copy)
+    try:
+        w.window.quiet = False
+        w.window.export("csv", str(log))
+        box = w.window.findChild(QMessageBox, "errorBox")
+        assert box is not None and str(log) in box.text() and "input" in box.text()
+        box.close()
+        w.window.quiet = True
+        with pytest.raises(SimsError, match="input itself"):
+            w.export("route_png", log)
+        with pytest.raises(SimsError, match="photos.*(read|never written)"):
+            w.export("report", sample_copy / "photos" / "report.pdf")
+        with pytest.raises(SimsError, match="photos.*(read|never written)"):
+            w.export("tagged", sample_copy / "photos")
+        assert log.read_bytes() == before
+        assert sorted(os.listdir(sample_copy / "photos")) == sorted(os.listdir(PHOTOS))
+    finally:
+        w.close()
+
+
+def test_grab_writes_a_screenshot(win, tmp_path):
+    out = tmp_path / "shot.png"
+    win.select_viewpoint(0)
+    win.grab(out)
+    img = QImage(str(out))
+    assert img.width() >= 800 and img.height() >= 500
