@@ -358,8 +358,10 @@ class Document(QObject):
         return self._start(task, done, failed, self.progress.emit)
 
     def cancel_open(self):
+        """Stop opening: the walk open before stays (a late result is ignored)."""
         if self._load_task is not None:
             self._load_task.cancel()
+            self._load_task = None
 
     def _loaded(self, log, photos, settings, walk, processed, match):
         self.log_path, self.photos_dir = log, photos

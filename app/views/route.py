@@ -42,6 +42,8 @@ def _export_scale(item) -> float:
 
 
 def _polygon(x: np.ndarray, y: np.ndarray) -> QPolygonF:
+    if len(x) == 0:
+        return QPolygonF()
     poly = pg.functions.create_qpolygonf(len(x))
     arr = pg.functions.ndarray_from_qpolygonf(poly)
     arr[:, 0], arr[:, 1] = x, y

@@ -1,0 +1,246 @@
+"""Opening walks as users have them (USB drives, several logs, damaged files, drag and drop,
+recent files, cancel), the problems panel, and the floor plan aligned with the mouse."""
+import os
+import shutil
+
+import pytest
+from PySide6.QtCore import QEvent, QMimeData, QPoint, QPointF, Qt, QUrl
+from PySide6.QtGui import QDropEvent, QMouseEvent
+from PySide6.QtTest import QTest
+from PySide6.QtWidgets import QApplication
+
+from tests.app.conftest import PHOTOS
+from tests.conftest import ROOT, SAMPLE
+
+
+@pytest.fixture
+def usb(tmp_path):
+    """A USB drive as the rig and the camera leave it."""
+    d = tmp_path / "usb"
+    (d / "DCIM" / "100SSCAM").mkdir(parents=True)
+    (d / "DCIM" / "101EMPTY").mkdir()
+    for n in os.listdir(PHOTOS):
+        shutil.copy(os.path.join(PHOTOS, n), d / "DCIM" / "100SSCAM" / n)
+    shutil.copy(os.path.join(SAMPLE, "walk.dat"), d / "walk.dat")
+    (d / "readme.txt").write_text("rig drive")
+    return d
+
+
+def test_a_usb_drive_opens_with_its_photos(usb):
+    from app.automation import open_window
+    w = open_window(usb)
+    try:
+        assert w.doc.log_path == str(usb / "walk.dat")
+        assert w.doc.photos_dir == str(usb / "DCIM" / "100SSCAM")
+        assert w.process_json()["photo_match"]["matched"] == 30
+        assert w.window.windowTitle() == "SIMS — usb"
+    finally:
+        w.close()
+
+
+def test_several_logs_let_the_user_choose(usb):
+    from app.automation import open_window
+    logs = usb / "LOGS"
+    logs.mkdir()
+    os.rename(usb / "walk.dat", logs / "monday.dat")
+    shutil.copy(logs / "monday.dat", logs / "tuesday.dat")
+    w = open_window(None)
+    try:
+        offered = []
+
+        def choose(found, folder):
+            offered.extend(found)
+            return found[1]
+        w._call(w.window.open_path, str(usb), None, choose)
+        assert sorted(offered) == [str(logs / "monday.dat"), str(logs / "tuesday.dat")]
+        assert w.doc.log_path == offered[1]
+        assert w.window.windowTitle() == f"SIMS — {os.path.basename(offered[1])}"
+        assert w.doc.photos_dir == str(usb / "DCIM" / "100SSCAM")
+    finally:
+        w.close()
+
+
+def test_a_folder_without_a_log_says_so(tmp_path):
+    from app.automation import open_window
+    from sims_core.errors import SimsError
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(SimsError, match="no walk log"):
+        open_window(tmp_path / "empty")
+
+
+def test_problems_with_single_files_are_listed_while_the_rest_opens(sample_copy):
+    from app.automation import open_window
+    log = sample_copy / "walk.dat"
+    data = bytearray(log.read_bytes())
+    data[100_000:100_050] = b"\xff" * 50          # damaged bytes mid-log (NaN floats)
+    log.write_bytes(bytes(data))
+    photos = sample_copy / "photos"
+    (photos / "notes.txt").write_text("not a photo")
+    (photos / "SAM_9999.JPG").write_bytes(b"\xff\xd8\xff\xe0 truncated")
+    w = open_window(sample_copy)
+    try:
+        rows = w.window.problems.rows()
+        kinds = {r[0] for r in rows}
+        assert {"damaged bytes", "photo file", "unmatched photo", "clock offset"} <= kinds
+        damaged = [r for r in rows if r[0] == "damaged bytes"][0]
+        assert damaged[1] == "walk.dat" and "damaged bytes" in damaged[2]
+        files = {r[1] for r in rows if r[0] == "photo file"}
+        assert {"notes.txt", "SAM_9999.JPG"} <= files
+        assert any(r[0] == "unmatched photo" and r[1] == "SAM_0001.JPG" for r in rows)
+        assert len(w.markers()) >= 19 and w.doc.match.matched >= 29
+    finally:
+        w.close()
+
+
+def test_snapshot_csv_and_csv_export_open(tmp_path):
+    from app.automation import open_window
+    w = open_window(os.path.join(ROOT, "tests", "data", "appendix_a.csv"))
+    try:
+        assert w.doc.walk.kind == "snapshots" and w.window.windowTitle() == "SIMS — appendix_a.csv"
+        out = tmp_path / "walk.csv"
+        w.open(SAMPLE, PHOTOS)
+        n = len(w.markers())
+        w.export("csv", out)
+        w.open(out, PHOTOS)
+        assert w.doc.walk.kind == "csv" and len(w.markers()) == n
+    finally:
+        w.close()
+
+
+def test_drag_and_drop_and_recent_files(win, usb):
+    mime = QMimeData()
+    mime.setUrls([QUrl.fromLocalFile(str(usb))])
+    ev = QDropEvent(QPointF(200, 200), Qt.DropAction.CopyAction, mime,
+                    Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier)
+    win.window.dropEvent(ev)
+    win.wait()
+    assert win.doc.log_path == str(usb / "walk.dat")
+    recent = [a.text() for a in win.window.recent_menu.actions()]
+    assert recent[0] == str(usb) and SAMPLE in recent
+    sample_action = [a for a in win.window.recent_menu.actions() if a.text() == SAMPLE][0]
+    sample_action.trigger()
+    win.wait()
+    assert win.doc.log_path == os.path.join(SAMPLE, "walk.dat")
+
+
+def test_a_long_import_shows_progress_and_can_be_cancelled(win, tmp_path):
+    from sims_core.formats.walklog import encode_records
+    from sims_core.sim.synthetic import random_records
+    big = tmp_path / "big.dat"
+    big.write_bytes(encode_records(random_records(400_000, seed=3)))
+    win.window.quiet = False
+    task = win.doc.open(str(big))
+    assert win.doc.busy
+    win.window._progress(0, 3, "Reading big.dat")      # as the task's first report does
+    dialog = win.window.progress
+    assert dialog is not None and dialog.objectName() == "importProgress"
+    from PySide6.QtWidgets import QPushButton
+    button = dialog.findChild(QPushButton)
+    assert button.text() == "Cancel"
+    button.click()
+    win.window.quiet = True
+    win.wait()
+    assert task.is_cancelled
+    assert win.doc.name == "sample_walk" and len(win.markers()) == 20   # the walk before it
+    assert "cancelled" in win.window.statusBar().currentMessage()
+
+
+def _drag(widget, a: QPoint, b: QPoint, steps=8):
+    QTest.mousePress(widget, Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier, a)
+    for k in range(1, steps + 1):
+        p = QPointF(a + (b - a) * (k / steps))
+        ev = QMouseEvent(QEvent.Type.MouseMove, p, widget.mapToGlobal(p),
+                         Qt.MouseButton.NoButton, Qt.MouseButton.LeftButton,
+                         Qt.KeyboardModifier.NoModifier)
+        QApplication.sendEvent(widget, ev)
+    QTest.mouseRelease(widget, Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier, b)
+
+
+def test_the_floor_plan_is_aligned_by_the_start_and_a_dragged_point(win, qtbot, tmp_path):
+    from PIL import Image
+    from app.automation import open_window
+    plan_file = tmp_path / "plan.png"
+    Image.new("RGB", (600, 400), (230, 235, 240)).save(plan_file)
+    win.load_plan(plan_file)
+    route = win.window.route
+    assert route.plan_item.isVisible()
+    plan = win.doc.plan
+    vp = route.plot.viewport()
+    # step 1: click the plan where the walk started
+    win.window.a_align.trigger()
+    assert route.aligning == "start"
+    click = route.data_to_widget(3.0, 4.0).toPoint()
+    start_pixel = plan.to_pixel(*_view_pt(route, click))
+    qtbot.mouseClick(vp, Qt.MouseButton.LeftButton, pos=click)
+    plan = win.doc.plan
+    assert plan.to_route(*start_pixel) == pytest.approx((0.0, 0.0), abs=1e-6)
+    assert route.aligning == "drag"
+    # step 2: drag another plan point to where it belongs: scale and rotation follow
+    a = route.data_to_widget(8.0, 4.0).toPoint()
+    b = route.data_to_widget(0.0, 12.0).toPoint()
+    grabbed = plan.to_pixel(*_view_pt(route, a))
+    _drag(vp, a, b)
+    win.wait()
+    plan = win.doc.plan
+    assert route.aligning is None
+    assert plan.to_route(*start_pixel) == pytest.approx((0.0, 0.0), abs=1e-6)
+    assert plan.to_route(*grabbed) == pytest.approx(_view_pt(route, b), abs=0.05)
+    # the plan turned by the angle between the grabbed point and where it was dropped, as
+    # seen from the start (the start itself lies at the origin)
+    import math
+    pa, pb = _view_pt(route, a), _view_pt(route, b)
+    turn = math.degrees(math.atan2(pb[1], pb[0]) - math.atan2(pa[1], pa[0]))
+    assert plan.rotation_deg() == pytest.approx(turn, abs=0.5) and abs(turn) > 45
+    # the image item is drawn with the same placement
+    mapped = route.plan_item.mapToView(QPointF(*grabbed))
+    assert (mapped.x(), mapped.y()) == pytest.approx(_view_pt(route, b), abs=0.05)
+    # saved in the session, used by exports
+    path = tmp_path / "s.sims.json"
+    win.save_session(path)
+    again = open_window(path)
+    try:
+        p2 = again.doc.plan
+        assert p2 is not None and p2.path == str(plan_file)
+        assert p2.to_route(*grabbed) == pytest.approx(plan.to_route(*grabbed), abs=1e-9)
+        out = tmp_path / "route.png"
+        again.export("route_png", out)
+        with Image.open(out) as im:
+            colours = {im.getpixel((x, y)) for x in range(0, im.width, 9)
+                       for y in range(0, im.height, 9)}
+        assert any(abs(c[0] - 230) < 16 and abs(c[2] - 240) < 16 and c != (251, 251, 248)
+                   for c in colours)
+    finally:
+        again.close()
+
+
+def _view_pt(route, widget_point):
+    scene = route.plot.mapToScene(widget_point)
+    p = route.vb.mapSceneToView(scene)
+    return (p.x(), p.y())
+
+
+def test_dark_palette_and_about(win, qtbot, monkeypatch):
+    from PySide6.QtWidgets import QMessageBox
+    win.window.a_dark.trigger()
+    assert win.window.a_dark.isChecked()
+    assert win.window.route.plot.backgroundBrush().color().name() == "#1d1f21"
+    assert QApplication.instance().palette().window().color().lightness() < 80
+    win.window.a_dark.trigger()
+    assert QApplication.instance().palette().window().color().lightness() > 180
+    seen = []
+    monkeypatch.setattr(QMessageBox, "about", staticmethod(lambda *a: seen.append(a[2])))
+    win.window.a_about.trigger()
+    from sims_core import __version__
+    assert __version__ in seen[0]
+
+
+def test_the_dock_layout_is_restored(win, tmp_path):
+    from app.automation import open_window
+    win.window.docks["problems"].hide()
+    win.window.save_layout()
+    again = open_window(None, show=True)
+    try:
+        assert again.window.docks["problems"].isHidden()
+        assert not again.window.docks["composite"].isHidden()
+    finally:
+        again.close()
