@@ -29,7 +29,6 @@ def application(argv=None):
         app = QApplication(list(argv or ["sims"]))
         app.setApplicationName("SIMS")
         app.setOrganizationName("SIMS")
-        app.setApplicationDisplayName("SIMS")
         from sims_core import __version__
         app.setApplicationVersion(__version__)
         from .window import apply_palette
@@ -39,13 +38,20 @@ def application(argv=None):
     return app
 
 
-def run(path=None, photos=None) -> int:
-    """Open the window (on `path` if given) and run until it is closed."""
+def run(path=None, photos=None, first_viewpoint=False) -> int:
+    """Open the window (on `path` if given) and run until it is closed; with
+    `first_viewpoint` (the demo) the first viewpoint's composite is shown at once."""
     app = application(sys.argv[:1])
     from .window import MainWindow
     win = MainWindow()
     win.show()
     if path:
+        if first_viewpoint:
+            def first():
+                win.doc.loaded.disconnect(first)
+                if win.doc.marker_cats:
+                    win.doc.select_viewpoint(0)
+            win.doc.loaded.connect(first)
         win.open_path(path, photos)
     return app.exec()
 

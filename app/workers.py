@@ -17,6 +17,7 @@ import traceback
 from PySide6.QtCore import QObject, QRunnable, QThreadPool, Signal
 
 from sims_core.errors import SimsError
+from sims_core.photos.composite import CompositeCancelled
 
 
 class Cancelled(Exception):
@@ -81,7 +82,7 @@ class Task(QRunnable):
                 s.cancelled.emit()
             else:
                 s.done.emit(result)
-        except Cancelled:
+        except (Cancelled, CompositeCancelled):
             s.cancelled.emit()
         except SimsError as e:
             s.failed.emit(str(e))

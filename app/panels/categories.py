@@ -15,6 +15,7 @@ class CategoryRow:
         self.check.setObjectName(f"categoryCheck{cat.number}")
         self.check.setToolTip(f"Show markers with photos of category {cat.number}")
         self.name = QLineEdit(cat.name)
+        self.name.setMinimumWidth(130)
         self.name.setObjectName(f"categoryName{cat.number}")
         self.name.setToolTip(f"The name of category {cat.number} (pad button "
                              f"{cat.number}); remembered for later walks")
@@ -30,6 +31,7 @@ class CategoriesPanel(QWidget):
         super().__init__(parent)
         self.doc = doc
         self.setObjectName("categoriesPanel")
+        self.setMinimumWidth(300)
         self.rows: dict[int, CategoryRow] = {}
         self.grid = QGridLayout()
         self.grid.setColumnStretch(1, 1)

@@ -60,9 +60,22 @@ class CompositeView(QGraphicsView):
         self.layout_ = None
         self.drawn = []
         self._fitted = True
+        self.placeholder = QGraphicsSimpleTextItem("Click a marker on the route\nto see "
+                                                   "the composite taken there")
+        self.placeholder.setBrush(QColor("#9a9a9a"))
+        self.scene_.addItem(self.placeholder)
+        self._show_placeholder(True)
+
+    def _show_placeholder(self, on):
+        self.placeholder.setVisible(on)
+        if on:
+            r = self.placeholder.boundingRect()
+            self.scene_.setSceneRect(QRectF(-20, -20, r.width() + 40, r.height() + 40))
+            self.resetTransform()
 
     def show_composite(self, image, layout, drawn):
         self.layout_, self.drawn = layout, list(drawn)
+        self._show_placeholder(False)
         self.pixmap.setPixmap(QPixmap.fromImage(image))
         self.scene_.setSceneRect(QRectF(0, 0, image.width(), image.height()))
         self.cursor_line.setVisible(False)
@@ -74,6 +87,7 @@ class CompositeView(QGraphicsView):
         self.pixmap.setPixmap(QPixmap())
         self.cursor_line.setVisible(False)
         self.cursor_text.setVisible(False)
+        self._show_placeholder(True)
 
     def fit(self):
         if self.layout_ is not None:
@@ -236,6 +250,8 @@ class CompositePanel(QWidget):
         self.highlight = QComboBox()
         self.highlight.setObjectName("highlightCombo")
         self.highlight.setToolTip("Bring the photos of one category forward")
+        self.highlight.setSizeAdjustPolicy(QComboBox.SizeAdjustPolicy.AdjustToContents)
+        self.highlight.setMinimumContentsLength(12)
         fit = QToolButton(text="Fit")
         fit.setToolTip("Fit the composite to the panel")
         zin, zout = QToolButton(text="+"), QToolButton(text="−")

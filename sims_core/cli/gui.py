@@ -21,14 +21,14 @@ def _need_qt():
                         f"its dependencies (make setup)") from None
 
 
-def _open_window(path, photos):
+def _open_window(path, photos, first_viewpoint=False):
     _need_qt()
     from app.main import display_problem
     problem = display_problem()
     if problem:
         raise SimsError(problem)
     from app.main import run
-    return run(path, photos)
+    return run(path, photos, first_viewpoint)
 
 
 def cmd_gui(args) -> int:
@@ -44,7 +44,7 @@ def cmd_demo(args) -> int:
     sample = resource("sample_walk")
     if not os.path.isdir(sample):
         raise SimsError(f"{sample}: the bundled sample walk is missing from this installation")
-    return _open_window(sample, os.path.join(sample, "photos"))
+    return _open_window(sample, os.path.join(sample, "photos"), first_viewpoint=True)
 
 
 def cmd_report(args) -> int:

@@ -1,0 +1,121 @@
+"""Real screenshots of the window for the README: `make screenshots`.
+
+Opens the window on the bundled sample walk (offscreen unless a platform is set), does what
+a user does — picks a viewpoint, moves the mouse over its composite, filters a category,
+turns on borders, opens a photo, lays the route over a plan, switches to the dark palette —
+and grabs the window after each step into docs/screenshots/.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+
+os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+
+
+def plan_image(path: str) -> None:
+    """A simple floor plan of the sample's room: walls, a door, the table in the middle."""
+    from PIL import Image, ImageDraw
+    im = Image.new("RGB", (900, 700), (250, 250, 246))
+    d = ImageDraw.Draw(im)
+    for x in range(0, 900, 50):
+        d.line([(x, 0), (x, 700)], fill=(236, 236, 230))
+    for y in range(0, 700, 50):
+        d.line([(0, y), (900, y)], fill=(236, 236, 230))
+    d.rectangle([60, 60, 840, 640], outline=(60, 60, 60), width=10)
+    d.rectangle([380, 600, 520, 650], fill=(250, 250, 246))            # the door
+    d.arc([380, 530, 520, 670], 180, 270, fill=(120, 120, 120), width=3)
+    d.rectangle([330, 270, 570, 430], fill=(222, 208, 184), outline=(120, 100, 80), width=4)
+    d.text((410, 340), "table", fill=(90, 70, 50))
+    d.rectangle([70, 200, 110, 500], fill=(200, 200, 215))              # bookcase
+    d.text((120, 340), "bookcase", fill=(80, 80, 100))
+    d.rectangle([790, 250, 830, 450], fill=(215, 200, 200))             # whiteboard
+    d.text((700, 340), "whiteboard", fill=(100, 80, 80))
+    im.save(path)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("-o", "--out", default=os.path.join(ROOT, "docs", "screenshots"))
+    args = ap.parse_args(argv)
+    os.makedirs(args.out, exist_ok=True)
+    prefs = tempfile.NamedTemporaryFile(suffix=".ini", delete=False)
+    prefs.close()
+    os.environ["SIMS_PREFS"] = prefs.name          # the user's own preferences stay untouched
+    from app.automation import open_window
+    from app.main import quiet_platform_noise
+    from sims_core.resources import resource
+    quiet_platform_noise()
+    sample = resource("sample_walk")
+    win = open_window(sample, os.path.join(sample, "photos"), show=True)
+    mw = win.window
+    mw.resize(1500, 900)
+    win.wait()
+    mw.route.fit()
+    shots = []
+
+    def shot(name):
+        path = os.path.join(args.out, name)
+        win.grab(path)
+        shots.append(path)
+
+    # 1: a viewpoint picked, the mouse over its composite: the arrow turns to the spot
+    win.select_viewpoint(4)
+    c = win.composite_placements()["canvas"]
+    win.hover_composite(c["width"] * 0.3, c["height"] * 0.5)
+    shot("window.png")
+    # 2: only category 2 shown (thesis Figure 61)
+    win.leave_composite()
+    win.set_category_visible(1, False)
+    shot("filtered.png")
+    win.set_category_visible(1, True)
+    # 3: the two-category viewpoint with borders, category 3 brought forward
+    two = [m["viewpoint"] for m in win.markers() if len(m["categories"]) > 1][0]
+    mw.composite.border.setChecked(True)
+    combo = mw.composite.highlight
+    combo.setCurrentIndex(combo.findData(3))
+    win.select_viewpoint(two)
+    shot("borders.png")
+    mw.composite.border.setChecked(False)
+    combo.setCurrentIndex(0)
+    # 4: a photo at full size with its readings
+    win.select_viewpoint(0)
+    record = int(mw.composite.strip.item(0).data(0x0100))
+    dialog = mw.composite.open_photo(record)
+    dialog.resize(1200, 760)
+    win.wait()
+    path = os.path.join(args.out, "photo.png")
+    from app.exports import _save_qimage
+    _save_qimage(dialog.grab().toImage(), win.doc.outputs(), path)
+    shots.append(path)
+    dialog.close()
+    # 5: the route on a floor plan (start at the door, the room's long side east-west)
+    with tempfile.TemporaryDirectory() as tmp:
+        plan = os.path.join(tmp, "plan.png")
+        plan_image(plan)
+        win.load_plan(plan)
+        win.doc.set_plan_alignment((450, 610), (0.0, 0.0), (450, 110), (5.0, 24.0))
+        win.doc.set_plan_opacity(0.8)
+        win.wait()
+        mw.route.vb.autoRange(items=[mw.route.plan_item, mw.route.path], padding=0.02)
+        win.select_viewpoint(12)
+        shot("floor-plan.png")
+        win.doc.remove_plan()
+    # 6: the dark palette
+    mw.set_dark(True)
+    win.select_viewpoint(10)
+    shot("dark.png")
+    mw.set_dark(False)
+    win.close()
+    os.unlink(prefs.name)
+    for p in shots:
+        print(p)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

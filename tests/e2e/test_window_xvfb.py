@@ -1,0 +1,124 @@
+"""The real window on a real X server: `sims demo` under Xvfb with Qt's xcb platform, a
+screenshot kept in test-artifacts/ and checked not blank."""
+import os
+import shutil
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from tests.conftest import ROOT
+
+pytestmark = pytest.mark.e2e
+
+ARTIFACTS = os.path.join(ROOT, "test-artifacts")
+RUN_DEMO = r"""
+import sys
+from sims_core.cli import gui, main as m
+build = m.build_parser
+def with_gui():
+    p = build()
+    sub = [a for a in p._actions if type(a).__name__ == "_SubParsersAction"][0]
+    if "gui" not in sub.choices:
+        gui.add_parsers(sub)
+    return p
+m.build_parser = with_gui
+sys.exit(m.main(["demo"]))
+"""
+
+
+def _free_display():
+    for n in range(91, 140):
+        if not os.path.exists(f"/tmp/.X11-unix/X{n}") and not os.path.exists(f"/tmp/.X{n}-lock"):
+            return n
+    pytest.skip("no free X display number")
+
+
+def _wait(cond, timeout, what):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        v = cond()
+        if v:
+            return v
+        time.sleep(0.1)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+@pytest.fixture
+def xvfb():
+    if shutil.which("Xvfb") is None:
+        pytest.skip("Xvfb is not installed (make test installs it)")
+    n = _free_display()
+    proc = subprocess.Popen(["Xvfb", f":{n}", "-screen", "0", "1600x1000x24", "-nolisten", "tcp"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        _wait(lambda: os.path.exists(f"/tmp/.X11-unix/X{n}") or proc.poll() is not None, 15,
+              "Xvfb to start")
+        if proc.poll() is not None:
+            pytest.fail(f"Xvfb did not start: {proc.stderr.read().decode()[-500:]}")
+        yield f":{n}"
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(5)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+
+
+def _window_id(display, env):
+    if shutil.which("xdotool") is None:
+        return None
+    r = subprocess.run(["xdotool", "search", "--name", "^SIMS — sample_walk$"], env=env,
+                       capture_output=True, text=True)
+    ids = r.stdout.split()
+    return ids[0] if ids else None
+
+
+def test_sims_demo_shows_the_sample_walk_on_a_real_x_server(xvfb, tmp_path):
+    from PIL import Image, ImageStat
+    os.makedirs(ARTIFACTS, exist_ok=True)
+    ignore = os.path.join(ARTIFACTS, ".gitignore")
+    if not os.path.exists(ignore):          # kept for people, never committed
+        with open(ignore, "w") as f:
+            f.write("*\n")
+    shot = os.path.join(ARTIFACTS, "window-xvfb.png")
+    if os.path.exists(shot):
+        os.remove(shot)
+    env = dict(os.environ, DISPLAY=xvfb, QT_QPA_PLATFORM="xcb",
+               SIMS_PREFS=str(tmp_path / "prefs.ini"))
+    env.pop("WAYLAND_DISPLAY", None)
+    app = subprocess.Popen([sys.executable, "-c", RUN_DEMO], cwd=ROOT, env=env,
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        if shutil.which("xdotool"):
+            wid = _wait(lambda: _window_id(xvfb, env) or (app.poll() is not None and "exit"),
+                        60, "the SIMS window")
+            assert wid != "exit", app.stderr.read().decode()[-2000:]
+            name = subprocess.run(["xdotool", "getwindowname", wid], env=env,
+                                  capture_output=True, text=True).stdout.strip()
+            assert name == "SIMS — sample_walk"
+        time.sleep(3)                 # the walk loads in the background, then draws
+        assert app.poll() is None, app.stderr.read().decode()[-2000:]
+        if shutil.which("import"):
+            subprocess.run(["import", "-display", xvfb, "-window", "root", shot], env=env,
+                           check=True, timeout=30)
+        else:
+            pytest.skip("imagemagick's import is not installed")
+    finally:
+        app.terminate()
+        try:
+            app.wait(10)
+        except subprocess.TimeoutExpired:
+            app.kill()
+    with Image.open(shot) as im:
+        rgb = im.convert("RGB")
+        stat = ImageStat.Stat(rgb)
+        assert max(stat.stddev) > 20, f"blank screenshot: {stat.stddev}"
+        colours = rgb.resize((400, 250)).getcolors(100000)
+        assert colours is not None and len(colours) > 200
+        # the category colours of the markers are on screen (Okabe-Ito vermillion and blue)
+        px = {tuple(p) for p in np.asarray(rgb).reshape(-1, 3)[::3].tolist()}
+        assert any(abs(r - 0xD5) < 10 and abs(g - 0x5E) < 10 and b < 12 for r, g, b in px)
+        assert any(r < 10 and abs(g - 0x72) < 10 and abs(b - 0xB2) < 10 for r, g, b in px)
