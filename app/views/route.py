@@ -119,8 +119,11 @@ class StepDots(_PixelSized):
     def paint(self, p, *args):
         if self._poly.isEmpty():
             return
-        p.setRenderHint(p.RenderHint.Antialiasing, True)
-        self.pen.setWidthF(DOT_SIZE * _export_scale(self))
+        many = self._poly.size() > 5000 and not getattr(self, "_exportOpts", False)
+        # thousands of dots: square and unsmoothed (they are 4 px: it looks the same)
+        p.setRenderHint(p.RenderHint.Antialiasing, not many)
+        self.pen.setCapStyle(Qt.PenCapStyle.SquareCap if many else Qt.PenCapStyle.RoundCap)
+        self.pen.setWidthF((DOT_SIZE - (1 if many else 0)) * _export_scale(self))
         p.setPen(self.pen)
         p.drawPoints(self._poly)
 
@@ -140,6 +143,7 @@ class Markers(_PixelSized):
         self.outline.setCosmetic(True)
         self.sel_pen = QPen(QColor(LIGHT["selected"]), 3)
         self.sel_pen.setCosmetic(True)
+        self._sprites = {}
 
     def set_markers(self, x, y, cats, visible, brushes):
         self.cats, self.visible, self.brushes = list(cats), np.asarray(visible, bool), brushes
@@ -157,6 +161,48 @@ class Markers(_PixelSized):
         """The brush of sector k of marker i (the k-th category present)."""
         return self.brushes[self.cats[i][k]]
 
+    def _draw_marker(self, p, cx, cy, r, cats, selected):
+        rect = QRectF(cx - r, cy - r, 2 * r, 2 * r)
+        n = len(cats)
+        p.setPen(Qt.PenStyle.NoPen)
+        if n == 1:
+            p.setBrush(self.brushes[cats[0]])
+            p.drawEllipse(rect)
+        else:
+            span = 360.0 / n
+            for k, c in enumerate(cats):
+                p.setBrush(self.brushes[c])
+                # Qt: 0° at three o'clock, anticlockwise; sectors go clockwise from north
+                p.drawPie(rect, int(round((90 - k * span) * 16)), int(round(-span * 16)))
+        p.setBrush(Qt.BrushStyle.NoBrush)
+        if selected:
+            p.setPen(self.sel_pen)
+            g = self.sel_pen.widthF()
+            p.drawEllipse(rect.adjusted(-g, -g, g, g))
+        else:
+            p.setPen(self.outline)
+            p.drawEllipse(rect)
+
+    def _sprite(self, cats, selected, dpr):
+        """A marker drawn once into a pixmap (the screen draws thousands of these)."""
+        key = (cats, tuple(self.brushes[c].color().rgb() for c in cats), selected, dpr,
+               self.outline.color().rgb(), self.sel_pen.color().rgb())
+        pm = self._sprites.get(key)
+        if pm is None:
+            from PySide6.QtGui import QPainter, QPixmap
+            half = MARKER_RADIUS + 5
+            pm = QPixmap(int(2 * half * dpr), int(2 * half * dpr))
+            pm.setDevicePixelRatio(dpr)
+            pm.fill(Qt.GlobalColor.transparent)
+            q = QPainter(pm)
+            q.setRenderHint(QPainter.RenderHint.Antialiasing, True)
+            self.outline.setWidthF(1.2)
+            self.sel_pen.setWidthF(3)
+            self._draw_marker(q, half, half, MARKER_RADIUS, cats, selected)
+            q.end()
+            self._sprites[key] = pm
+        return pm
+
     def paint(self, p, *args):
         if not len(self._x):
             return
@@ -166,32 +212,26 @@ class Markers(_PixelSized):
         p.resetTransform()
         p.setRenderHint(p.RenderHint.Antialiasing, True)
         k = _export_scale(self)
+        exporting = bool(getattr(self, "_exportOpts", False))
         r = MARKER_RADIUS * k
-        self.outline.setWidthF(1.2 * k)
-        self.sel_pen.setWidthF(3 * k)
-        order = [i for i in range(len(X)) if self.visible[i] and i != self.selected]
+        # only the markers inside the painted area
+        dev = p.device()
+        w, h = (dev.width(), dev.height()) if dev is not None else (1e9, 1e9)
+        inside = self.visible & (X > -2 * r) & (Y > -2 * r) & (X < w + 2 * r) & (Y < h + 2 * r)
+        order = [i for i in np.flatnonzero(inside) if i != self.selected]
         if 0 <= self.selected < len(X) and self.visible[self.selected]:
             order.append(self.selected)       # the selected one on top
-        for i in order:
-            rect = QRectF(X[i] - r, Y[i] - r, 2 * r, 2 * r)
-            cats = self.cats[i]
-            n = len(cats)
-            p.setPen(Qt.PenStyle.NoPen)
-            if n == 1:
-                p.setBrush(self.brushes[cats[0]])
-                p.drawEllipse(rect)
-            else:
-                span = 360.0 / n
-                for k, c in enumerate(cats):
-                    p.setBrush(self.brushes[c])
-                    # Qt: 0° at three o'clock, anticlockwise; sectors go clockwise from north
-                    p.drawPie(rect, int(round((90 - k * span) * 16)), int(round(-span * 16)))
-            p.setBrush(Qt.BrushStyle.NoBrush)
-            p.setPen(self.sel_pen if i == self.selected else self.outline)
-            if i == self.selected:
-                p.drawEllipse(rect.adjusted(-3 * k, -3 * k, 3 * k, 3 * k))
-            else:
-                p.drawEllipse(rect)
+        if exporting:                          # vectors for SVG and print
+            self.outline.setWidthF(1.2 * k)
+            self.sel_pen.setWidthF(3 * k)
+            for i in order:
+                self._draw_marker(p, X[i], Y[i], r, self.cats[i], i == self.selected)
+        else:
+            dpr = dev.devicePixelRatioF() if dev is not None else 1.0
+            half = MARKER_RADIUS + 5
+            for i in order:
+                p.drawPixmap(QPointF(X[i] - half, Y[i] - half),
+                             self._sprite(self.cats[i], i == self.selected, dpr))
         p.restore()
 
 

@@ -1,0 +1,224 @@
+"""Window benchmarks (issue 9): start-up, marker click to composite, an 8-hour walk.
+
+    .venv/bin/python benchmarks/window.py [--runs N]
+
+1. `sims demo` to the first painted window with the walk drawn (goal < 2 s warm): a fresh
+   process per run; the child notes when the route view first paints after the walk is in.
+2. Marker click to composite shown for 9 × 10 MP photos (goal < 300 ms): the sample's log
+   with nine snapshots at its first stop and nine 3872 × 2592 JPEGs with matching EXIF.
+3. Opening an 8-hour walk (~900,000 records: the sample's records repeated) while a 10 ms
+   QTimer records the gaps between its ticks: the largest gap is the longest the window
+   stopped responding (goal: none over 50 ms).
+
+Prints medians and the ratio to each goal.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+
+CHILD = r"""
+import os, sys, time
+from PySide6.QtCore import QObject, QEvent, QTimer
+import app.main as m
+from app.window import MainWindow
+orig_show = MainWindow.show
+def show(self):
+    orig_show(self)
+    vp = self.route.plot.viewport()
+    class F(QObject):
+        def eventFilter(s, obj, ev):
+            if ev.type() == QEvent.Type.Paint and self.doc.processed is not None:
+                with open(os.environ["SIMS_FIRST_PAINT"], "w") as f:
+                    f.write(repr(time.time()))
+                QTimer.singleShot(0, self.close)
+                vp.removeEventFilter(s)
+            return False
+    self._bench_filter = F()
+    vp.installEventFilter(self._bench_filter)
+MainWindow.show = show
+from sims_core.cli import gui, main as cli
+build = cli.build_parser
+def with_gui():
+    p = build()
+    sub = [a for a in p._actions if type(a).__name__ == "_SubParsersAction"][0]
+    if "gui" not in sub.choices:
+        gui.add_parsers(sub)
+    return p
+cli.build_parser = with_gui
+sys.exit(cli.main(["demo"]))
+"""
+
+
+def startup(runs: int) -> list:
+    out = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for k in range(runs + 1):
+            mark = os.path.join(tmp, "painted")
+            env = dict(os.environ, SIMS_FIRST_PAINT=mark, SIMS_PREFS=os.path.join(tmp, "p.ini"))
+            t0 = time.time()
+            subprocess.run([sys.executable, "-c", CHILD], cwd=ROOT, env=env, check=True,
+                           capture_output=True, timeout=120)
+            with open(mark) as f:
+                t1 = float(f.read())
+            if k:                                   # the first run warms the caches
+                out.append(t1 - t0)
+    return out
+
+
+def nine_photo_walk(folder: str, size=(3872, 2592)) -> tuple:
+    """The sample's log with nine snapshots at its first stop, and nine 10 MP photos."""
+    import numpy as np
+    from PIL import Image
+    from sims_core.formats.walklog import decode_file, encode_records
+    from sims_core.resources import resource
+    from sims_core.sim.photos import exif_bytes
+    rec = decode_file(resource("sample_walk", "walk.dat")).records.copy()
+    snaps = np.flatnonzero(rec["snapshot"].any(axis=1))
+    a, b = int(snaps[0]), int(snaps[1])            # the first stop's two photos
+    rec["snapshot"][:] = 0
+    pick = np.linspace(a, b, 9).round().astype(int)
+    offset_ticks = 51_583_556_546 * 10_000_000
+    photos = os.path.join(folder, "photos")
+    os.makedirs(photos)
+    rng = np.random.default_rng(9)
+    base = (rng.random((size[1] // 16, size[0] // 16, 3)) * 255).astype(np.uint8)
+    img = Image.fromarray(base).resize(size, Image.Resampling.BILINEAR)
+    for k, r in enumerate(pick):
+        rec["snapshot"][r, 0] = 1
+        rec["camera_yaw"][r] = (k * 40.0) % 360
+        rec["camera_pitch"][r] = (k % 3 - 1) * 20.0
+        rec["camera_roll"][r] = 0.0
+        cam = int(rec["timestamp"][r]) + offset_ticks
+        img.save(os.path.join(photos, f"SAM_{k + 1:04d}.JPG"), "JPEG", quality=88,
+                 exif=exif_bytes(cam, 6.3, size, subsec=True, exif_35mm=False))
+    log = os.path.join(folder, "walk.dat")
+    with open(log, "wb") as f:
+        f.write(encode_records(rec))
+    return log, photos
+
+
+def click_to_composite(runs: int) -> tuple:
+    from PySide6.QtCore import Qt
+    from PySide6.QtTest import QTest
+    from app.automation import open_window
+    with tempfile.TemporaryDirectory() as tmp:
+        os.environ["SIMS_PREFS"] = os.path.join(tmp, "p.ini")
+        log, photos = nine_photo_walk(tmp)
+        w = open_window(log, photos, show=True)
+        try:
+            m = w.markers()
+            assert len(m) >= 1, "no viewpoint"
+            target = [x for x in m if len(w.doc.viewpoint_photos(x["viewpoint"])) == 9][0]
+            pos = w.window.route.data_to_widget(target["x"], target["y"]).toPoint()
+            vp = w.window.route.plot.viewport()
+            times = []
+            for k in range(runs + 1):
+                w.select_viewpoint(-1)
+                t0 = time.perf_counter()
+                QTest.mouseClick(vp, Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier,
+                                 pos)
+                w.wait()                       # the composite is in the panel, drawn
+                dt = time.perf_counter() - t0
+                assert w.doc.shown is not None and len(w.doc.shown.drawn) == 9
+                if k:
+                    times.append(dt)
+            canvas = w.composite_placements()["canvas"]
+        finally:
+            w.close()
+    return times, canvas
+
+
+def long_walk(repeats: int) -> dict:
+    import numpy as np
+    from PySide6.QtCore import QTimer
+    from app.automation import open_window
+    from sims_core.formats.walklog import decode_file, encode_records
+    from sims_core.resources import resource
+    rec = decode_file(resource("sample_walk", "walk.dat")).records
+    span = int(rec["timestamp"][-1] - rec["timestamp"][0]) + 333_333
+    parts = []
+    for k in range(repeats):
+        r = rec.copy()
+        r["timestamp"] += k * span
+        parts.append(r)
+    big = np.concatenate(parts)
+    with tempfile.TemporaryDirectory() as tmp:
+        os.environ["SIMS_PREFS"] = os.path.join(tmp, "p.ini")
+        log = os.path.join(tmp, "eight-hours.dat")
+        with open(log, "wb") as f:
+            f.write(encode_records(big))
+        w = open_window(None, show=True)
+        try:
+            gaps, last = [], [time.perf_counter()]
+
+            def tick():
+                now = time.perf_counter()
+                gaps.append(now - last[0])
+                last[0] = now
+            timer = QTimer()
+            timer.setInterval(10)
+            timer.timeout.connect(tick)
+            timer.start()
+            t0 = time.perf_counter()
+            last[0] = t0
+            w.open(log)                       # returns once loaded and drawn
+            w.window.route.plot.viewport().repaint()
+            opened = time.perf_counter() - t0
+            # and a few interactions on the big walk: zoom, a marker, the method
+            t1 = time.perf_counter()
+            w.select_viewpoint(len(w.markers()) // 2)
+            w.window.route.zoom(2)
+            w.window.route.plot.viewport().repaint()
+            interact = time.perf_counter() - t1
+            timer.stop()
+            stall = max(gaps) if gaps else float("nan")
+            return {"records": len(big), "hours": float((big["timestamp"][-1] -
+                                                         big["timestamp"][0]) / 1e7 / 3600),
+                    "open_s": opened, "interact_s": interact, "max_stall_s": stall,
+                    "ticks": len(gaps), "steps": len(w.doc.processed.route.steps),
+                    "viewpoints": len(w.markers()),
+                    "over_50ms": sum(1 for g in gaps if g > 0.05)}
+        finally:
+            w.close()
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--runs", type=int, default=5)
+    ap.add_argument("--repeats", type=int, default=166,
+                    help="copies of the sample's records in the long walk (166: ~900,000)")
+    args = ap.parse_args(argv)
+    print(f"machine: {platform.node()} {platform.machine()}, {os.cpu_count()} CPUs, "
+          f"Python {platform.python_version()}, Qt platform {os.environ['QT_QPA_PLATFORM']}")
+    s = startup(args.runs)
+    med = statistics.median(s)
+    print(f"sims demo to first painted window: median {med:.3f} s over {len(s)} warm runs "
+          f"(min {min(s):.3f}, max {max(s):.3f}); goal 2 s, ratio {med / 2:.2f}")
+    t, canvas = click_to_composite(args.runs)
+    med = statistics.median(t)
+    print(f"marker click to composite, 9 × 10 MP photos ({canvas['width']} × "
+          f"{canvas['height']} px canvas): median {med * 1000:.0f} ms over {len(t)} runs "
+          f"(min {min(t) * 1000:.0f}, max {max(t) * 1000:.0f}); goal 300 ms, ratio "
+          f"{med / 0.3:.2f}")
+    r = long_walk(args.repeats)
+    print(f"opening an {r['hours']:.1f}-hour walk ({r['records']:,} records, {r['steps']:,} "
+          f"steps, {r['viewpoints']:,} viewpoints): {r['open_s']:.2f} s; largest event-loop "
+          f"stall {r['max_stall_s'] * 1000:.0f} ms ({r['over_50ms']} gap(s) over 50 ms of "
+          f"{r['ticks']} ticks); goal 50 ms, ratio {r['max_stall_s'] / 0.05:.2f}; selecting a "
+          f"marker and zooming then took {r['interact_s']:.2f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
