@@ -1,11 +1,11 @@
-# The two commands of the README:  make run  (set up, then process the bundled sample walk)
+# The two commands of the README:  make run  (set up, then open the window on the sample walk)
 #                                  make test (set up, install what the tests need, run them)
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup run test system-deps bench sample clean
+.PHONY: setup run test system-deps bench sample clean screenshots
 
 setup: $(STAMP)
 
@@ -21,11 +21,11 @@ system-deps:
 SAMPLE := resources/sample_walk
 
 run: setup
-	@mkdir -p .sims-run
-	$(BIN)/sims decode $(SAMPLE)/walk.dat
-	@for m in compass gyro compass2d complementary kalman toggle compensating; do \
-	  $(BIN)/sims process $(SAMPLE)/walk.dat --method $$m --reference $(SAMPLE)/reference.txt \
-	    --json .sims-run/sample-$$m.json || exit 1; done
+	$(BIN)/sims demo
+
+# real screenshots of the window (offscreen) for the README: docs/screenshots/*.png
+screenshots: setup
+	QT_QPA_PLATFORM=offscreen $(BIN)/python scripts/screenshots.py
 
 test: setup system-deps
 	$(BIN)/python -m pytest
@@ -37,6 +37,7 @@ bench: setup
 	$(BIN)/python benchmarks/pipeline.py
 	$(BIN)/python benchmarks/sweep.py
 	$(BIN)/python benchmarks/startup.py
+	$(BIN)/python benchmarks/window.py
 
 accuracy: setup
 	$(BIN)/python scripts/accuracy.py --walks 20 --laps 10
