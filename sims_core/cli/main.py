@@ -398,6 +398,10 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument("-o", "--output", required=True, metavar="CAL.json")
     mc.set_defaults(func=cmd_magcal)
 
+    from . import gui, live
+    gui.add_parsers(sub)
+    live.add_parsers(sub)
+
     from .. import sim
     s = sub.add_parser("simulate", help="write a synthetic walk with photos and ground truth",
                        description="Simulate the rig on a walk around a table (or a corridor): "
@@ -414,6 +418,9 @@ def main(argv=None) -> int:
         import warnings
         warnings.simplefilter("ignore")
     parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if not argv:
+        argv = ["gui"]  # bare `sims` opens the window (SPEC §4)
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help(sys.stderr)

@@ -1,5 +1,6 @@
 """`sims decode` as scripts use it: JSON keys of SPEC §4, one-line errors, no tracebacks."""
 import json
+import os
 import subprocess
 
 import pytest
@@ -41,9 +42,12 @@ def test_decode_of_a_missing_file(tmp_path):
     assert p.returncode == 1 and "cannot read" in p.stderr and "Traceback" not in p.stderr
 
 
-def test_no_subcommand_prints_help():
-    p = sims()
-    assert p.returncode == 2 and "decode" in p.stderr
+def test_no_subcommand_opens_the_window_or_says_why_not():
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("DISPLAY", "WAYLAND_DISPLAY", "QT_QPA_PLATFORM")}
+    p = subprocess.run([SIMS], capture_output=True, text=True, env=env, timeout=60)
+    assert p.returncode == 1 and p.stderr.count("\n") == 1
+    assert "no display" in p.stderr and "QT_QPA_PLATFORM=offscreen" in p.stderr
 
 
 def test_decode_reads_a_pipe():

@@ -1,0 +1,121 @@
+"""Live capture at a high record rate over a pseudo-terminal: loss and latency.
+
+    .venv/bin/python benchmarks/live.py [--rate 2000] [--seconds 60]
+
+The emulator runs in another process (`multiprocessing`), streaming a synthetic log of
+`--rate` records a second for `--seconds` at its recorded pace and noting when it wrote
+each piece; the reader (`sims_core.live.reader.LiveReader`) runs here. Latency is, per
+record, the time from the emulator's write of its last byte to the record being fed to the
+incremental processor; the route itself is rebuilt 20 times a second as the window does,
+and its cost is reported too. CLOCK_MONOTONIC is shared by the two processes.
+"""
+from __future__ import annotations
+
+import argparse
+import multiprocessing as mp
+import os
+import statistics
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+
+from sims_core.formats.walklog import (LOOKAHEAD, TIME_WINDOW, decode_file,  # noqa: E402
+                                       encode_records)
+from sims_core.live import rig  # noqa: E402
+from sims_core.live.reader import LiveReader  # noqa: E402
+from sims_core.sim.synthetic import T0, random_records  # noqa: E402
+
+
+#: the decoder decides a record once the records its time check looks at have arrived; the
+#: last ones of a stream wait for its end, so they are left out of the latency
+HELD = 2 * TIME_WINDOW + LOOKAHEAD // 66
+
+
+def emulator(log_path, q):
+    data = open(log_path, "rb").read()
+    stream = rig.Stream(data)
+    master, path = rig.open_pty()
+    q.put(path)
+    rig.wait_for_reader(master)
+    writes = []
+
+    def write(b):
+        rig._write_all(master, b)
+        writes.append((time.monotonic(), stream.sent_to))
+
+    rig.run(write, stream, 1.0)
+    q.put(writes)
+    t0 = time.monotonic()
+    while rig._reader_present(master) and time.monotonic() - t0 < 30:
+        time.sleep(0.05)
+    os.close(master)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--rate", type=float, default=2000)
+    ap.add_argument("--seconds", type=float, default=60)
+    a = ap.parse_args()
+    n = int(a.rate * a.seconds)
+    recs = random_records(n, seed=1, jitter=0.0)
+    recs["timestamp"] = T0 + (np.arange(n) * (1e7 / a.rate)).astype(np.int64)  # exact rate
+    with tempfile.TemporaryDirectory() as d:
+        log = os.path.join(d, "fast.dat")
+        with open(log, "wb") as f:
+            f.write(encode_records(recs))
+        q = mp.Queue()
+        p = mp.Process(target=emulator, args=(log, q))
+        p.start()
+        port = q.get(timeout=30)
+        cap = os.path.join(d, "cap.dat")
+        reader = LiveReader(port, cap)
+        fed = []   # (time, records so far)
+        orig = reader.processor.feed
+
+        def timed_feed(r):
+            orig(r)
+            fed.append((time.monotonic(), len(r)))
+
+        reader.processor.feed = timed_feed
+        reader.start()
+        rebuilds = []
+        t_end = time.monotonic() + a.seconds + 5
+        while time.monotonic() < t_end:
+            time.sleep(0.05)
+            t = time.monotonic()
+            reader.processed()
+            rebuilds.append(time.monotonic() - t)
+            if reader.stats()["records"] >= n - HELD:
+                break
+        writes = q.get(timeout=60)
+        reader.stop()
+        p.join(30)
+        got = decode_file(cap)
+        # latency: record k was complete when the write covering its end happened
+        w_t = np.array([t for t, _ in writes])
+        w_end = np.array([e for _, e in writes])
+        ends = (np.arange(n) + 1) * 66
+        written_at = w_t[np.searchsorted(w_end, ends)]
+        counts = np.cumsum([c for _, c in fed])
+        fed_t = np.array([t for t, _ in fed])
+        idx = np.searchsorted(counts, np.arange(n) + 1)
+        ok = (idx < len(fed_t)) & (np.arange(n) < n - HELD)
+        lat = (fed_t[idx[ok]] - written_at[ok]) * 1e3
+        lost = n - len(got.records)
+        print(f"{n} records at {a.rate:g}/s for {a.seconds:g} s over a pseudo-terminal")
+        print(f"records lost: {lost}; capture identical to the log: "
+              f"{open(cap, 'rb').read() == open(log, 'rb').read()}")
+        print(f"latency write -> processor: median {np.median(lat):.1f} ms, "
+              f"p99 {np.percentile(lat, 99):.1f} ms, max {lat.max():.1f} ms")
+        print(f"route rebuild (20/s, as the window): median "
+              f"{statistics.median(rebuilds) * 1e3:.1f} ms, max {max(rebuilds) * 1e3:.1f} ms "
+              f"at the end of {len(got.records)} records")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,223 @@
+"""The live reader: a thread that keeps every byte the rig sends and the route it makes.
+
+    reader = LiveReader("/dev/ttyUSB0", "walk-live.dat")   # refuses an existing capture
+    reader.start()                                          # SimsError if the port won't open
+    ... reader.stats(), reader.processed(), reader.events() ...
+    reader.stop()
+
+The thread reads the port, appends every received byte unmodified to the capture (written
+at once, fsynced at least every `fsync_s`), feeds `StreamDecoder` (the file decoder, so the
+capture decodes to exactly the records seen live) and the incremental `LiveProcessor`. When
+the port fails (an unplugged adapter: pyserial raises SerialException or reads nothing; the
+far end hangs up), it says so, keeps the capture open and reopens the same device by its
+identity (USB vendor, product and serial number, or its path) when it returns; the capture
+keeps every byte received across reconnections.
+"""
+from __future__ import annotations
+
+import collections
+import os
+import threading
+import time
+
+from .. import _jit
+from ..errors import SimsError
+from ..formats.walklog_stream import StreamDecoder
+from ..output import Outputs, fsync_file
+from ..processing.pipeline import LiveProcessor
+from .ports import PortIdentity, explain, open_port
+
+#: a pause of the rig longer than this is reported (and shown in the statistics)
+SILENCE_S = 3.0
+
+
+class LiveReader:
+    """Read a serial port into a capture file and the incremental processor (see module)."""
+
+    def __init__(self, port: str, capture, baud: int = 115200, settings=None,
+                 outputs: Outputs | None = None, reconnect: bool = True,
+                 fsync_s: float = 0.5, read_timeout_s: float = 0.02):
+        self.port = os.fspath(port)
+        self.baud = baud
+        self.capture = os.fspath(capture)
+        self.reconnect = reconnect
+        self.fsync_s = fsync_s
+        self.read_timeout_s = read_timeout_s
+        self._outputs = outputs if outputs is not None else Outputs()
+        self.identity = PortIdentity.of(self.port)
+        self.decoder = StreamDecoder()
+        self.processor = LiveProcessor(settings, source=self.capture)
+        self._lock = threading.Lock()           # the processor: fed here, read by the views
+        self._events = collections.deque(maxlen=500)
+        self._stop = threading.Event()
+        self._thread = None
+        self._file = None
+        self._serial = None
+        self._started = None
+        self._bytes = 0
+        self._records = 0
+        self._reconnections = 0
+        self._connected = False
+        self._last_record = None
+        self._silent_noted = False
+        self._rate = collections.deque(maxlen=7)    # (time, records), the last 3 s
+        self._error = None
+
+    # --- control --------------------------------------------------------------------------
+    def start(self) -> "LiveReader":
+        """Open the port and the capture, then read in a thread. SimsError (and nothing
+        created) when the port cannot be opened or the capture exists."""
+        self._outputs.check(self.capture)
+        self._warm()
+        self._serial = open_port(self.port, self.baud, self.read_timeout_s)
+        try:
+            self._file = self._outputs.append_new(self.capture)
+        except SimsError:
+            self._serial.close()
+            raise
+        self._connected = True
+        self._started = time.monotonic()
+        self._note(f"connected to {self.identity.describe()} at {self.baud} baud; "
+                   f"capturing to {self.capture}")
+        self._thread = threading.Thread(target=self._run, name="sims-live", daemon=True)
+        self._thread.start()
+        return self
+
+    def _warm(self) -> None:
+        """Load the compiled decoder and filters before the port opens: a serial line's
+        buffer holds well under a second, so the first bytes must not wait for them."""
+        if not _jit.activate():
+            return
+        from ..formats.records import encode_records
+        from ..sim.synthetic import random_records
+        dec = StreamDecoder()
+        lp = LiveProcessor(self.processor.settings)
+        lp.feed(dec.feed(encode_records(random_records(32))))
+        lp.feed(dec.finish())
+        lp.result()
+
+    def stop(self, timeout: float = 5.0) -> None:
+        """Stop reading, decide the last records, and close the capture (fsynced)."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout)
+        self._close_port()
+        with self._lock:
+            last = self.decoder.finish()
+            if len(last):
+                self.processor.feed(last)
+                self._records += len(last)
+        if self._file is not None:
+            try:
+                fsync_file(self._file)
+            except OSError:
+                pass
+            self._file.close()
+            self._file = None
+
+    @property
+    def running(self) -> bool:
+        return self._thread is not None and self._thread.is_alive()
+
+    # --- what the views read --------------------------------------------------------------
+    def stats(self) -> dict:
+        now = time.monotonic()
+        rate = 0.0
+        if len(self._rate) >= 2:
+            (t0, r0), (t1, r1) = self._rate[0], self._rate[-1]
+            rate = (r1 - r0) / (t1 - t0) if t1 > t0 else 0.0
+        return {"connected": self._connected, "bytes": self._bytes, "records": self._records,
+                "records_per_s": round(rate, 1),
+                "skipped_bytes": int(sum(n for _, n in self.decoder.gaps)),
+                "since_last_record_s": (None if self._last_record is None
+                                        else round(now - self._last_record, 2)),
+                "reconnections": self._reconnections, "port": self.identity.describe(),
+                "capture": self.capture,
+                "seconds": round(now - self._started, 2) if self._started else 0.0,
+                "error": self._error}
+
+    def processed(self, final: bool = False):
+        """The route so far (what `sims process` would give on the records received)."""
+        with self._lock:
+            return self.processor.result(final=final)
+
+    def events(self) -> list:
+        """Messages since the last call: (seconds since start, one line)."""
+        out = []
+        while self._events:
+            out.append(self._events.popleft())
+        return out
+
+    # --- the thread -----------------------------------------------------------------------
+    def _note(self, msg: str) -> None:
+        t = time.monotonic() - self._started if self._started else 0.0
+        self._events.append((round(t, 2), msg))
+
+    def _close_port(self) -> None:
+        s, self._serial = self._serial, None
+        if s is not None:
+            try:
+                s.close()
+            except Exception:
+                pass
+
+    def _run(self) -> None:
+        import serial
+        last_sync = time.monotonic()
+        waiting_noted = False
+        while not self._stop.is_set():
+            if self._serial is None:
+                if not self.reconnect:
+                    break
+                dev = self.identity.resolve()
+                if dev is not None:
+                    try:
+                        self._serial = open_port(dev, self.baud, self.read_timeout_s)
+                    except SimsError as e:
+                        if not waiting_noted:
+                            self._note(f"waiting for the device: {e}")
+                            waiting_noted = True
+                if self._serial is None:
+                    self._stop.wait(0.2)
+                    continue
+                self._connected = True
+                self._reconnections += 1
+                waiting_noted = False
+                self._note(f"reconnected to {self.identity.describe()} (as {dev}); the "
+                           f"capture continues")
+            try:
+                waiting = self._serial.in_waiting
+                data = self._serial.read(min(max(waiting, 1), 1 << 16))
+            except (serial.SerialException, OSError, TypeError, AttributeError) as e:
+                self._connected = False
+                self._close_port()
+                self._note(f"disconnected: {explain(self.port, e)}"
+                           + ("; waiting for it to return" if self.reconnect else ""))
+                continue
+            now = time.monotonic()
+            if data:
+                try:
+                    self._file.write(data)
+                except OSError as e:
+                    self._error = f"{self.capture}: cannot write: {e.strerror or e}"
+                    self._note(self._error + "; capture stopped")
+                    break
+                self._bytes += len(data)
+                recs = self.decoder.feed(data)
+                if len(recs):
+                    with self._lock:
+                        self.processor.feed(recs)
+                    self._records += len(recs)
+                    self._last_record = now
+                    self._silent_noted = False
+            if self._last_record is not None and not self._silent_noted \
+                    and now - self._last_record > SILENCE_S:
+                self._note(f"no record for {SILENCE_S:.0f} s: the rig is paused or silent")
+                self._silent_noted = True
+            if now - last_sync >= self.fsync_s:
+                try:
+                    fsync_file(self._file)
+                except OSError:
+                    pass
+                last_sync = now
+                self._rate.append((now, self._records))

@@ -1,0 +1,170 @@
+"""Live capture over real pseudo-terminals, with the rig emulator in another process."""
+from __future__ import annotations
+
+import errno
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from sims_core.formats.walklog import decode_bytes, decode_file
+from sims_core.live.ports import PortIdentity, explain
+from tests.conftest import SAMPLE, SIMS
+
+LOG = os.path.join(SAMPLE, "walk.dat")
+pytestmark = pytest.mark.skipif(not hasattr(os, "openpty"), reason="needs pseudo-terminals")
+
+
+class Rig:
+    """`sims rig --pty` in its own process; `.port` is the path it announced."""
+
+    def __init__(self, *args, log=LOG):
+        self.p = subprocess.Popen([SIMS, "rig", "--pty", str(log), *map(str, args)],
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        line = self.p.stdout.readline().strip()
+        assert line, self.p.stderr.read()
+        self.port = line.split(" -> ")[0]
+
+    def close(self):
+        if self.p.poll() is None:
+            self.p.terminate()
+        self.p.wait(10)
+        return self.p.stderr.read()
+
+
+@pytest.fixture
+def rigs():
+    made = []
+    yield lambda *a, **k: made.append(Rig(*a, **k)) or made[-1]
+    for r in made:
+        r.close()
+
+
+def capture(port, out, seconds, *extra):
+    p = subprocess.run([SIMS, "capture", port, "-o", str(out), "--seconds", str(seconds),
+                        *extra], capture_output=True, text=True, timeout=120)
+    return p.returncode, p.stdout, p.stderr
+
+
+def test_a_capture_equals_the_source_bytes_and_decodes_to_the_same_records(rigs, tmp_path):
+    rig = rigs("--speed", "100")
+    out = tmp_path / "cap.dat"
+    code, stdout, err = capture(rig.port, out, 5)
+    assert code == 0, err
+    summary = json.loads(stdout)
+    src = open(LOG, "rb").read()
+    assert out.read_bytes() == src
+    assert summary["bytes"] == len(src) and summary["records"] == len(decode_bytes(src).records)
+    assert decode_file(out).records.tobytes() == decode_bytes(src).records.tobytes()
+    assert "Traceback" not in err
+
+
+def test_garbage_and_a_hangup_mid_stream_and_the_device_coming_back(rigs, tmp_path):
+    link = tmp_path / "rigport"
+    rig = rigs("--speed", "100", "--link", link, "--garbage-every", "400", "--hangup-at", "80",
+               "--return-after", "1")
+    out = tmp_path / "cap.dat"
+    code, stdout, err = capture(str(link), out, 7)
+    assert code == 0, err
+    summary = json.loads(stdout)
+    assert summary["reconnections"] == 1
+    assert "disconnected" in err and "reconnected" in err
+    got = decode_file(out)
+    want = decode_bytes(open(LOG, "rb").read()).records
+    # every record the rig sent arrived once: garbage was skipped, nothing was lost
+    assert got.records.tobytes() == want.tobytes()
+    assert got.skipped_bytes == summary["skipped_bytes"] > 0
+    assert "hanging up" in rig.close()
+
+
+def test_an_existing_capture_is_never_overwritten(rigs, tmp_path):
+    rig = rigs("--speed", "100")
+    out = tmp_path / "cap.dat"
+    out.write_bytes(b"an earlier walk")
+    code, stdout, err = capture(rig.port, out, 2)
+    assert code == 1 and stdout == ""
+    assert err.count("\n") == 1 and "already exists" in err and str(out) in err
+    assert out.read_bytes() == b"an earlier walk"
+
+
+def test_a_killed_capturer_leaves_a_file_with_every_record_up_to_the_last_second(rigs,
+                                                                                tmp_path):
+    rig = rigs("--speed", "20")
+    out = tmp_path / "cap.dat"
+    p = subprocess.Popen([SIMS, "capture", rig.port, "-o", str(out)],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    seen = 0
+    t0 = time.monotonic()
+    lines = []
+    while time.monotonic() - t0 < 30:   # read progress lines until well into the walk
+        line = p.stderr.readline()
+        lines.append(line)
+        if " records (" in line:
+            seen = int(line.split(" bytes, ")[1].split(" records")[0])
+            if seen > 1500:
+                break
+    time.sleep(1.0)           # a second after the last report: all of it must be on disk
+    p.send_signal(signal.SIGKILL)
+    p.wait(10)
+    assert seen > 1500, "".join(lines)
+    data = out.read_bytes()
+    src = open(LOG, "rb").read()
+    assert src.startswith(data)            # exactly the bytes received, nothing else
+    got = decode_bytes(data).records
+    assert len(got) >= seen
+    assert got.tobytes() == decode_bytes(src).records[: len(got)].tobytes()
+
+
+def test_a_wrong_port_is_one_line(tmp_path):
+    code, stdout, err = capture("/dev/does-not-exist", tmp_path / "c.dat", 1)
+    assert code == 1 and err.count("\n") == 1 and "no such port" in err
+    assert not (tmp_path / "c.dat").exists()
+
+
+def test_a_port_the_user_may_not_open_says_how_to_fix_it():
+    e = PermissionError(errno.EACCES, "Permission denied: '/dev/ttyUSB0'")
+    msg = explain("/dev/ttyUSB0", e)
+    assert "permission denied" in msg and ("dialout" in msg or not sys.platform.startswith(
+        "linux"))
+    if sys.platform.startswith("linux"):
+        assert "usermod -aG dialout" in msg
+
+
+def test_reconnection_finds_the_same_device_by_identity_not_by_name():
+    before = [{"device": "/dev/ttyUSB0", "vid": 0x0403, "pid": 0x6001, "serial_number": "A1"},
+              {"device": "/dev/ttyUSB1", "vid": 0x0403, "pid": 0x6001, "serial_number": "B2"}]
+    ident = PortIdentity.of("/dev/ttyUSB0", before)
+    assert ident.by_usb and ident.serial_number == "A1"
+    # unplugged and back under another name, with the other adapter now at its old name
+    after = [{"device": "/dev/ttyUSB0", "vid": 0x0403, "pid": 0x6001, "serial_number": "B2"},
+             {"device": "/dev/ttyUSB2", "vid": 0x0403, "pid": 0x6001, "serial_number": "A1"}]
+    assert ident.resolve(after) == "/dev/ttyUSB2"
+    assert ident.resolve([after[0]]) is None        # never a different device
+    assert PortIdentity("/dev/pts/99").resolve([]) is None
+
+
+def test_capture_list_prints_the_ports_as_json():
+    p = subprocess.run([SIMS, "capture", "--list"], capture_output=True, text=True)
+    assert p.returncode == 0 and isinstance(json.loads(p.stdout), list)
+
+
+def test_the_rig_streams_at_its_recorded_pace(rigs, tmp_path):
+    """199 s of walk at 40x: about 5 s, not as fast as the line allows."""
+    rig = rigs("--speed", "40")
+    out = tmp_path / "cap.dat"
+    t0 = time.monotonic()
+    p = subprocess.Popen([SIMS, "capture", rig.port, "-o", str(out)],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    src = os.path.getsize(LOG)
+    while time.monotonic() - t0 < 30 and (not out.exists() or out.stat().st_size < src):
+        time.sleep(0.05)
+    took = time.monotonic() - t0
+    p.send_signal(signal.SIGINT)
+    stdout, _ = p.communicate(timeout=20)
+    assert json.loads(stdout)["interrupted"] is True
+    assert out.stat().st_size == src
+    assert 3.5 < took < 12, took
