@@ -385,9 +385,18 @@ class Document(QObject):
         self._problems()
 
     def _marker_cats(self):
-        rec = self.processed.walk.records
-        self.marker_cats = [tuple(sorted({int(c) for c in rec["category"][vp.records]}))
-                            for vp in self.processed.route.viewpoints]
+        # vectorised: a long walk has thousands of viewpoints, and this runs on the GUI thread
+        vps = self.processed.route.viewpoints
+        if not vps:
+            self.marker_cats = []
+            return
+        cat = self.processed.walk.records["category"]
+        lengths = np.array([len(vp.records) for vp in vps])
+        recs = np.concatenate([vp.records for vp in vps])
+        owner = np.repeat(np.arange(len(vps)), lengths)
+        pairs = np.unique(owner.astype(np.int64) * 256 + cat[recs].astype(np.int64))
+        by_vp = np.split(pairs % 256, np.searchsorted(pairs // 256, np.arange(1, len(vps))))
+        self.marker_cats = [tuple(a.tolist()) for a in by_vp]
 
     def _problems(self):
         out = []
@@ -710,6 +719,14 @@ class Document(QObject):
         if self.session_path and not for_session:
             inputs.append(self.session_path)
         return Outputs(inputs=inputs, folders=[self.photos_dir] if self.photos_dir else [])
+
+    def warm_up(self) -> Task:
+        """Load the core's compiled kernels in the background (`pipeline.warm_up`)."""
+        from sims_core.processing.pipeline import warm_up
+        # not a task the window waits for (it is not busy meanwhile); a walk opened now
+        # simply shares the load
+        self._warm_task = Task(lambda job: warm_up(), name="loading the kernels")
+        return self._warm_task.start()
 
     def run(self, fn, *args, done, name="", progress=None) -> Task:
         """Any other background work of the window (exports): fn(job, *args) → done(result)."""

@@ -45,6 +45,10 @@ def run(path=None, photos=None, first_viewpoint=False) -> int:
     from .window import MainWindow
     win = MainWindow()
     win.show()
+    # load the compiled kernels in the background once the window is up, so a long walk
+    # opened next does not stall the window while they load
+    from PySide6.QtCore import QTimer
+    QTimer.singleShot(150, win.doc.warm_up)
     if path:
         if first_viewpoint:
             def first():

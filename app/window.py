@@ -583,6 +583,16 @@ class MainWindow(QMainWindow):
         prefs.put("window/geometry", self.saveGeometry())
         prefs.put("window/state", self.saveState())
 
+    def showEvent(self, ev):
+        super().showEvent(ev)
+        if not getattr(self, "_shown_once", False):
+            self._shown_once = True
+            # once the window is up, move what exists out of the garbage collector's way:
+            # its full passes over the objects of Qt and numpy are pauses every thread waits
+            # for (the kernels load in the background from `app.main.run`)
+            import gc
+            gc.freeze()
+
     def closeEvent(self, ev):
         self.save_layout()
         self.composite.close_dialogs()

@@ -94,7 +94,10 @@ class Task(QRunnable):
             s.failed.emit(f"{self.name} failed: {type(e).__name__}: {first}")
         finally:
             self.running = False
-            s.finished.emit()
+            try:
+                s.finished.emit()
+            except RuntimeError:  # the application is closing and took the signals with it
+                pass
             _LIVE.discard(self)
 
 

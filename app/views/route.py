@@ -50,6 +50,30 @@ def _polygon(x: np.ndarray, y: np.ndarray) -> QPolygonF:
     return poly
 
 
+class RoutePath(pg.PlotCurveItem):
+    """The walked path. A long one is drawn on screen from the points that move at least
+    half a pixel: the same picture from a few thousand segments instead of tens of
+    thousands, so a paint stays well inside the 50 ms the window may stall. Exports (SVG,
+    print) draw every point."""
+
+    LONG = 5000
+
+    def paint(self, p, opt, widget):
+        x, y = self.xData, self.yData
+        if x is None or len(x) < self.LONG or getattr(self, "_exportOpts", False):
+            return super().paint(p, opt, widget)
+        X, Y = _map_points(p.transform(), np.asarray(x, float), np.asarray(y, float))
+        qx, qy = np.round(X * 2), np.round(Y * 2)
+        keep = np.ones(len(X), bool)
+        keep[1:] = (qx[1:] != qx[:-1]) | (qy[1:] != qy[:-1])
+        p.save()
+        p.resetTransform()
+        p.setRenderHint(p.RenderHint.Antialiasing, False)
+        p.setPen(self.opts["pen"])
+        p.drawPolyline(_polygon(X[keep], Y[keep]))
+        p.restore()
+
+
 class _PixelSized(pg.GraphicsObject):
     """An item whose data are points and whose drawing has a size in pixels."""
 
@@ -125,7 +149,19 @@ class StepDots(_PixelSized):
         self.pen.setCapStyle(Qt.PenCapStyle.SquareCap if many else Qt.PenCapStyle.RoundCap)
         self.pen.setWidthF((DOT_SIZE - (1 if many else 0)) * _export_scale(self))
         p.setPen(self.pen)
-        p.drawPoints(self._poly)
+        if not many:
+            p.drawPoints(self._poly)
+            return
+        # on screen, dots that would land on the same few pixels are drawn once: a long
+        # walk's tens of thousands of steps become the few thousand that can be told apart
+        X, Y = _map_points(p.transform(), self._x, self._y)
+        cell = max(DOT_SIZE - 2, 1)
+        keys = np.unique(np.round(X / cell).astype(np.int64) * 1_000_003
+                         + np.round(Y / cell).astype(np.int64), return_index=True)[1]
+        p.save()
+        p.resetTransform()
+        p.drawPoints(_polygon(X[keys], Y[keys]))
+        p.restore()
 
 
 class Markers(_PixelSized):
@@ -144,18 +180,33 @@ class Markers(_PixelSized):
         self.sel_pen = QPen(QColor(LIGHT["selected"]), 3)
         self.sel_pen.setCosmetic(True)
         self._sprites = {}
+        self._per_marker = None       # (dpr, [sprite of each marker]) until something changes
 
     def set_markers(self, x, y, cats, visible, brushes):
         self.cats, self.visible, self.brushes = list(cats), np.asarray(visible, bool), brushes
+        self._per_marker = None
         self.set_points(x, y)
 
     def set_visible_mask(self, visible, brushes):
         self.visible, self.brushes = np.asarray(visible, bool), brushes
+        self._per_marker = None
         self.update()
 
     def set_selected(self, i):
         self.selected = i
+        self._per_marker = None
         self.update()
+
+    def _marker_sprites(self, dpr) -> list:
+        """Each marker's sprite, worked out once per change rather than once per paint (a
+        long walk has thousands of markers, and every paint must stay well under 50 ms)."""
+        if self._per_marker is None or self._per_marker[0] != dpr:
+            plain = {c: self._sprite(c, False, dpr) for c in set(self.cats)}
+            sprites = [plain[c] for c in self.cats]
+            if 0 <= self.selected < len(sprites):
+                sprites[self.selected] = self._sprite(self.cats[self.selected], True, dpr)
+            self._per_marker = (dpr, sprites)
+        return self._per_marker[1]
 
     def brush_of(self, i: int, k: int) -> QBrush:
         """The brush of sector k of marker i (the k-th category present)."""
@@ -229,9 +280,11 @@ class Markers(_PixelSized):
         else:
             dpr = dev.devicePixelRatioF() if dev is not None else 1.0
             half = MARKER_RADIUS + 5
+            sprites = self._marker_sprites(dpr)
+            xs, ys = (X - half).tolist(), (Y - half).tolist()
+            draw = p.drawPixmap
             for i in order:
-                p.drawPixmap(QPointF(X[i] - half, Y[i] - half),
-                             self._sprite(self.cats[i], i == self.selected, dpr))
+                draw(QPointF(xs[i], ys[i]), sprites[i])
         p.restore()
 
 
@@ -365,8 +418,7 @@ class RouteView(QWidget):
         self.plan_item = pg.ImageItem(axisOrder="row-major")
         self.plan_item.setZValue(-100)
         self.plan_item.setVisible(False)
-        self.path = pg.PlotCurveItem(pen=pg.mkPen(LIGHT["path"], width=1.5),
-                                     skipFiniteCheck=True)
+        self.path = RoutePath(pen=pg.mkPen(LIGHT["path"], width=1.5), skipFiniteCheck=True)
         self.dots = StepDots()
         self.gap = pg.PlotCurveItem(pen=pg.mkPen(LIGHT["gap"], width=2,
                                                  style=Qt.PenStyle.DashLine))
@@ -433,7 +485,9 @@ class RouteView(QWidget):
     def _route(self):
         doc = self.doc
         xs, ys = doc.route_xy()
-        self.path.setData(xs, ys)
+        # a long walk's path is drawn without antialiasing: tens of thousands of smoothed
+        # segments cost a paint more than the 50 ms the window may stall
+        self.path.setData(xs, ys, antialias=len(xs) < 5000)
         self.dots.set_points(xs[1:], ys[1:])
         vps = doc.processed.route.viewpoints
         self._mx = np.array([vp.x for vp in vps], float)

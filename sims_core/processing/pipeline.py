@@ -104,3 +104,31 @@ class LiveProcessor:
         route = build_route(w, steps, h)
         return Processed(w, self.settings, self.method, h, float(self.settings.gyro_bias),
                          route, [])
+
+
+_warmed = False
+
+
+def warm_up() -> bool:
+    """Load the compiled kernels of the decoder, the step detectors and every heading method
+    now (about a second), on a tiny walk, so that a long walk opened later does not wait for
+    them. For an application to call in the background after it starts; once per process.
+    Returns False where numba is not available."""
+    global _warmed
+    from .. import _jit
+    if _warmed or not _jit.activate():
+        return _warmed
+    from ..formats.records import encode_records
+    from ..formats.walklog_scan import decode_bytes
+    from ..settings import METHODS
+    from ..sim.synthetic import random_records
+    data = bytearray(encode_records(random_records(400)))
+    data[1000:1003] = b"\xab\xab\x00"          # damage: the scanner's resync paths too
+    walk = Walk(decode_bytes(bytes(data)).records)
+    for m in METHODS:
+        process(walk, Settings(method=m))
+    for extra in ({"step_method": "zero_crossing"}, {"stride_mode": "swing"},
+                  {"step_sensor": "accnorm"}, {"gyro_bias": "auto"}):
+        process(walk, Settings(**extra))
+    _warmed = True
+    return True

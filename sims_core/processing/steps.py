@@ -150,7 +150,9 @@ class StepDetector:
         self._t = np.zeros(0)
         self._lobe = [(0.0, False, 0)] * n_sig   # area, inside, pending detections
         self._n = 0
-        self._events = []                     # (record idx, leg, stride or None)
+        # steps decided so far, as flat lists of numbers: a tuple per step would give the
+        # garbage collector tens of thousands of objects to walk on a long walk
+        self._ev_idx, self._ev_leg, self._ev_stride = [], [], []
         self._open = [[] for _ in range(n_sig)]  # detections waiting for their lobe's end
         self._last_t = [-np.inf] * n_sig
 
@@ -191,10 +193,12 @@ class StepDetector:
                 for a in areas[:k].tolist():
                     idx = self._open[j].pop(0)
                     stride = np.deg2rad(a * LEG_DPS_PER_COUNT) * s.leg_length_m
-                    self._events.append((idx, leg, stride))
+                    self._event(idx, leg, stride)
             else:
                 unit = s.stride_m if s.stride_mode == "metres" else 1.0
-                self._events.extend((n0 + d, leg, unit) for d in det.tolist())
+                self._ev_idx.extend((det + n0).tolist())
+                self._ev_leg.extend([leg] * len(det))
+                self._ev_stride.extend([unit] * len(det))
         if s.step_method == "zero_crossing":
             self._t = t_all
         self._n += m
@@ -220,18 +224,24 @@ class StepDetector:
             area = self._lobe[j][0]
             leg = j  # swing strides exist only for the legs
             for idx in self._open[j]:
-                self._events.append((idx, leg, np.deg2rad(area * LEG_DPS_PER_COUNT)
-                                     * self.s.leg_length_m))
+                self._event(idx, leg, np.deg2rad(area * LEG_DPS_PER_COUNT)
+                            * self.s.leg_length_m)
             self._open[j] = []
             self._lobe[j] = (0.0, False, 0)
 
     def steps(self, t_s: np.ndarray) -> Steps:
         """Steps decided so far (a swing step waits for its lobe to end)."""
-        ev = sorted(self._events, key=lambda e: (e[0], e[1]))
-        idx = np.array([e[0] for e in ev], dtype=np.int64)
-        return Steps(idx, t_s[idx] if len(idx) else np.zeros(0),
-                     np.array([e[1] for e in ev], dtype=np.int64),
-                     np.array([e[2] for e in ev], dtype=np.float64))
+        idx = np.array(self._ev_idx, dtype=np.int64)
+        leg = np.array(self._ev_leg, dtype=np.int64)
+        order = np.lexsort((leg, idx))          # by record, then leg (stable)
+        idx, leg = idx[order], leg[order]
+        return Steps(idx, t_s[idx] if len(idx) else np.zeros(0), leg,
+                     np.array(self._ev_stride, dtype=np.float64)[order])
+
+    def _event(self, idx: int, leg: int, stride: float) -> None:
+        self._ev_idx.append(int(idx))
+        self._ev_leg.append(int(leg))
+        self._ev_stride.append(float(stride))
 
 
 def detect_steps(walk, settings: Settings) -> Steps:
