@@ -138,12 +138,12 @@ def test_top_level_keeps_only_what_everything_shares():
     assert len(top) <= 12, top
     rooms = {d for d in os.listdir(os.path.join(ROOT, "sims_core"))
              if os.path.isdir(os.path.join(ROOT, "sims_core", d, "")) and d != "__pycache__"}
-    assert {"formats", "processing", "photos", "analysis", "sim", "cli"} <= rooms
+    assert {"formats", "processing", "photos", "analysis", "sim", "cli", "live"} <= rooms
 
 
 def test_architecture_table_names_every_subpackage():
     doc = open(os.path.join(ROOT, "docs", "architecture.md"), encoding="utf-8").read()
-    for room in ("formats", "processing", "processing/heading", "photos", "analysis", "sim",
+    for room in ("formats", "processing", "processing/heading", "photos", "analysis", "sim", "live",
                  "cli"):
         assert f"sims_core/{room}/" in doc, room
 
