@@ -1,0 +1,261 @@
+"""The calibration panels: step detection and heading (thesis §4.8, §7.4–7.5).
+
+Every widget is made from the metadata of a `Settings` field (doc, unit, lo, hi, lo_open,
+choices, auto, keyword, ref), so a setting added to `sims_core.settings` appears in its panel
+without new widget code; `GROUPS` says which panel a field belongs to. A widget is bound to
+its field by name: a change goes to `Document.set_setting` (the undo stack), and every change
+of the settings, wherever it came from (another widget, the automation surface, undo/redo,
+a session), is shown back with the widget's signals blocked, so nothing echoes.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from PySide6.QtCore import Qt
+from PySide6.QtWidgets import (QAbstractSpinBox, QCheckBox, QComboBox, QDoubleSpinBox,
+                               QFormLayout, QHBoxLayout, QLabel, QLineEdit, QPushButton,
+                               QScrollArea, QVBoxLayout, QWidget)
+
+from sims_core.errors import SimsError
+
+#: which panel a field belongs to: by explicit name or by name prefix (a field's metadata may
+#: also say `panel="steps"` or `panel="heading"`); fields of neither (photos) have no panel
+GROUPS = {
+    "steps": ("step_", "leg_", "accnorm_", "accz_", "zc_", "min_step_", "stride_"),
+    "heading": ("method", "gyro_bias", "still_", "declination", "mag_", "comp_", "kalman_",
+                "toggle_"),
+}
+TITLES = {"steps": "Step detection", "heading": "Heading"}
+
+DECIMALS = 4
+BIG = 1e12          # a spin box's stand-in for an unbounded end
+
+
+def panel_of(f: dataclasses.Field) -> str | None:
+    """The panel of a Settings field (None: not a calibration setting)."""
+    if f.metadata.get("panel"):
+        return f.metadata["panel"]
+    for panel, keys in GROUPS.items():
+        if any(f.name == k or (k.endswith("_") and f.name.startswith(k)) for k in keys):
+            return panel
+    return None
+
+
+def fields_of(settings, panel: str) -> list:
+    """The fields of `panel`, in the Settings' own order (read from the object's class, so a
+    field added to it appears)."""
+    return [f for f in dataclasses.fields(type(settings)) if panel_of(f) == panel]
+
+
+def tooltip(f: dataclasses.Field) -> str:
+    md = f.metadata
+    parts = [f"<b>{f.name}</b>: {md.get('doc', '')}"]
+    if "choices" in md:
+        if md["choices"]:
+            parts.append("one of " + ", ".join(md["choices"]))
+    else:
+        rng = f"{'(' if md.get('lo_open') else '['}{md['lo']:g}, {md['hi']:g}]"
+        if md.get("unit"):
+            rng += f" {md['unit']}"
+        if md.get("auto"):
+            rng += " or auto"
+        if md.get("keyword"):
+            rng += f" or {md['keyword']}"
+        parts.append(f"range {rng}")
+    default = f.default
+    parts.append(f"thesis default: {default:g}" if isinstance(default, (int, float))
+                 else f"thesis default: {default or '(none)'}")
+    if md.get("ref"):
+        parts.append(f"thesis {md['ref']}")
+    return "<br>".join(parts)
+
+
+class _Spin(QDoubleSpinBox):
+    """A spin box that shows 80 as "80" and 0.489 as "0.489" (no trailing zeros)."""
+
+    def textFromValue(self, v):
+        text = f"{v:.{self.decimals()}f}"
+        return text.rstrip("0").rstrip(".") if "." in text else text
+
+
+class _Binding:
+    """One field's widgets: `show(value)` (signals blocked) and the change → document."""
+
+    def __init__(self, panel: "CalibrationPanel", f: dataclasses.Field):
+        self.panel, self.f, self.name = panel, f, f.name
+        md = f.metadata
+        self.spin = self.combo = self.line = self.special = None
+        self.widget = QWidget()
+        row = QHBoxLayout(self.widget)
+        row.setContentsMargins(0, 0, 0, 0)
+        tip = tooltip(f)
+        if "choices" in md and md["choices"]:
+            self.combo = QComboBox()
+            self.combo.addItems(list(md["choices"]))
+            self.combo.setObjectName(f"setting_{f.name}")
+            self.combo.setToolTip(tip)
+            self.combo.currentTextChanged.connect(self._changed)
+            row.addWidget(self.combo, 1)
+        elif "choices" in md:
+            self.line = QLineEdit()
+            self.line.setObjectName(f"setting_{f.name}")
+            self.line.setToolTip(tip)
+            self.line.setClearButtonEnabled(True)
+            self.line.editingFinished.connect(self._changed)
+            row.addWidget(self.line, 1)
+        else:
+            self.spin = _Spin()
+            self.spin.setObjectName(f"setting_{f.name}")
+            self.spin.setToolTip(tip)
+            self.spin.setDecimals(DECIMALS)
+            lo, hi = md["lo"], md["hi"]
+            lo = -BIG if not math.isfinite(lo) else lo
+            hi = BIG if not math.isfinite(hi) else hi
+            if md.get("lo_open"):
+                lo += 10 ** -DECIMALS
+            self.spin.setRange(lo, hi)
+            self.spin.setStepType(QAbstractSpinBox.StepType.AdaptiveDecimalStepType)
+            self.spin.setKeyboardTracking(False)      # a value when typed, not per key
+            self.spin.setAccelerated(True)
+            if md.get("unit"):
+                self.spin.setSuffix(f" {md['unit']}")
+            self.spin.valueChanged.connect(self._changed)
+            row.addWidget(self.spin, 1)
+            word = "auto" if md.get("auto") else md.get("keyword")
+            if word:
+                self.special = QCheckBox(word)
+                self.special.setObjectName(f"setting_{f.name}_{word}")
+                self.special.setToolTip(tip)
+                self.special.toggled.connect(self._changed)
+                row.addWidget(self.special)
+        self.label = QLabel(f.name)
+        self.label.setToolTip(tip)
+        self.note = None
+        if md.get("auto"):
+            self.note = QLabel("")
+            self.note.setObjectName(f"setting_{f.name}_estimate")
+            self.note.setStyleSheet("color: gray")
+
+    # --- the document → the widget --------------------------------------------------------
+    def value_shown(self):
+        if self.combo is not None:
+            return self.combo.currentText()
+        if self.line is not None:
+            return self.line.text().strip()
+        if self.special is not None and self.special.isChecked():
+            return self.special.text()
+        return float(self.spin.value())
+
+    def show(self, value) -> None:
+        for w in (self.combo, self.line, self.spin, self.special):
+            if w is not None:
+                w.blockSignals(True)
+        try:
+            if self.combo is not None:
+                self.combo.setCurrentText(str(value))
+            elif self.line is not None:
+                self.line.setText(str(value))
+            else:
+                word = isinstance(value, str)
+                if self.special is not None:
+                    self.special.setChecked(word)
+                self.spin.setEnabled(not word)
+                if not word:
+                    self.spin.setValue(float(value))
+                elif self.name.endswith("_rearm"):
+                    # 'threshold': show the level in force
+                    sensor = self.name[:-len("_rearm")]
+                    thr = getattr(self.panel.doc.settings, f"{sensor}_threshold", None)
+                    if isinstance(thr, (int, float)):
+                        self.spin.setValue(float(thr))
+        finally:
+            for w in (self.combo, self.line, self.spin, self.special):
+                if w is not None:
+                    w.blockSignals(False)
+
+    # --- the widget → the document --------------------------------------------------------
+    def _changed(self, *_):
+        self.panel.request(self.name, self.value_shown())
+
+
+class CalibrationPanel(QWidget):
+    """One panel (`"steps"` or `"heading"`): a form of its settings and a reset button."""
+
+    def __init__(self, doc, panel: str, parent=None):
+        super().__init__(parent)
+        self.doc, self.panel = doc, panel
+        self.setObjectName(f"calibration_{panel}")
+        self.bindings: dict[str, _Binding] = {}
+        inner = QWidget()
+        self.form = QFormLayout(inner)
+        self.form.setFieldGrowthPolicy(QFormLayout.FieldGrowthPolicy.AllNonFixedFieldsGrow)
+        self.form.setLabelAlignment(Qt.AlignmentFlag.AlignRight)
+        for f in fields_of(doc.settings, panel):
+            b = _Binding(self, f)
+            self.bindings[f.name] = b
+            self.form.addRow(b.label, b.widget)
+            if b.note is not None:
+                self.form.addRow("", b.note)
+        scroll = QScrollArea()
+        scroll.setWidgetResizable(True)
+        scroll.setWidget(inner)
+        scroll.setFrameShape(QScrollArea.Shape.NoFrame)
+        self.message = QLabel("")
+        self.message.setObjectName(f"calibration_{panel}_message")
+        self.message.setWordWrap(True)
+        self.message.setStyleSheet("color: #b00020")
+        self.reset = QPushButton("Reset to the thesis's defaults")
+        self.reset.setObjectName(f"calibration_{panel}_reset")
+        self.reset.setToolTip(f"Every {TITLES.get(panel, panel).lower()} setting back to its "
+                              "thesis value (one undoable step)")
+        self.reset.clicked.connect(self.reset_defaults)
+        lay = QVBoxLayout(self)
+        lay.setContentsMargins(4, 4, 4, 4)
+        lay.addWidget(scroll, 1)
+        lay.addWidget(self.message)
+        lay.addWidget(self.reset)
+        doc.settingsChanged.connect(self.refresh)
+        doc.loaded.connect(self.refresh)
+        doc.routeChanged.connect(self._estimates)
+        self.refresh()
+
+    def widget(self, name: str):
+        """The main widget of a setting (spin box, combo box or line edit)."""
+        b = self.bindings[name]
+        return b.spin or b.combo or b.line
+
+    def refresh(self) -> None:
+        s = self.doc.settings
+        for name, b in self.bindings.items():
+            b.show(getattr(s, name))
+        self._estimates()
+
+    def _estimates(self):
+        p = self.doc.processed
+        for name, b in self.bindings.items():
+            if b.note is None:
+                continue
+            if name == "gyro_bias" and p is not None and self.doc.settings.gyro_bias == "auto":
+                b.note.setText(f"estimate in use: {p.gyro_bias:+.3f} {b.f.metadata['unit']}")
+            else:
+                b.note.setText("")
+
+    def request(self, name: str, value) -> None:
+        """A widget's change: to the document's one settings path (undoable)."""
+        self.message.setText("")
+        try:
+            self.doc.set_setting(name, value)
+        except SimsError as e:
+            self.message.setText(str(e))
+            self.bindings[name].show(getattr(self.doc.settings, name))   # back to the truth
+
+    def reset_defaults(self) -> None:
+        s = self.doc.settings
+        defaults = {f.name: f.default for f in fields_of(s, self.panel)}
+        self.message.setText("")
+        try:
+            self.doc.replace_settings(s.replace(**defaults),
+                                      f"reset {TITLES.get(self.panel, self.panel).lower()}")
+        except SimsError as e:
+            self.message.setText(str(e))

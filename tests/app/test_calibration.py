@@ -1,0 +1,174 @@
+"""The calibration panels and the signal plot, driven with real key and mouse events."""
+import dataclasses
+import os
+
+import numpy as np
+import pytest
+from PySide6.QtCore import Qt
+
+import sims_core.settings as core_settings
+from sims_core.processing.pipeline import process
+from sims_core.processing.steps import detect_steps
+from sims_core.processing.walk import Walk
+from sims_core.settings import Settings
+from tests.conftest import SAMPLE
+
+
+@pytest.fixture(scope="module")
+def walk():
+    """The sample walk, read by the core on its own (not the window's copy)."""
+    return Walk.load(os.path.join(SAMPLE, "walk.dat"))
+
+
+def _panel(win, qtbot, name):
+    from app.panels.calibration import CalibrationPanel
+    p = CalibrationPanel(win.doc, name)
+    qtbot.addWidget(p)
+    p.show()
+    qtbot.waitExposed(p)
+    return p
+
+
+def _route_equals(win, settings, walk):
+    expect = process(walk, settings).route
+    xs, ys = win.doc.route_xy()
+    assert win.doc.settings == settings
+    assert len(xs) == len(expect.x) + 1
+    np.testing.assert_allclose(xs[1:], expect.x, atol=1e-9)
+    np.testing.assert_allclose(ys[1:], expect.y, atol=1e-9)
+    # the window's route view draws that route
+    px, py = win.window.route.path.getData()
+    np.testing.assert_allclose(px[1:], expect.x, atol=1e-9)
+    return expect
+
+
+def _type(qtbot, spin, text):
+    spin.setFocus()
+    qtbot.keyClick(spin, Qt.Key.Key_A, Qt.KeyboardModifier.ControlModifier)
+    qtbot.keyClicks(spin, text)
+    qtbot.keyClick(spin, Qt.Key.Key_Return)
+
+
+def test_panels_hold_their_fields_with_ranges_units_and_tooltips(win, qtbot):
+    steps, heading = _panel(win, qtbot, "steps"), _panel(win, qtbot, "heading")
+    assert {"step_sensor", "step_method", "leg_threshold", "leg_rearm",
+            "min_step_interval_s", "stride_mode", "stride_m", "leg_length_m"} \
+        <= set(steps.bindings)
+    assert {"method", "gyro_bias", "declination", "comp_z", "kalman_q_yaw", "kalman_r_gyro",
+            "toggle_t", "comp_c", "comp_field", "mag_calibration"} <= set(heading.bindings)
+    assert not set(steps.bindings) & set(heading.bindings)
+    assert "photo_offset_s" not in steps.bindings and "photo_offset_s" not in heading.bindings
+    thr = steps.widget("leg_threshold")
+    assert thr.suffix() == " ADC counts" and thr.maximum() == 1023
+    assert 0 < thr.minimum() < 0.01                     # (0, 1023]: 0 itself is not allowed
+    assert thr.value() == 110 and "§4.8.1.1" in thr.toolTip()
+    assert steps.widget("step_sensor").currentText() == "legs"
+    assert [steps.widget("stride_mode").itemText(i) for i in range(3)] == \
+        ["unit", "metres", "swing"]
+    q = heading.widget("kalman_q_yaw")
+    assert q.value() == 120 and q.suffix() == " deg²" and q.text() == "120 deg²"
+    bias = heading.bindings["gyro_bias"]
+    assert bias.special.text() == "auto" and not bias.special.isChecked()
+    assert bias.spin.value() == pytest.approx(-5.2)
+    assert steps.bindings["leg_rearm"].special.isChecked()
+    assert not steps.bindings["leg_rearm"].spin.isEnabled()
+
+
+def test_a_kalman_constant_typed_in_recomputes_the_route(win, qtbot, walk):
+    heading = _panel(win, qtbot, "heading")
+    before = win.doc.route_xy()[0].copy()
+    _type(qtbot, heading.widget("kalman_q_yaw"), "80")
+    win.wait()
+    assert win.settings()["kalman_q_yaw"] == 80.0
+    expect = _route_equals(win, Settings().replace(kalman_q_yaw=80.0), walk)
+    assert not np.allclose(before[1:], expect.x)       # the constant matters on this walk
+    assert win.doc.undo_stack.count() == 1
+    # undo: the widget and the route are back; redo: both again
+    win.undo()
+    assert heading.widget("kalman_q_yaw").value() == 120
+    _route_equals(win, Settings(), walk)
+    win.redo()
+    assert heading.widget("kalman_q_yaw").value() == 80
+    _route_equals(win, Settings().replace(kalman_q_yaw=80.0), walk)
+
+
+def test_automation_reaches_the_widget_without_an_echo(win, qtbot):
+    steps, heading = _panel(win, qtbot, "steps"), _panel(win, qtbot, "heading")
+    win.set_setting("leg_threshold", 140)
+    win.set_setting("method", "compass2d")
+    win.set_setting("gyro_bias", "auto")
+    assert steps.widget("leg_threshold").value() == 140
+    assert heading.widget("method").currentText() == "compass2d"
+    bias = heading.bindings["gyro_bias"]
+    assert bias.special.isChecked() and not bias.spin.isEnabled()
+    assert bias.note.text().startswith("estimate in use: ")
+    assert float(bias.note.text().split()[3]) == pytest.approx(win.doc.processed.gyro_bias,
+                                                               abs=5e-4)
+    # one undo step per call: showing the value did not send it back
+    assert win.doc.undo_stack.count() == 3
+    # and the reverse: the widget's change is what the automation surface reports
+    qtbot.mouseClick(bias.special, Qt.MouseButton.LeftButton)
+    win.wait()
+    assert win.settings()["gyro_bias"] == pytest.approx(-5.2)
+    assert win.doc.undo_stack.count() == 4
+
+
+def test_a_refused_value_is_explained_and_the_widget_shows_the_truth(win, qtbot):
+    steps = _panel(win, qtbot, "steps")
+    rearm = steps.bindings["leg_rearm"]
+    qtbot.mouseClick(rearm.special, Qt.MouseButton.LeftButton)     # a number: 110 in force
+    win.wait()
+    assert win.settings()["leg_rearm"] == 110.0
+    _type(qtbot, rearm.spin, "200")                                   # above the threshold
+    win.wait()
+    assert "must not exceed" in steps.message.text()
+    assert win.settings()["leg_rearm"] == 110.0 and rearm.spin.value() == 110.0
+
+
+def test_reset_is_one_undoable_step_per_panel(win, qtbot, walk):
+    steps, heading = _panel(win, qtbot, "steps"), _panel(win, qtbot, "heading")
+    win.set_setting("leg_threshold", 150)
+    win.set_setting("min_step_interval_s", 0.3)
+    win.set_setting("comp_z", 0.4)
+    changed = win.doc.settings
+    qtbot.mouseClick(steps.reset, Qt.MouseButton.LeftButton)
+    win.wait()
+    assert win.settings()["leg_threshold"] == 110 and win.settings()["min_step_interval_s"] == 0
+    assert win.settings()["comp_z"] == 0.4                  # the heading panel's is kept
+    assert steps.widget("leg_threshold").value() == 110
+    _route_equals(win, Settings().replace(comp_z=0.4), walk)
+    win.undo()
+    assert win.doc.settings == changed and steps.widget("leg_threshold").value() == 150
+    qtbot.mouseClick(heading.reset, Qt.MouseButton.LeftButton)
+    win.wait()
+    assert win.doc.settings == changed.replace(comp_z=0.1)
+
+
+def test_a_setting_appears_in_its_panel_from_metadata_alone(win, qtbot, monkeypatch, walk):
+    """A field added to Settings (here by a subclass the core is made to use) gets a widget
+    from its metadata, and the widget drives it like any other."""
+    @dataclasses.dataclass(frozen=True)
+    class More(Settings):
+        kalman_extra: float = core_settings._f(7.5, "an added Kalman constant", "furlongs",
+                                               0, 50, lo_open=True, ref="§9.9")
+        step_flavour: str = core_settings._c("plain", ("plain", "fancy"),
+                                             "an added step choice")
+
+    monkeypatch.setattr(core_settings, "Settings", More)
+    win.doc.settings = More()
+    heading, steps = _panel(win, qtbot, "heading"), _panel(win, qtbot, "steps")
+    spin = heading.widget("kalman_extra")
+    assert spin.suffix() == " furlongs" and spin.maximum() == 50 and 0 < spin.minimum() < 0.01
+    assert spin.value() == 7.5
+    assert "an added Kalman constant" in spin.toolTip() and "§9.9" in spin.toolTip()
+    combo = steps.widget("step_flavour")
+    assert [combo.itemText(i) for i in range(combo.count())] == ["plain", "fancy"]
+    assert "kalman_extra" not in steps.bindings and "step_flavour" not in heading.bindings
+    _type(qtbot, spin, "12.25")
+    win.wait()
+    assert win.doc.settings.kalman_extra == 12.25
+    win.set_setting("kalman_extra", 3)
+    assert spin.value() == 3
+    qtbot.mouseClick(heading.reset, Qt.MouseButton.LeftButton)
+    win.wait()
+    assert win.doc.settings.kalman_extra == 7.5 and spin.value() == 7.5
