@@ -185,14 +185,25 @@ class Window:
         raise NotImplementedError("the replay slider comes with part 2 of the window")
 
     def start_live(self, port, baud=115200, capture=None):
-        raise NotImplementedError("live mode comes with the live issue; until then use "
-                                  "`sims capture`")
+        """The connect panel's Connect: stream from `port` into the window, keeping every
+        byte in `capture` (which must not exist)."""
+        self.window.live_panel.connect_to(port, baud, capture)
+        self.wait()
+        if self.doc.live is None:
+            raise SimsError(self.window.messages[-1] if self.window.messages
+                            else f"{port}: the live stream did not start")
 
     def live_stats(self):
-        raise NotImplementedError("live mode comes with the live issue")
+        """{"connected", "bytes", "records", "skipped_bytes"} of the stream (and more)."""
+        if self.doc.live is None:
+            return {"connected": False, "bytes": 0, "records": 0, "skipped_bytes": 0}
+        return self.doc.live.stats()
 
     def stop_live(self):
-        raise NotImplementedError("live mode comes with the live issue")
+        """Disconnect; the capture then opens as an ordinary walk (returned: its path)."""
+        path = self.window.live_panel.disconnect()
+        self.wait()
+        return path
 
 
 def open_window(path=None, photos=None, show=False, timeout=TIMEOUT_S) -> Window:

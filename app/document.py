@@ -283,6 +283,7 @@ class Document(QObject):
         self._composite_gen = 0
         self._composite_task: Task | None = None
         self._after_load = None
+        self.live = None                # a running LiveSession (app.live), or None
 
     # --- bookkeeping ----------------------------------------------------------------------
     @property
@@ -383,6 +384,42 @@ class Document(QObject):
                                        prefs.category_colour(c, default_colour(c)))
                            for c in present}
         self._problems()
+
+    # --- live -------------------------------------------------------------------------------
+    def start_live(self, port: str, capture: str, baud: int = 115200):
+        """Stream from the rig into this document (SimsError with a message otherwise)."""
+        from . import live
+        if self.live is not None:
+            raise SimsError("the rig is already streaming: disconnect first")
+        self.live = live.start(self, port, capture, baud)
+        return self.live
+
+    def stop_live(self) -> str | None:
+        """Stop streaming; the capture then opens as an ordinary walk. Returns its path."""
+        session, self.live = self.live, None
+        if session is None:
+            return None
+        path = session.stop()
+        self.open(path, None, self.settings)
+        return path
+
+    def live_update(self, processed, capture: str) -> None:
+        """The route so far of a live stream (from LiveSession, at most 10 times a second)."""
+        first = self.log_path != capture or self.processed is None
+        if first:
+            self._loaded(capture, None, self.settings, processed.walk, processed, None)
+            self.loaded.emit()
+            return
+        self.walk, self.processed = processed.walk, processed
+        self._route_gen += 1
+        self._marker_cats()
+        new = sorted({c for cats in self.marker_cats for c in cats} - set(self.categories))
+        for c in new:
+            self.categories[c] = Category(c, prefs.category_name(c),
+                                          prefs.category_colour(c, default_colour(c)))
+        self.routeChanged.emit()
+        if new:
+            self.categoriesChanged.emit()
 
     def _marker_cats(self):
         # vectorised: a long walk has thousands of viewpoints, and this runs on the GUI thread
@@ -656,6 +693,15 @@ class Document(QObject):
     def photo_image(self, path: str, max_side: int, done) -> Task:
         """One photo decoded to fit max_side px: done((path, (w, h), QImage))."""
         return self._start(Task(_photo_job, path, int(max_side), name=f"showing {path}"), done)
+
+    # --- the step detector's signal (the signal plot) -------------------------------------
+    def step_signals(self) -> list:
+        """[(leg, signal)] exactly as the step detector sees them with the current settings:
+        leg 0 and 1 for the leg gyroscopes (counts above rest), -1 for a torso sensor (g)."""
+        if self.walk is None:
+            return []
+        from sims_core.processing.steps import _signals
+        return [(leg, x) for leg, x, _thr, _rearm in _signals(self.walk.records, self.settings)]
 
     # --- the floor plan -------------------------------------------------------------------
     def load_plan(self, path: str, alignment: dict | None = None) -> Task:

@@ -65,16 +65,21 @@ class MainWindow(QMainWindow):
         self.categories = CategoriesPanel(self.doc)
         self.problems = ProblemsPanel(self.doc)
         self.composite = CompositePanel(self.doc)
+        from .panels.live import LivePanel
+        self.live_panel = LivePanel(self)
         self.docks = {}
         for key, title, widget, area in (
                 ("categories", "Categories", self.categories, Qt.DockWidgetArea.LeftDockWidgetArea),
                 ("composite", "Composite", self.composite, Qt.DockWidgetArea.RightDockWidgetArea),
-                ("problems", "Problems", self.problems, Qt.DockWidgetArea.BottomDockWidgetArea)):
+                ("problems", "Problems", self.problems, Qt.DockWidgetArea.BottomDockWidgetArea),
+                ("live", "Live", self.live_panel, Qt.DockWidgetArea.LeftDockWidgetArea)):
             d = QDockWidget(title, self)
             d.setObjectName(f"{key}Dock")
             d.setWidget(widget)
             self.addDockWidget(area, d)
             self.docks[key] = d
+        self.tabifyDockWidget(self.docks["categories"], self.docks["live"])
+        self.docks["categories"].raise_()
         self.resizeDocks([self.docks["composite"]], [560], Qt.Orientation.Horizontal)
         self.resizeDocks([self.docks["problems"]], [150], Qt.Orientation.Vertical)
         self.summary = QLabel()

@@ -69,6 +69,9 @@ class CategoriesPanel(QWidget):
         self._counts()
 
     def _refresh(self):
+        if set(self.rows) != set(self.doc.categories):  # a live walk met a new category
+            self._rebuild()
+            return
         for c, row in self.rows.items():
             cat = self.doc.categories.get(c)
             if cat is None:

@@ -446,6 +446,7 @@ class RouteView(QWidget):
 
         doc.loaded.connect(self._loaded)
         doc.routeChanged.connect(self._route)
+        doc.routeChanged.connect(self._follow_live)
         doc.categoriesChanged.connect(self._categories)
         doc.selectionChanged.connect(self._selection)
         doc.arrowChanged.connect(self._arrow)
@@ -521,6 +522,18 @@ class RouteView(QWidget):
         self._route()
         self._plan()
         self.fit()
+
+    def _follow_live(self):
+        """While streaming, keep the growing route in view (a zoom inside it stays)."""
+        if self.doc.live is None or not len(self._mx) and self.doc.processed is None:
+            return
+        xs, ys = self.doc.route_xy()
+        if not len(xs):
+            return
+        r = self.vb.viewRect()
+        if xs.min() < r.left() or xs.max() > r.right() or ys.min() < r.top() \
+                or ys.max() > r.bottom():
+            self.fit()
 
     def _categories(self):
         doc = self.doc

@@ -222,9 +222,8 @@ def test_fit_shows_the_whole_route(win, qtbot):
 
 def test_later_issue_calls_say_so(win):
     for call, args in (("run_sweep", ([], "leg_threshold", 1, 2, 1)), ("replay_to", (1.0,)),
-                       ("replay_position", ()), ("start_live", ("loop://",)),
-                       ("live_stats", ()), ("stop_live", ())):
-        with pytest.raises(NotImplementedError, match="part 2|live issue"):
+                       ("replay_position", ())):
+        with pytest.raises(NotImplementedError, match="part 2"):
             getattr(win, call)(*args)
 
 

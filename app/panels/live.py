@@ -1,0 +1,139 @@
+"""The Live panel: connect to the rig over serial, watch the statistics, stop.
+
+Port list with descriptions (and any path typed in: a pseudo-terminal of the emulator,
+`loop://`), baud rate, the capture file every byte goes to, Connect / Disconnect, and the
+stream's statistics and messages. While connected the route grows in the route view; on
+Disconnect the capture opens as an ordinary walk.
+"""
+from __future__ import annotations
+
+import os
+import time
+
+from PySide6.QtWidgets import (QComboBox, QFileDialog, QFormLayout, QHBoxLayout, QLabel,
+                               QLineEdit, QListWidget, QPushButton, QVBoxLayout, QWidget)
+
+from sims_core.errors import SimsError
+
+BAUDS = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)
+
+
+def default_capture(folder: str | None = None) -> str:
+    """A new capture name that does not exist yet: walk-live-YYYYmmdd-HHMMSS.dat."""
+    folder = folder or os.path.expanduser("~")
+    base = time.strftime("walk-live-%Y%m%d-%H%M%S")
+    name, k = os.path.join(folder, base + ".dat"), 1
+    while os.path.exists(name):
+        k += 1
+        name = os.path.join(folder, f"{base}-{k}.dat")
+    return name
+
+
+class LivePanel(QWidget):
+    def __init__(self, window):
+        super().__init__(window)
+        self.window = window
+        self.doc = window.doc
+        lay = QVBoxLayout(self)
+        form = QFormLayout()
+        row = QHBoxLayout()
+        self.port = QComboBox()
+        self.port.setEditable(True)
+        self.port.setToolTip("The rig's serial port; type a path for a pseudo-terminal "
+                             "(the emulator: sims rig --pty LOG.dat)")
+        self.refresh_btn = QPushButton("Refresh")
+        self.refresh_btn.clicked.connect(self.refresh_ports)
+        row.addWidget(self.port, 1)
+        row.addWidget(self.refresh_btn)
+        form.addRow("Port", row)
+        self.baud = QComboBox()
+        for b in BAUDS:
+            self.baud.addItem(str(b), b)
+        self.baud.setCurrentText("115200")
+        form.addRow("Baud", self.baud)
+        crow = QHBoxLayout()
+        self.capture = QLineEdit(default_capture())
+        self.capture.setToolTip("Every byte received is kept here, unmodified; an existing "
+                                "file is never overwritten")
+        browse = QPushButton("…")
+        browse.clicked.connect(self._browse)
+        crow.addWidget(self.capture, 1)
+        crow.addWidget(browse)
+        form.addRow("Capture", crow)
+        lay.addLayout(form)
+        brow = QHBoxLayout()
+        self.connect_btn = QPushButton("Connect")
+        self.connect_btn.clicked.connect(lambda: self.connect_to(
+            self.port.currentData() or self.port.currentText().strip(),
+            int(self.baud.currentData()), self.capture.text().strip()))
+        self.disconnect_btn = QPushButton("Disconnect")
+        self.disconnect_btn.setEnabled(False)
+        self.disconnect_btn.clicked.connect(self.disconnect)
+        brow.addWidget(self.connect_btn)
+        brow.addWidget(self.disconnect_btn)
+        lay.addLayout(brow)
+        self.stats = QLabel("Not connected.")
+        self.stats.setWordWrap(True)
+        lay.addWidget(self.stats)
+        self.log = QListWidget()
+        lay.addWidget(self.log, 1)
+        self.refresh_ports()
+
+    # --- actions --------------------------------------------------------------------------
+    def refresh_ports(self) -> None:
+        from sims_core.live.ports import list_ports
+        typed = self.port.currentText()
+        self.port.clear()
+        for p in list_ports():
+            label = p["device"] + (f" — {p['description']}" if p["description"]
+                                   and p["description"] != "n/a" else "")
+            self.port.addItem(label, p["device"])
+        if typed:
+            self.port.setEditText(typed)
+
+    def _browse(self) -> None:
+        path, _ = QFileDialog.getSaveFileName(self, "Capture file", self.capture.text(),
+                                              "Walk logs (*.dat)")
+        if path:
+            self.capture.setText(path)
+
+    def connect_to(self, port: str, baud: int = 115200, capture: str | None = None) -> None:
+        capture = capture or default_capture()
+        if not port:
+            self.window.show_error("Choose the rig's serial port first.")
+            return
+        try:
+            session = self.doc.start_live(port, capture, baud)
+        except SimsError as e:
+            self.window.show_error(str(e))
+            return
+        session.statsChanged.connect(self._stats)
+        session.message.connect(self._message)
+        self.port.setEditText(port)
+        self.capture.setText(capture)
+        self.connect_btn.setEnabled(False)
+        self.disconnect_btn.setEnabled(True)
+
+    def disconnect(self) -> str | None:
+        path = self.doc.stop_live()
+        self.connect_btn.setEnabled(True)
+        self.disconnect_btn.setEnabled(False)
+        if path:
+            self._message(f"capture closed: {path}; it opens as a walk (add its photos "
+                          f"with Photos ▸ Open photo folder)")
+            self.capture.setText(default_capture(os.path.dirname(path)))
+        return path
+
+    # --- what the stream says ---------------------------------------------------------------
+    def _stats(self, st: dict) -> None:
+        state = "connected" if st["connected"] else "disconnected — waiting for the device"
+        since = st.get("since_last_record_s")
+        self.stats.setText(
+            f"{state} · {st['bytes']:,} bytes · {st['records']:,} records "
+            f"({st['records_per_s']:g}/s) · {st['skipped_bytes']:,} bytes skipped"
+            + (f" · last record {since:.1f} s ago" if since is not None else "")
+            + f"\ncapture: {st['capture']}")
+
+    def _message(self, msg: str) -> None:
+        self.log.addItem(msg)
+        self.log.scrollToBottom()

@@ -1,0 +1,78 @@
+"""The window streaming from the rig emulator over a real pseudo-terminal (pytest-qt)."""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import time
+
+import pytest
+
+from tests.conftest import SAMPLE, SIMS
+
+LOG = os.path.join(SAMPLE, "walk.dat")
+pytestmark = pytest.mark.skipif(not hasattr(os, "openpty"), reason="needs pseudo-terminals")
+
+
+@pytest.fixture
+def rig():
+    p = subprocess.Popen([SIMS, "rig", "--pty", LOG, "--speed", "25"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    port = p.stdout.readline().strip()
+    yield port
+    if p.poll() is None:
+        p.terminate()
+    p.wait(10)
+
+
+def test_the_route_grows_while_streaming_and_equals_sims_process_at_the_end(qtbot, rig,
+                                                                          tmp_path):
+    from app.automation import open_window
+    from PySide6.QtWidgets import QApplication
+    win = open_window(None)
+    try:
+        cap = tmp_path / "live.dat"
+        win.start_live(rig, capture=str(cap))
+        seen = []
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline:
+            QApplication.processEvents()
+            st = win.live_stats()
+            steps = len(win.doc.processed.route.steps) if win.doc.processed else 0
+            seen.append((st["records"], steps, len(win.markers())))
+            if cap.exists() and cap.stat().st_size >= os.path.getsize(LOG):
+                break
+            time.sleep(0.05)
+        assert st["connected"] and st["records"] > 0 and st["skipped_bytes"] == 0
+        # the route grew: several distinct sizes were shown, and markers appeared on the way
+        assert len({s for _, s, _ in seen}) >= 4
+        assert any(m > 0 for _, _, m in seen[: len(seen) // 2 + 1])
+        win.stop_live()
+        assert win.doc.live is None and win.doc.log_path == str(cap)
+        assert cap.read_bytes() == open(LOG, "rb").read()
+        out = subprocess.run([SIMS, "process", str(cap)], capture_output=True, text=True,
+                             check=True).stdout
+        want = json.loads(out)
+        got = win.process_json()
+        assert got["step_count"] == want["step_count"] and got["records"] == want["records"]
+        assert got["steps"] == want["steps"] and got["loop_closure"] == want["loop_closure"]
+    finally:
+        win.close()
+
+
+def test_a_wrong_port_or_an_existing_capture_is_a_message_not_a_crash(qtbot, tmp_path):
+    from app.automation import open_window
+    from sims_core.errors import SimsError
+    win = open_window(None)
+    try:
+        with pytest.raises(SimsError, match="no such port"):
+            win.start_live("/dev/does-not-exist", capture=str(tmp_path / "c.dat"))
+        assert win.doc.live is None and not (tmp_path / "c.dat").exists()
+        old = tmp_path / "old.dat"
+        old.write_bytes(b"an earlier walk")
+        with pytest.raises(SimsError, match="already exists"):
+            win.start_live("loop://", capture=str(old))
+        assert old.read_bytes() == b"an earlier walk"
+        assert win.live_stats()["connected"] is False
+    finally:
+        win.close()
