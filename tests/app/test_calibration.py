@@ -172,3 +172,103 @@ def test_a_setting_appears_in_its_panel_from_metadata_alone(win, qtbot, monkeypa
     qtbot.mouseClick(heading.reset, Qt.MouseButton.LeftButton)
     win.wait()
     assert win.doc.settings.kalman_extra == 7.5 and spin.value() == 7.5
+
+
+# --- the signal plot ----------------------------------------------------------------------
+
+def _signals_view(win, qtbot):
+    from app.views.signals import SignalsView
+    v = SignalsView(win.doc)
+    qtbot.addWidget(v)
+    v.resize(1000, 320)
+    v.show()
+    qtbot.waitExposed(v)
+    win.wait()
+    return v
+
+
+def _viewport_point(view, x, y):
+    from PySide6.QtCore import QPointF
+    scene = view.plot.getPlotItem().vb.mapViewToScene(QPointF(x, y))
+    return QPointF(view.plot.mapFromScene(scene))
+
+
+def _mouse(widget, kind, pt, buttons):
+    from PySide6.QtCore import QEvent
+    from PySide6.QtGui import QMouseEvent
+    from PySide6.QtWidgets import QApplication
+    types = {"press": QEvent.Type.MouseButtonPress, "move": QEvent.Type.MouseMove,
+             "release": QEvent.Type.MouseButtonRelease}
+    button = Qt.MouseButton.NoButton if kind == "move" else Qt.MouseButton.LeftButton
+    ev = QMouseEvent(types[kind], pt, widget.mapToGlobal(pt), button, buttons,
+                     Qt.KeyboardModifier.NoModifier)
+    QApplication.sendEvent(widget, ev)
+
+
+def _drag_line(win, qtbot, view, to_value, moves=30, pause_ms=5):
+    """Press on the threshold line, move in `moves` mouse events, let go; returns seconds."""
+    import time
+    t = float(np.mean(view.plot.getPlotItem().vb.viewRange()[0]))
+    start = _viewport_point(view, t, view.line.value())
+    end = _viewport_point(view, t, to_value)
+    vp = view.plot.viewport()
+    held = Qt.MouseButton.LeftButton
+    _mouse(vp, "move", start, Qt.MouseButton.NoButton)      # hover first, as a hand would
+    _mouse(vp, "press", start, held)
+    t0 = time.monotonic()
+    for k in range(1, moves + 1):
+        _mouse(vp, "move", start + (end - start) * (k / moves), held)
+        qtbot.wait(pause_ms)
+    _mouse(vp, "release", end, Qt.MouseButton.NoButton)
+    took = time.monotonic() - t0
+    win.wait()
+    return took
+
+
+def test_dragging_the_threshold_line_sets_it_and_the_steps_follow(win, qtbot, walk):
+    view = _signals_view(win, qtbot)
+    assert view.line.value() == 110 and view.setting == "leg_threshold"
+    assert len(view.marks.data) == len(win.doc.processed.steps) == 177
+    took = _drag_line(win, qtbot, view, 150.0)
+    s = win.doc.settings
+    px = view.plot.getPlotItem().vb.viewPixelSize()[1]
+    assert s.leg_threshold == pytest.approx(150.0, abs=3 * px + 1e-3)
+    assert s.leg_threshold != 110 and view.line.value() == pytest.approx(s.leg_threshold)
+    core = detect_steps(walk, s)
+    assert len(win.doc.processed.steps) == len(core) < 177
+    np.testing.assert_array_equal(win.doc.processed.steps.idx, core.idx)
+    assert len(view.marks.data) == len(core)
+    np.testing.assert_allclose(view.marks.data["x"], walk.t_s[core.idx])
+    assert f"{len(core)} steps" in view.info.text()
+    _route_equals(win, s, walk)
+    # at most 20 updates a second while it moved, plus the one when it was let go
+    assert 2 <= view.sent <= int(took * 20) + 2
+    # the whole drag is one undo step
+    assert win.doc.undo_stack.count() == 1
+    win.undo()
+    assert win.doc.settings.leg_threshold == 110 and view.line.value() == 110
+    assert len(view.marks.data) == 177
+    win.redo()
+    assert view.line.value() == pytest.approx(s.leg_threshold)
+    assert len(view.marks.data) == len(core)
+
+
+def test_the_line_follows_the_settings_and_the_sensor(win, qtbot, walk):
+    view = _signals_view(win, qtbot)
+    win.set_setting("leg_threshold", 130)
+    assert view.line.value() == 130 and win.doc.undo_stack.count() == 1   # no echo
+    win.set_setting("step_sensor", "accnorm")
+    assert view.setting == "accnorm_threshold" and view.line.value() == pytest.approx(1.06)
+    assert view.curves[0].isVisible() and not view.curves[1].isVisible()
+    x, y = view.curves[0].getOriginalDataset()
+    a = walk.records
+    np.testing.assert_allclose(y, np.sqrt(a["acc_x"].astype(float) ** 2
+                                          + a["acc_y"].astype(float) ** 2
+                                          + a["acc_z"].astype(float) ** 2))
+    core = detect_steps(walk, win.doc.settings)
+    assert len(view.marks.data) == len(core)
+    _drag_line(win, qtbot, view, 1.2)
+    assert win.doc.settings.accnorm_threshold != pytest.approx(1.06)
+    assert len(view.marks.data) == len(detect_steps(walk, win.doc.settings))
+    win.set_setting("step_method", "zero_crossing")
+    assert not view.line.isVisible() and "zero crossing" in view.info.text()

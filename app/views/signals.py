@@ -1,0 +1,196 @@
+"""The step signal plot (thesis §4.8.1): the chosen step sensor's signal over time, the
+threshold as a line to drag, and the detected steps as marks.
+
+Dragging the line sets the sensor's threshold setting through the document's one settings
+path (`Document.set_setting`, the undo stack) at most 20 times a second while it moves and
+once when it is let go; a whole drag is one undo step. The route recomputes through the
+document as for any other setting. Items are created once and updated with `setData`.
+"""
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtCore import QTimer, Qt
+from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
+
+from sims_core.errors import SimsError
+
+#: the setting the threshold line drives, per step sensor
+THRESHOLD_SETTING = {"legs": "leg_threshold", "accnorm": "accnorm_threshold",
+                     "accz": "accz_threshold"}
+#: what the plotted signal is, per step sensor
+SIGNAL_LABEL = {"legs": ("leg gyroscope above rest", "ADC counts"),
+                "accnorm": ("|a|", "g"), "accz": ("acc z", "g")}
+MAX_RATE_HZ = 20            # threshold updates a second while the line is dragged
+LEG_COLOURS = ("#0072B2", "#D55E00")     # left, right (Okabe & Ito)
+TORSO_COLOUR = "#009E73"
+THRESHOLD_COLOUR = "#b00020"
+
+
+class SignalsView(QWidget):
+    def __init__(self, doc, parent=None):
+        super().__init__(parent)
+        self.doc = doc
+        self.setObjectName("signalsView")
+        self.plot = pg.PlotWidget(background="#fbfbf8")
+        self.plot.setObjectName("signalsPlot")
+        self.plot.showGrid(x=True, y=True, alpha=0.2)
+        self.plot.setLabel("bottom", "time", units="s")
+        self.plot.setMouseEnabled(x=True, y=False)
+        self.plot.addLegend(offset=(-10, 5))
+        self.curves = []
+        for name, colour in (("left leg", LEG_COLOURS[0]), ("right leg", LEG_COLOURS[1])):
+            c = pg.PlotDataItem(pen=pg.mkPen(colour, width=1), name=name)
+            c.setClipToView(True)
+            c.setDownsampling(auto=True, method="peak")
+            self.plot.addItem(c)
+            self.curves.append(c)
+        self.mark_brushes = [pg.mkBrush(LEG_COLOURS[0]), pg.mkBrush(LEG_COLOURS[1]),
+                             pg.mkBrush(TORSO_COLOUR)]
+        self.mark_pen = pg.mkPen("#202020", width=0.8)
+        self.marks = pg.ScatterPlotItem(size=7, symbol="t1", pen=self.mark_pen,
+                                        brush=self.mark_brushes[2], name="steps")
+        self.plot.addItem(self.marks)
+        self.line = pg.InfiniteLine(angle=0, movable=True,
+                                    pen=pg.mkPen(THRESHOLD_COLOUR, width=2),
+                                    hoverPen=pg.mkPen(THRESHOLD_COLOUR, width=4),
+                                    label="threshold {value:.3g}",
+                                    labelOpts=dict(position=0.03, color=THRESHOLD_COLOUR,
+                                                   anchors=[(0, 1), (0, 1)]))
+        self.line.setZValue(10)
+        self.plot.addItem(self.line)
+        self.line.sigPositionChanged.connect(self._moved)
+        self.line.sigPositionChangeFinished.connect(self._let_go)
+        self.info = QLabel("")
+        self.info.setObjectName("signalsInfo")
+        lay = QVBoxLayout(self)
+        lay.setContentsMargins(2, 2, 2, 2)
+        lay.addWidget(self.info)
+        lay.addWidget(self.plot, 1)
+
+        self._key = None            # what the curves show: (walk, sensor, rest)
+        self._signals = []
+        self._dragging = False
+        self._last_sent = 0.0
+        self._timer = QTimer(self)
+        self._timer.setSingleShot(True)
+        self._timer.timeout.connect(self._send)
+        self.sent = 0               # threshold settings sent by drags (benchmarks, tests)
+        doc.loaded.connect(self.refresh)
+        doc.settingsChanged.connect(self.refresh)
+        doc.routeChanged.connect(self._steps)
+        self.refresh()
+
+    # --- the document → the plot ----------------------------------------------------------
+    @property
+    def setting(self) -> str:
+        return THRESHOLD_SETTING[self.doc.settings.step_sensor]
+
+    def refresh(self) -> None:
+        s = self.doc.settings
+        key = (id(self.doc.walk), s.step_sensor, s.leg_rest)
+        if key != self._key:
+            self._key = key
+            self._signals = self.doc.step_signals()
+            t = self.doc.walk.t_s if self.doc.walk is not None else np.zeros(0)
+            legs = s.step_sensor == "legs"
+            for j, c in enumerate(self.curves):
+                if j < len(self._signals):
+                    c.setData(t, self._signals[j][1])
+                    c.setPen(pg.mkPen(LEG_COLOURS[j] if legs else TORSO_COLOUR, width=1))
+                    c.opts["name"] = ("left leg", "right leg")[j] if legs else s.step_sensor
+                    c.show()
+                else:
+                    c.setData([], [])
+                    c.hide()
+            what, unit = SIGNAL_LABEL[s.step_sensor]
+            self.plot.setLabel("left", what, units=unit)
+            self.plot.getPlotItem().legend.clear()
+            for c in self.curves:
+                if c.isVisible():
+                    self.plot.getPlotItem().legend.addItem(c, c.opts["name"])
+            if len(t):
+                self.plot.setXRange(float(t[0]), float(t[-1]), padding=0.01)
+            self.plot.enableAutoRange(axis="y")
+        threshold = s.step_method == "threshold"
+        self.line.setVisible(threshold)
+        if threshold and not self._dragging:
+            self.line.blockSignals(True)
+            self.line.setValue(float(getattr(s, self.setting)))
+            self.line.blockSignals(False)
+        self.line.setToolTip(f"Drag to set {self.setting} (the route recomputes)")
+        self._steps()
+
+    def _steps(self) -> None:
+        p = self.doc.processed
+        if p is None or not self._signals or self.doc.walk is None:
+            self.marks.setData([], [])
+            self._info()
+            return
+        st = p.steps
+        idx, leg = st.idx, st.leg
+        t = self.doc.walk.t_s[idx]
+        y = np.empty(len(idx))
+        brushes = []
+        if self._signals[0][0] == -1:
+            y[:] = self._signals[0][1][idx]
+            brushes = self.mark_brushes[2]
+        else:
+            for j, (legno, x) in enumerate(self._signals):
+                on = leg == legno
+                y[on] = x[idx[on]]
+            brushes = [self.mark_brushes[int(k) if k in (0, 1) else 2] for k in leg.tolist()]
+        self.marks.setData(x=t, y=y, brush=brushes)
+        self._info()
+
+    def _info(self):
+        s, p = self.doc.settings, self.doc.processed
+        if p is None:
+            self.info.setText("No walk open")
+            return
+        if s.step_method == "threshold":
+            unit = self._meta().get("unit", "")
+            how = f"{self.setting} = {getattr(s, self.setting):g} {unit}"
+        else:
+            how = f"zero crossing over {s.zc_window_s:g} s (no threshold to drag)"
+        self.info.setText(f"{s.step_sensor}: {len(p.steps)} steps · {how}")
+
+    def _meta(self) -> dict:
+        """The threshold setting's metadata (unit, range) from the settings object itself."""
+        name = self.setting
+        return next(f.metadata for f in dataclasses.fields(type(self.doc.settings))
+                    if f.name == name)
+
+    # --- the line → the document ----------------------------------------------------------
+    def _moved(self, *_):
+        if not self._dragging:
+            self._dragging = True
+            self.doc.undo_stack.beginMacro(f"drag {self.setting}")
+        wait = 1.0 / MAX_RATE_HZ - (time.monotonic() - self._last_sent)
+        if wait <= 0:
+            self._send()
+        elif not self._timer.isActive():
+            self._timer.start(max(1, int(wait * 1000)))
+
+    def _let_go(self, *_):
+        self._timer.stop()
+        self._send()
+        if self._dragging:
+            self._dragging = False
+            self.doc.undo_stack.endMacro()
+            self.refresh()
+
+    def _send(self):
+        md = self._meta()
+        v = round(float(self.line.value()), 4)
+        lo = md["lo"] + (10 ** -4 if md.get("lo_open") else 0.0)
+        v = min(max(v, lo), md["hi"])
+        self._last_sent = time.monotonic()
+        try:
+            self.doc.set_setting(self.setting, v)
+            self.sent += 1
+        except SimsError as e:
+            self.info.setText(str(e))
