@@ -47,6 +47,15 @@ def _mode_for(name: str) -> int:
         return _NEW_MODE
 
 
+def _is_special(path: str) -> bool:
+    """An existing target that is not a regular file (a device, a pipe, a socket)."""
+    import stat
+    try:
+        return not stat.S_ISREG(os.stat(path).st_mode)
+    except OSError:
+        return False
+
+
 def _identity(path) -> tuple | None:
     try:
         st = os.stat(path)
@@ -150,8 +159,13 @@ class Outputs:
     @contextlib.contextmanager
     def replace(self, path):
         """A temporary path in the target's folder to write to; on leaving the block
-        without an exception it is fsynced and renamed over the target, otherwise removed."""
+        without an exception it is fsynced and renamed over the target, otherwise removed.
+        A target that is a device or a pipe (/dev/null, /dev/stdout, a FIFO) is written
+        in place: renaming over it would replace the device with a file."""
         name = self.check(path)
+        if _is_special(name):
+            yield name
+            return
         folder = os.path.dirname(os.path.abspath(name))
         if not os.path.isdir(folder):
             raise SimsError(f"{name}: its folder {folder} does not exist")
@@ -203,6 +217,8 @@ class Outputs:
         name = self.check(path)
         if os.path.lexists(name) and not overwrite:
             raise SimsError(f"{name}: already exists (not overwritten)")
+        if _is_special(name):
+            raise SimsError(f"{name}: is a device or a pipe, not a file to copy to")
         folder = os.path.dirname(os.path.abspath(name))
         if not os.path.isdir(folder):
             raise SimsError(f"{name}: its folder {folder} does not exist")

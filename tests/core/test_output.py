@@ -113,3 +113,22 @@ def test_sibling_and_folder_targets(tree):
         out.write_text(root / "photos", "x")
     with pytest.raises(SimsError, match="does not exist"):
         out.write_text(root / "missing" / "x.json", "x")
+
+
+def test_a_device_or_a_pipe_is_written_in_place_and_stays_one(tmp_path):
+    """Renaming over /dev/null would replace the device with a file: devices and pipes are
+    written directly (there is no half of a device to leave)."""
+    import stat
+    import threading
+    out = Outputs()
+    out.write_text(os.devnull, "discarded")
+    assert stat.S_ISCHR(os.stat(os.devnull).st_mode)
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    got = []
+    reader = threading.Thread(target=lambda: got.append(open(fifo, "rb").read()))
+    reader.start()
+    out.write_bytes(fifo, b"through the pipe")
+    reader.join(10)
+    assert got == [b"through the pipe"] and stat.S_ISFIFO(os.stat(fifo).st_mode)
+    assert os.listdir(tmp_path) == ["pipe"]
