@@ -111,6 +111,10 @@ class LivePanel(QWidget):
         session.message.connect(self._message)
         self.port.setEditText(port)
         self.capture.setText(capture)
+        cov = self.window.docks.get("coverage")
+        if cov is not None:      # the photographer's guide while the rig streams
+            cov.show()
+            cov.raise_()
         self.connect_btn.setEnabled(False)
         self.disconnect_btn.setEnabled(True)
 
