@@ -18,9 +18,11 @@ from sims_core.settings import METHODS
 from . import discover, exports, prefs, report, session
 from .document import Document
 from .panels.categories import CategoriesPanel
+from .panels.calibration import CalibrationPanel, TITLES as CALIBRATION_TITLES
 from .panels.problems import ProblemsPanel
 from .views.composite import CompositePanel
 from .views.route import RouteView
+from .views.signals import SignalsView
 
 LOG_FILTER = "Walks and sessions (*.dat *.DAT *.csv *.CSV *.json);;Walk logs (*.dat *.DAT);;" \
              "CSV (*.csv *.CSV);;Sessions (*.sims.json *.json);;All files (*)"
@@ -80,8 +82,25 @@ class MainWindow(QMainWindow):
             self.docks[key] = d
         self.tabifyDockWidget(self.docks["categories"], self.docks["live"])
         self.docks["categories"].raise_()
+        # the lab's panels: calibration (tabs beside the composite) and the step signal
+        self.calibration = {k: CalibrationPanel(self.doc, k) for k in CALIBRATION_TITLES}
+        self.signals = SignalsView(self.doc)
+        for key, title, widget, area in (
+                *((k, t, self.calibration[k], Qt.DockWidgetArea.RightDockWidgetArea)
+                  for k, t in CALIBRATION_TITLES.items()),
+                ("signals", "Step signal", self.signals, Qt.DockWidgetArea.BottomDockWidgetArea)):
+            d = QDockWidget(title, self)
+            d.setObjectName(f"{key}Dock")
+            d.setWidget(widget)
+            self.addDockWidget(area, d)
+            self.docks[key] = d
+        self.tabifyDockWidget(self.docks["composite"], self.docks["steps"])
+        self.tabifyDockWidget(self.docks["steps"], self.docks["heading"])
+        self.docks["composite"].raise_()
+        self.tabifyDockWidget(self.docks["problems"], self.docks["signals"])
+        self.docks["signals"].raise_()
         self.resizeDocks([self.docks["composite"]], [560], Qt.Orientation.Horizontal)
-        self.resizeDocks([self.docks["problems"]], [150], Qt.Orientation.Vertical)
+        self.resizeDocks([self.docks["problems"]], [240], Qt.Orientation.Vertical)
         self.summary = QLabel()
         self.summary.setObjectName("statusSummary")
         self.busy_label = QLabel("")

@@ -22,7 +22,7 @@ from sims_core.errors import SimsError
 THRESHOLD_SETTING = {"legs": "leg_threshold", "accnorm": "accnorm_threshold",
                      "accz": "accz_threshold"}
 #: what the plotted signal is, per step sensor
-SIGNAL_LABEL = {"legs": ("leg gyroscope above rest", "ADC counts"),
+SIGNAL_LABEL = {"legs": ("gyro − rest", "counts"),
                 "accnorm": ("|a|", "g"), "accz": ("acc z", "g")}
 MAX_RATE_HZ = 20            # threshold updates a second while the line is dragged
 LEG_COLOURS = ("#0072B2", "#D55E00")     # left, right (Okabe & Ito)
@@ -40,10 +40,13 @@ class SignalsView(QWidget):
         self.plot.showGrid(x=True, y=True, alpha=0.2)
         self.plot.setLabel("bottom", "time", units="s")
         self.plot.setMouseEnabled(x=True, y=False)
-        self.plot.addLegend(offset=(-10, 5))
+        self.plot.getAxis("left").enableAutoSIPrefix(False)
+        self.plot.addLegend(offset=(-10, 5), brush=pg.mkBrush(255, 255, 255, 210),
+                            pen=pg.mkPen("#c0c0c0"))
+        self.pens = {c: pg.mkPen(c, width=1) for c in (*LEG_COLOURS, TORSO_COLOUR)}
         self.curves = []
         for name, colour in (("left leg", LEG_COLOURS[0]), ("right leg", LEG_COLOURS[1])):
-            c = pg.PlotDataItem(pen=pg.mkPen(colour, width=1), name=name)
+            c = pg.PlotDataItem(pen=self.pens[colour], name=name)
             c.setClipToView(True)
             c.setDownsampling(auto=True, method="peak")
             self.plot.addItem(c)
@@ -58,7 +61,8 @@ class SignalsView(QWidget):
                                     pen=pg.mkPen(THRESHOLD_COLOUR, width=2),
                                     hoverPen=pg.mkPen(THRESHOLD_COLOUR, width=4),
                                     label="threshold {value:.3g}",
-                                    labelOpts=dict(position=0.03, color=THRESHOLD_COLOUR,
+                                    labelOpts=dict(position=0.02, color=THRESHOLD_COLOUR,
+                                                   fill=pg.mkBrush(255, 255, 255, 210),
                                                    anchors=[(0, 1), (0, 1)]))
         self.line.setZValue(10)
         self.plot.addItem(self.line)
@@ -74,6 +78,7 @@ class SignalsView(QWidget):
         self._key = None            # what the curves show: (walk, sensor, rest)
         self._signals = []
         self._dragging = False
+        self._showing = False       # the line is being set from the settings (no echo)
         self._last_sent = 0.0
         self._timer = QTimer(self)
         self._timer.setSingleShot(True)
@@ -91,40 +96,48 @@ class SignalsView(QWidget):
 
     def refresh(self) -> None:
         s = self.doc.settings
-        key = (id(self.doc.walk), s.step_sensor, s.leg_rest)
-        if key != self._key:
-            self._key = key
+        self._curves()
+        threshold = s.step_method == "threshold"
+        self.line.setVisible(threshold)
+        if threshold and not self._dragging:
+            # not blockSignals: the line's own label follows sigPositionChanged
+            self._showing = True
+            try:
+                self.line.setValue(float(getattr(s, self.setting)))
+            finally:
+                self._showing = False
+        self.line.setToolTip(f"Drag to set {self.setting} (the route recomputes)")
+        self._steps()
+
+    def _curves(self) -> None:
+        """The signal again if the walk (a new one, or a live one grown), the sensor or the
+        rest level changed."""
+        s, walk = self.doc.settings, self.doc.walk
+        key = (s.step_sensor, s.leg_rest)
+        if self._key is None or self._key[0] is not walk or self._key[1:] != key:
+            self._key = (walk, *key)
             self._signals = self.doc.step_signals()
             t = self.doc.walk.t_s if self.doc.walk is not None else np.zeros(0)
             legs = s.step_sensor == "legs"
+            legend = self.plot.getPlotItem().legend
+            legend.clear()
             for j, c in enumerate(self.curves):
                 if j < len(self._signals):
                     c.setData(t, self._signals[j][1])
-                    c.setPen(pg.mkPen(LEG_COLOURS[j] if legs else TORSO_COLOUR, width=1))
-                    c.opts["name"] = ("left leg", "right leg")[j] if legs else s.step_sensor
+                    c.setPen(self.pens[LEG_COLOURS[j] if legs else TORSO_COLOUR])
                     c.show()
+                    legend.addItem(c, ("left leg", "right leg")[j] if legs else s.step_sensor)
                 else:
                     c.setData([], [])
                     c.hide()
             what, unit = SIGNAL_LABEL[s.step_sensor]
             self.plot.setLabel("left", what, units=unit)
-            self.plot.getPlotItem().legend.clear()
-            for c in self.curves:
-                if c.isVisible():
-                    self.plot.getPlotItem().legend.addItem(c, c.opts["name"])
             if len(t):
                 self.plot.setXRange(float(t[0]), float(t[-1]), padding=0.01)
             self.plot.enableAutoRange(axis="y")
-        threshold = s.step_method == "threshold"
-        self.line.setVisible(threshold)
-        if threshold and not self._dragging:
-            self.line.blockSignals(True)
-            self.line.setValue(float(getattr(s, self.setting)))
-            self.line.blockSignals(False)
-        self.line.setToolTip(f"Drag to set {self.setting} (the route recomputes)")
-        self._steps()
 
     def _steps(self) -> None:
+        self._curves()
         p = self.doc.processed
         if p is None or not self._signals or self.doc.walk is None:
             self.marks.setData([], [])
@@ -166,6 +179,8 @@ class SignalsView(QWidget):
 
     # --- the line → the document ----------------------------------------------------------
     def _moved(self, *_):
+        if self._showing:
+            return
         if not self._dragging:
             self._dragging = True
             self.doc.undo_stack.beginMacro(f"drag {self.setting}")
@@ -176,6 +191,8 @@ class SignalsView(QWidget):
             self._timer.start(max(1, int(wait * 1000)))
 
     def _let_go(self, *_):
+        if self._showing:
+            return
         self._timer.stop()
         self._send()
         if self._dragging:

@@ -21,6 +21,15 @@ def walk():
 
 
 def _panel(win, qtbot, name):
+    """The window's own calibration panel `name`, its dock brought to the front."""
+    win.window.docks[name].raise_()
+    p = win.window.calibration[name]
+    qtbot.waitUntil(p.isVisible)
+    return p
+
+
+def _new_panel(win, qtbot, name):
+    """A panel built now (from the settings object as it is now)."""
     from app.panels.calibration import CalibrationPanel
     p = CalibrationPanel(win.doc, name)
     qtbot.addWidget(p)
@@ -156,7 +165,7 @@ def test_a_setting_appears_in_its_panel_from_metadata_alone(win, qtbot, monkeypa
 
     monkeypatch.setattr(core_settings, "Settings", More)
     win.doc.settings = More()
-    heading, steps = _panel(win, qtbot, "heading"), _panel(win, qtbot, "steps")
+    heading, steps = _new_panel(win, qtbot, "heading"), _new_panel(win, qtbot, "steps")
     spin = heading.widget("kalman_extra")
     assert spin.suffix() == " furlongs" and spin.maximum() == 50 and 0 < spin.minimum() < 0.01
     assert spin.value() == 7.5
@@ -177,13 +186,12 @@ def test_a_setting_appears_in_its_panel_from_metadata_alone(win, qtbot, monkeypa
 # --- the signal plot ----------------------------------------------------------------------
 
 def _signals_view(win, qtbot):
-    from app.views.signals import SignalsView
-    v = SignalsView(win.doc)
-    qtbot.addWidget(v)
-    v.resize(1000, 320)
-    v.show()
-    qtbot.waitExposed(v)
+    """The window's step signal plot, its dock brought to the front."""
+    win.window.docks["signals"].raise_()
+    v = win.window.signals
+    qtbot.waitUntil(v.isVisible)
     win.wait()
+    assert v.plot.height() > 100
     return v
 
 
@@ -228,6 +236,7 @@ def _drag_line(win, qtbot, view, to_value, moves=30, pause_ms=5):
 def test_dragging_the_threshold_line_sets_it_and_the_steps_follow(win, qtbot, walk):
     view = _signals_view(win, qtbot)
     assert view.line.value() == 110 and view.setting == "leg_threshold"
+    assert view.line.label.toPlainText() == "threshold 110"
     assert len(view.marks.data) == len(win.doc.processed.steps) == 177
     took = _drag_line(win, qtbot, view, 150.0)
     s = win.doc.settings
@@ -247,6 +256,8 @@ def test_dragging_the_threshold_line_sets_it_and_the_steps_follow(win, qtbot, wa
     assert win.doc.undo_stack.count() == 1
     win.undo()
     assert win.doc.settings.leg_threshold == 110 and view.line.value() == 110
+    assert view.line.label.toPlainText() == "threshold 110"
+    assert win.window.calibration["steps"].widget("leg_threshold").value() == 110
     assert len(view.marks.data) == 177
     win.redo()
     assert view.line.value() == pytest.approx(s.leg_threshold)
@@ -272,3 +283,22 @@ def test_the_line_follows_the_settings_and_the_sensor(win, qtbot, walk):
     assert len(view.marks.data) == len(detect_steps(walk, win.doc.settings))
     win.set_setting("step_method", "zero_crossing")
     assert not view.line.isVisible() and "zero crossing" in view.info.text()
+
+
+def test_the_docks_are_in_the_window_and_the_view_menu(win, qtbot):
+    view_menu = next(a.menu() for a in win.window.menuBar().actions()
+                     if a.text() == "&View")
+    toggles = {a.text(): a for a in view_menu.actions()}
+    for key, title in (("steps", "Step detection"), ("heading", "Heading"),
+                       ("signals", "Step signal")):
+        dock = win.window.docks[key]
+        assert dock.windowTitle() == title and title in toggles
+        assert dock.widget() is (win.window.signals if key == "signals"
+                                 else win.window.calibration[key])
+        toggles[title].trigger()
+        assert dock.isHidden()
+        toggles[title].trigger()
+        assert not dock.isHidden()
+    # the panel in the window is the one the automation surface reaches
+    win.set_setting("comp_z", 0.3)
+    assert win.window.calibration["heading"].widget("comp_z").value() == 0.3
