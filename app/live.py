@@ -60,12 +60,12 @@ class LiveSession(QObject):
             self.message.emit(msg)
         st = self.reader.stats()
         self.statsChanged.emit(st)
-        if st["records"] == self._shown_records and not final:
+        # the reader's thread rebuilds the route; the window only takes the latest one
+        p = self.reader.processed(final=True) if final else self.reader.latest()
+        if p is None or (len(p.walk) == self._shown_records and not final):
             return
-        self._shown_records = st["records"]
-        if st["records"] == 0:
-            return
-        self.doc.live_update(self.reader.processed(final=final), self.capture)
+        self._shown_records = len(p.walk)
+        self.doc.live_update(p, self.capture)
 
 
 def doc_outputs(doc, capture):

@@ -56,18 +56,72 @@ def emulator(log_path, q):
     os.close(master)
 
 
+def window(log, n, seconds):
+    """The same stream into the window (offscreen): the largest event-loop stall."""
+    os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+    from PySide6.QtCore import QTimer
+    from PySide6.QtWidgets import QApplication
+    from app.automation import open_window
+    q = mp.Queue()
+    p = mp.Process(target=emulator, args=(log, q))
+    p.start()
+    port = q.get(timeout=30)
+    w = open_window(None, show=True)
+    w.doc.warm_up()
+    cap = os.path.join(os.path.dirname(log), "win-cap.dat")
+    gaps, last = [], [time.perf_counter()]
+
+    def tick():
+        now = time.perf_counter()
+        gaps.append(now - last[0])
+        last[0] = now
+    timer = QTimer()
+    timer.setInterval(10)
+    timer.timeout.connect(tick)
+    w.start_live(port, capture=cap)
+    timer.start()
+    last[0] = time.perf_counter()
+    t_end = time.monotonic() + seconds + 5
+    while time.monotonic() < t_end and w.live_stats()["records"] < n - HELD:
+        QApplication.processEvents()
+        time.sleep(0.002)
+    timer.stop()
+    st = w.live_stats()
+    steps = len(w.doc.processed.route.steps) if w.doc.processed else 0
+    w.stop_live()
+    q.get(timeout=60)
+    p.join(30)
+    w.close()
+    g = np.array(gaps) * 1e3
+    print(f"window while streaming: {st['records']} records shown live, {steps} steps; "
+          f"event-loop gaps median {np.median(g):.1f} ms, p99 {np.percentile(g, 99):.1f} ms, "
+          f"largest {g.max():.1f} ms ({int((g > 50).sum())} over 50 ms of {len(g)})")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--rate", type=float, default=2000)
     ap.add_argument("--seconds", type=float, default=60)
+    ap.add_argument("--window", action="store_true",
+                    help="stream into the window instead and measure its event loop")
     a = ap.parse_args()
     n = int(a.rate * a.seconds)
     recs = random_records(n, seed=1, jitter=0.0)
     recs["timestamp"] = T0 + (np.arange(n) * (1e7 / a.rate)).astype(np.int64)  # exact rate
+    # a walker's rhythm, not noise: the legs at rest but for a swing every half second
+    # (alternating legs), a photo every few seconds
+    k = np.arange(n)
+    swing = (k % int(a.rate / 2)) < max(int(a.rate / 20), 1)
+    left = swing & ((k // int(a.rate / 2)) % 2 == 0)
+    recs["left_leg_gyro"] = np.where(left, 950, 765)
+    recs["right_leg_gyro"] = np.where(swing & ~left, 950, 765)
+    recs["snapshot"][:, 0] = (k % int(a.rate * 3)) == int(a.rate)
     with tempfile.TemporaryDirectory() as d:
         log = os.path.join(d, "fast.dat")
         with open(log, "wb") as f:
             f.write(encode_records(recs))
+        if a.window:
+            return window(log, n, a.seconds)
         q = mp.Queue()
         p = mp.Process(target=emulator, args=(log, q))
         p.start()

@@ -36,13 +36,17 @@ class LiveReader:
 
     def __init__(self, port: str, capture, baud: int = 115200, settings=None,
                  outputs: Outputs | None = None, reconnect: bool = True,
-                 fsync_s: float = 0.5, read_timeout_s: float = 0.02):
+                 fsync_s: float = 0.5, read_timeout_s: float = 0.02,
+                 route_hz: float = 10.0):
         self.port = os.fspath(port)
         self.baud = baud
         self.capture = os.fspath(capture)
         self.reconnect = reconnect
         self.fsync_s = fsync_s
         self.read_timeout_s = read_timeout_s
+        self.route_hz = route_hz
+        self._latest = None           # the route so far, rebuilt here at most route_hz a second
+        self._latest_records = -1
         self._outputs = outputs if outputs is not None else Outputs()
         self.identity = PortIdentity.of(self.port)
         self.decoder = StreamDecoder()
@@ -141,6 +145,12 @@ class LiveReader:
         with self._lock:
             return self.processor.result(final=final)
 
+    def latest(self):
+        """The route as the reader thread last rebuilt it (at most `route_hz` a second,
+        when records arrived): a view takes it without rebuilding on its own thread.
+        None before the first records."""
+        return self._latest
+
     def events(self) -> list:
         """Messages since the last call: (seconds since start, one line)."""
         out = []
@@ -163,7 +173,7 @@ class LiveReader:
 
     def _run(self) -> None:
         import serial
-        last_sync = time.monotonic()
+        last_sync = last_route = time.monotonic()
         waiting_noted = False
         while not self._stop.is_set():
             if self._serial is None:
@@ -214,6 +224,11 @@ class LiveReader:
                     and now - self._last_record > SILENCE_S:
                 self._note(f"no record for {SILENCE_S:.0f} s: the rig is paused or silent")
                 self._silent_noted = True
+            if self.route_hz and self._records != self._latest_records \
+                    and now - last_route >= 1.0 / self.route_hz:
+                self._latest = self.processed()
+                self._latest_records = self._records
+                last_route = now
             if now - last_sync >= self.fsync_s:
                 try:
                     fsync_file(self._file)
