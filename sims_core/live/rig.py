@@ -162,6 +162,29 @@ def _reader_present(master: int) -> bool:
     return not any(ev & select.POLLHUP for _, ev in p.poll(0))
 
 
+def wait_drained(slave_path: str, timeout: float = 3.0) -> None:
+    """Wait until the reader has taken every byte written (a hang-up then loses nothing
+    that was sent: closing the master discards what the reader had not read yet)."""
+    import fcntl
+    import struct
+    import termios
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        try:
+            fd = os.open(slave_path, os.O_RDONLY | os.O_NOCTTY | os.O_NONBLOCK)
+        except OSError:
+            return
+        try:
+            left = struct.unpack("i", fcntl.ioctl(fd, termios.FIONREAD, b"\0" * 4))[0]
+        except OSError:
+            left = 0
+        finally:
+            os.close(fd)
+        if left == 0:
+            return
+        time.sleep(0.01)
+
+
 def wait_for_reader(master: int, stop=None, timeout: float | None = None) -> bool:
     t0 = time.monotonic()
     while not _reader_present(master):
@@ -207,6 +230,7 @@ def serve_pty(log_path: str, speed: float = 1.0, faults: Faults | None = None,
             hangups += 1
             if log:
                 log(f"hanging up at record {stream.next}")
+            wait_drained(path)
             os.close(master)
             master = -1
             if return_after is None:
