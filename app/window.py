@@ -68,13 +68,16 @@ class MainWindow(QMainWindow):
         self.problems = ProblemsPanel(self.doc)
         self.composite = CompositePanel(self.doc)
         from .panels.live import LivePanel
+        from .views.coverage import CoverageView
         self.live_panel = LivePanel(self)
+        self.coverage = CoverageView(self.doc)
         self.docks = {}
         for key, title, widget, area in (
                 ("categories", "Categories", self.categories, Qt.DockWidgetArea.LeftDockWidgetArea),
                 ("composite", "Composite", self.composite, Qt.DockWidgetArea.RightDockWidgetArea),
                 ("problems", "Problems", self.problems, Qt.DockWidgetArea.BottomDockWidgetArea),
-                ("live", "Live", self.live_panel, Qt.DockWidgetArea.LeftDockWidgetArea)):
+                ("live", "Live", self.live_panel, Qt.DockWidgetArea.LeftDockWidgetArea),
+                ("coverage", "Coverage", self.coverage, Qt.DockWidgetArea.RightDockWidgetArea)):
             d = QDockWidget(title, self)
             d.setObjectName(f"{key}Dock")
             d.setWidget(widget)
@@ -99,6 +102,8 @@ class MainWindow(QMainWindow):
         self.docks["composite"].raise_()
         self.tabifyDockWidget(self.docks["problems"], self.docks["signals"])
         self.docks["signals"].raise_()
+        self.tabifyDockWidget(self.docks["composite"], self.docks["coverage"])
+        self.docks["composite"].raise_()
         self.resizeDocks([self.docks["composite"]], [560], Qt.Orientation.Horizontal)
         self.resizeDocks([self.docks["problems"]], [240], Qt.Orientation.Vertical)
         self.summary = QLabel()

@@ -6,6 +6,7 @@ import os
 import subprocess
 import time
 
+import numpy as np
 import pytest
 
 from tests.conftest import SAMPLE, SIMS
@@ -44,6 +45,13 @@ def test_the_route_grows_while_streaming_and_equals_sims_process_at_the_end(qtbo
                 break
             time.sleep(0.05)
         assert st["connected"] and st["records"] > 0 and st["skipped_bytes"] == 0
+        # the coverage guide shows the snapshots since the last step, and the camera now
+        cov = win.window.coverage.coverage
+        rec = win.doc.walk.records
+        start = int(win.doc.processed.route.steps.idx[-1]) + 1
+        assert [f.record for f in cov.shots] == [
+            int(i) + start for i in np.flatnonzero(rec["snapshot"][start:].any(axis=1))]
+        assert cov.now is not None and win.window.docks["coverage"].isVisibleTo(win.window)
         # the route grew: several distinct sizes were shown, and markers appeared on the way
         assert len({s for _, s, _ in seen}) >= 4
         assert any(m > 0 for _, _, m in seen[: len(seen) // 2 + 1])
