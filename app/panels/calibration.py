@@ -72,11 +72,34 @@ def tooltip(f: dataclasses.Field) -> str:
 
 
 class _Spin(QDoubleSpinBox):
-    """A spin box that shows 80 as "80" and 0.489 as "0.489" (no trailing zeros)."""
+    """A spin box that shows 80 as "80" and 0.489 as "0.489" (no trailing zeros), and that a
+    mouse wheel scrolling the panel past it does not turn unless it has been clicked."""
+
+    def __init__(self):
+        super().__init__()
+        self.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
 
     def textFromValue(self, v):
         text = f"{v:.{self.decimals()}f}"
         return text.rstrip("0").rstrip(".") if "." in text else text
+
+    def wheelEvent(self, ev):
+        if self.hasFocus():
+            super().wheelEvent(ev)
+        else:
+            ev.ignore()         # the scroll area scrolls instead
+
+
+class _Combo(QComboBox):
+    def __init__(self):
+        super().__init__()
+        self.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
+
+    def wheelEvent(self, ev):
+        if self.hasFocus():
+            super().wheelEvent(ev)
+        else:
+            ev.ignore()
 
 
 class _Binding:
@@ -91,7 +114,7 @@ class _Binding:
         row.setContentsMargins(0, 0, 0, 0)
         tip = tooltip(f)
         if "choices" in md and md["choices"]:
-            self.combo = QComboBox()
+            self.combo = _Combo()
             self.combo.addItems(list(md["choices"]))
             self.combo.setObjectName(f"setting_{f.name}")
             self.combo.setToolTip(tip)

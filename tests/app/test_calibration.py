@@ -302,3 +302,27 @@ def test_the_docks_are_in_the_window_and_the_view_menu(win, qtbot):
     # the panel in the window is the one the automation surface reaches
     win.set_setting("comp_z", 0.3)
     assert win.window.calibration["heading"].widget("comp_z").value() == 0.3
+
+
+def test_the_wheel_scrolls_the_panel_past_a_spin_box_until_it_is_clicked(win, qtbot):
+    from PySide6.QtCore import QPoint, QPointF
+    from PySide6.QtGui import QWheelEvent
+    from PySide6.QtWidgets import QApplication
+    heading = _panel(win, qtbot, "heading")
+    spin = heading.widget("kalman_q_rate")
+
+    def wheel():
+        mid = QPointF(spin.rect().center())
+        ev = QWheelEvent(mid, QPointF(spin.mapToGlobal(mid)), QPoint(0, 0), QPoint(0, 120),
+                         Qt.MouseButton.NoButton, Qt.KeyboardModifier.NoModifier,
+                         Qt.ScrollPhase.NoScrollPhase, False)
+        QApplication.sendEvent(spin, ev)
+        win.wait()
+
+    heading.setFocus()
+    wheel()
+    assert spin.value() == pytest.approx(28.8) and win.settings()["kalman_q_rate"] == 28.8
+    qtbot.mouseClick(spin.lineEdit(), Qt.MouseButton.LeftButton)
+    assert spin.hasFocus()
+    wheel()
+    assert spin.value() > 28.8 and win.settings()["kalman_q_rate"] == spin.value()
