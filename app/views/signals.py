@@ -120,13 +120,19 @@ class SignalsView(QWidget):
             t = self.doc.walk.t_s if self.doc.walk is not None else np.zeros(0)
             legs = s.step_sensor == "legs"
             legend = self.plot.getPlotItem().legend
-            legend.clear()
+            # the legend only when the sensor changes: a live walk grows ten times a second
+            relabel = getattr(self, "_legend_for", None) != (s.step_sensor, len(self._signals))
+            if relabel:
+                legend.clear()
+                self._legend_for = (s.step_sensor, len(self._signals))
             for j, c in enumerate(self.curves):
                 if j < len(self._signals):
                     c.setData(t, self._signals[j][1])
                     c.setPen(self.pens[LEG_COLOURS[j] if legs else TORSO_COLOUR])
                     c.show()
-                    legend.addItem(c, ("left leg", "right leg")[j] if legs else s.step_sensor)
+                    if relabel:
+                        legend.addItem(c, ("left leg", "right leg")[j] if legs
+                                       else s.step_sensor)
                 else:
                     c.setData([], [])
                     c.hide()
