@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup run test system-deps bench sample clean screenshots
+.PHONY: setup run test system-deps bench sample clean screenshots bundle bundle-check
 
 setup: $(STAMP)
 
@@ -49,3 +49,18 @@ sample: setup
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .hypothesis
+
+# the PyInstaller one-folder bundle (installer/): dist/sims/, built in its own environment
+BUNDLE_VENV := build/bundle-venv
+
+bundle:
+	@test -x $(BUNDLE_VENV)/bin/python || $(PYTHON) -m venv $(BUNDLE_VENV)
+	$(BUNDLE_VENV)/bin/python -m pip install --quiet --disable-pip-version-check . pyinstaller
+	$(BUNDLE_VENV)/bin/pyinstaller --noconfirm --log-level WARN --distpath dist \
+	    --workpath build/pyinstaller installer/sims.spec
+
+# not part of `make test` (minutes): a clean environment, the bundle, and the bundle run
+bundle-check:
+	rm -rf $(BUNDLE_VENV) build/pyinstaller dist/sims
+	$(MAKE) bundle
+	$(PYTHON) installer/bundle_check.py dist/sims
