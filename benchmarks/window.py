@@ -47,15 +47,7 @@ def show(self):
     self._bench_filter = F()
     vp.installEventFilter(self._bench_filter)
 MainWindow.show = show
-from sims_core.cli import gui, main as cli
-build = cli.build_parser
-def with_gui():
-    p = build()
-    sub = [a for a in p._actions if type(a).__name__ == "_SubParsersAction"][0]
-    if "gui" not in sub.choices:
-        gui.add_parsers(sub)
-    return p
-cli.build_parser = with_gui
+from sims_core.cli import main as cli
 sys.exit(cli.main(["demo"]))
 """
 

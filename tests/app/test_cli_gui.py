@@ -12,15 +12,7 @@ from tests.conftest import ROOT, SAMPLE
 
 RUN_SIMS = r"""
 import sys
-from sims_core.cli import gui, main as m
-build = m.build_parser
-def with_gui():
-    p = build()
-    sub = [a for a in p._actions if type(a).__name__ == "_SubParsersAction"][0]
-    if "gui" not in sub.choices:
-        gui.add_parsers(sub)
-    return p
-m.build_parser = with_gui
+from sims_core.cli import main as m
 sys.exit(m.main(sys.argv[1:]))
 """
 
