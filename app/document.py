@@ -142,6 +142,24 @@ def _pil_to_qimage(img) -> QImage:
 
 # --- the work done on the thread pool (plain functions of core objects) -------------------
 
+def offset_words(seconds: float) -> str:
+    """A clock offset a person can read: '+1634 y 183 d 05:29:06.1', '−2 min 03.5 s'."""
+    sign = "−" if seconds < 0 else "+"
+    s = abs(float(seconds))
+    years, s = divmod(s, 365.2425 * 86400)
+    days, s = divmod(s, 86400)
+    h, s = divmod(s, 3600)
+    mnt, s = divmod(s, 60)
+    if years or days:
+        return (f"{sign}{int(years)} y " if years else sign) + f"{int(days)} d " \
+            f"{int(h):02d}:{int(mnt):02d}:{s:04.1f}"
+    if h:
+        return f"{sign}{int(h)} h {int(mnt):02d} min {s:04.1f} s"
+    if mnt:
+        return f"{sign}{int(mnt)} min {s:04.1f} s"
+    return f"{sign}{s:.1f} s"
+
+
 def _load_job(job, log, photos, settings):
     from sims_core.processing.pipeline import process
     from sims_core.processing.walk import Walk
@@ -466,7 +484,8 @@ class Document(QObject):
                 how = "given" if m.method == "manual" else "estimated"
                 resid = "" if m.residual_s is None else f", median residual {m.residual_s:.3f} s"
                 out.append(Problem("clock offset", "", f"{how}: camera − rig = "
-                                   f"{m.offset_s:.3f} s; {m.matched} photo(s) matched{resid}"))
+                                   f"{m.offset_s:.3f} s ({offset_words(m.offset_s)}); "
+                                   f"{m.matched} photo(s) matched{resid}"))
             for note in m.notes:
                 if note.startswith("nearly ambiguous"):
                     out.append(Problem("clock offset", "", note))
@@ -805,6 +824,6 @@ class Document(QObject):
                 f"{len(r.viewpoints)} viewpoints · loop closure {r.loop_closure_error:.2f} "
                 f"{unit} ({r.loop_closure_percent:.1f} %)")
         if self.match is not None:
-            off = "unknown" if self.match.offset_s is None else f"{self.match.offset_s:.1f} s"
+            off = "unknown" if self.match.offset_s is None else offset_words(self.match.offset_s)
             text += f" · {self.match.matched} photos matched, clock offset {off}"
         return text

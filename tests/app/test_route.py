@@ -238,3 +238,11 @@ def test_angles_are_compass_bearings(win):
         x0, y0, x1, y1 = a.device_segment(tr)
         n = math.hypot(x1 - x0, y1 - y0)
         assert ((x1 - x0) / n, (y1 - y0) / n) == pytest.approx((sx, sy), abs=1e-9)
+
+
+def test_the_clock_offset_reads_as_years_and_days():
+    from app.document import offset_words
+    assert offset_words(51583556546.089) == "+1634 y 225 d 15:49:38.1"
+    assert offset_words(-123.5) == "−2 min 03.5 s"
+    assert offset_words(90000) == "+1 d 01:00:00.0"
+    assert offset_words(3.25) == "+3.2 s"
