@@ -604,13 +604,19 @@ class MainWindow(QMainWindow):
         if isinstance(geo, QByteArray):
             self.restoreGeometry(geo)
         if isinstance(state, QByteArray):
-            self.restoreState(state)
+            # a layout saved with another set of docks would leave the new ones stacked
+            # anyhow: it is restored only by the window that has exactly those docks
+            self.restoreState(state, self._layout_version())
         if prefs.dark():
             QTimer.singleShot(0, lambda: self.set_dark(True))
 
+    def _layout_version(self) -> int:
+        import zlib
+        return zlib.crc32(",".join(sorted(self.docks)).encode()) & 0x7FFFFFFF
+
     def save_layout(self):
         prefs.put("window/geometry", self.saveGeometry())
-        prefs.put("window/state", self.saveState())
+        prefs.put("window/state", self.saveState(self._layout_version()))
 
     def showEvent(self, ev):
         super().showEvent(ev)

@@ -246,3 +246,23 @@ def test_the_clock_offset_reads_as_years_and_days():
     assert offset_words(-123.5) == "−2 min 03.5 s"
     assert offset_words(90000) == "+1 d 01:00:00.0"
     assert offset_words(3.25) == "+3.2 s"
+
+
+def test_a_layout_saved_with_other_docks_is_not_restored(qtbot):
+    """A layout from a window with another set of docks would leave the new ones stacked
+    (seen on a real screen): it is ignored; a layout of the same docks comes back."""
+    from app import prefs
+    from app.window import MainWindow
+    w = MainWindow(quiet=True)
+    qtbot.addWidget(w)
+    w.docks["problems"].hide()
+    del w.docks["coverage"]               # saved by a window that had no coverage dock
+    w.save_layout()
+    w2 = MainWindow(quiet=True)
+    qtbot.addWidget(w2)
+    assert not w2.docks["problems"].isHidden()        # not applied: the defaults hold
+    w2.docks["problems"].hide()
+    w2.save_layout()                                   # the same docks: it comes back
+    w3 = MainWindow(quiet=True)
+    qtbot.addWidget(w3)
+    assert w3.docks["problems"].isHidden()
