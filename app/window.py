@@ -101,7 +101,7 @@ class MainWindow(QMainWindow):
         self.tabifyDockWidget(self.docks["steps"], self.docks["heading"])
         self.docks["composite"].raise_()
         self.tabifyDockWidget(self.docks["problems"], self.docks["signals"])
-        self.docks["signals"].raise_()
+        self.docks["problems"].raise_()   # what an inspector needs first; the signal a tab away
         self.tabifyDockWidget(self.docks["composite"], self.docks["coverage"])
         self.docks["composite"].raise_()
         self.resizeDocks([self.docks["composite"]], [560], Qt.Orientation.Horizontal)

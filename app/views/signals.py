@@ -30,6 +30,12 @@ TORSO_COLOUR = "#009E73"
 THRESHOLD_COLOUR = "#b00020"
 
 
+
+#: samples a curve keeps on screen before it is peak-downsampled at a fixed factor
+LONG_SAMPLES = 20_000
+#: steps above which the marks share one brush
+MANY_MARKS = 5_000
+
 class SignalsView(QWidget):
     def __init__(self, doc, parent=None):
         super().__init__(parent)
@@ -84,10 +90,27 @@ class SignalsView(QWidget):
         self._timer.setSingleShot(True)
         self._timer.timeout.connect(self._send)
         self.sent = 0               # threshold settings sent by drags (benchmarks, tests)
-        doc.loaded.connect(self.refresh)
-        doc.settingsChanged.connect(self.refresh)
-        doc.routeChanged.connect(self._steps)
+        self._stale = False
+        doc.loaded.connect(self._when_shown(self.refresh))
+        doc.settingsChanged.connect(self._when_shown(self.refresh))
+        doc.routeChanged.connect(self._when_shown(self._steps))
         self.refresh()
+
+    def _when_shown(self, fn):
+        """A hidden plot does no work (a long walk's signal is a million samples): it
+        catches up when it is shown."""
+        def run():
+            if self.isVisible():
+                fn()
+            else:
+                self._stale = True
+        return run
+
+    def showEvent(self, ev):
+        super().showEvent(ev)
+        if self._stale:
+            self._stale = False
+            self.refresh()
 
     # --- the document → the plot ----------------------------------------------------------
     @property
@@ -125,8 +148,13 @@ class SignalsView(QWidget):
             if relabel:
                 legend.clear()
                 self._legend_for = (s.step_sensor, len(self._signals))
+            # a long walk: a fixed peak downsampling from the start (the automatic one waits
+            # for a view range, so the first paint would draw every sample)
+            n = len(t)
+            ds = max(1, n // LONG_SAMPLES)
             for j, c in enumerate(self.curves):
                 if j < len(self._signals):
+                    c.setDownsampling(ds=ds, auto=ds == 1, method="peak")
                     c.setData(t, self._signals[j][1])
                     c.setPen(self.pens[LEG_COLOURS[j] if legs else TORSO_COLOUR])
                     c.show()
@@ -161,7 +189,9 @@ class SignalsView(QWidget):
             for j, (legno, x) in enumerate(self._signals):
                 on = leg == legno
                 y[on] = x[idx[on]]
-            brushes = [self.mark_brushes[int(k) if k in (0, 1) else 2] for k in leg.tolist()]
+            # a brush per mark costs pyqtgraph a Python loop: thousands of steps share one
+            brushes = ([self.mark_brushes[int(k) if k in (0, 1) else 2] for k in leg.tolist()]
+                       if len(leg) <= MANY_MARKS else self.mark_brushes[2])
         self.marks.setData(x=t, y=y, brush=brushes)
         self._info()
 
