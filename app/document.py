@@ -719,8 +719,8 @@ class Document(QObject):
         leg 0 and 1 for the leg gyroscopes (counts above rest), -1 for a torso sensor (g)."""
         if self.walk is None:
             return []
-        from sims_core.processing.steps import _signals
-        return [(leg, x) for leg, x, _thr, _rearm in _signals(self.walk.records, self.settings)]
+        from sims_core.processing.steps import step_signals
+        return step_signals(self.walk.records, self.settings)
 
     # --- the floor plan -------------------------------------------------------------------
     def load_plan(self, path: str, alignment: dict | None = None) -> Task:

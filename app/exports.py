@@ -9,7 +9,6 @@ and a file is renamed into place only when complete. Slow exports run on the thr
 """
 from __future__ import annotations
 
-import os
 
 from PySide6.QtCore import QBuffer, QByteArray, QIODevice
 from PySide6.QtGui import QImage
@@ -88,22 +87,12 @@ def route_svg(doc, route_view, path: str) -> str:
 # --- the slow ones: functions of core objects, run on the thread pool ---------------------
 
 def _composite_job(job, processed, match, n, options, outputs, path):
-    import json
+    # the core's composite: the image and its placements land together, or neither
     from sims_core.photos import photowalk
-    from sims_core.photos.composite import centre_yaw, layout, render_report
+    from sims_core.photos.composite import composite
     items = photowalk.viewpoint_items(processed, match, n)
-    lay = layout(items, options)
-    img, drawn, notes = render_report(lay, options, progress=job.progress, cancel=job.cancelled)
-    if not drawn:
-        raise SimsError(f"{path}: none of the photos could be read ({notes[0]})")
-    job.check()
-    with outputs.replace(path) as tmp:
-        img.save(tmp, "PNG", compress_level=3)
-    placements = {"canvas": lay.canvas_json(),
-                  "images": [{**p.to_json(), "z": z} for z, p in enumerate(drawn)],
-                  "notes": lay.notes + notes, "highlight_category": options.highlight_category,
-                  "centre_yaw": centre_yaw(lay), "png": os.path.basename(path)}
-    outputs.write_text(outputs.sibling(path, ".json"), json.dumps(placements, indent=1))
+    composite(items, path, options, progress=job.progress, cancel=job.cancelled,
+              outputs=outputs)
     return path
 
 

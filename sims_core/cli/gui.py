@@ -13,12 +13,14 @@ from ..errors import SimsError
 
 
 def _need_qt():
-    try:
-        import PySide6  # noqa: F401
-        import pyqtgraph  # noqa: F401
-    except ImportError as e:
-        raise SimsError(f"the window needs PySide6 and pyqtgraph ({e}); install SIMS with "
-                        f"its dependencies (make setup)") from None
+    """SimsError unless the window's libraries are installed (looked up, not imported:
+    the core never imports Qt; `app` does, once this says it can)."""
+    import importlib.util
+    missing = [m for m in ("PySide6", "pyqtgraph", "app")
+               if importlib.util.find_spec(m) is None]
+    if missing:
+        raise SimsError(f"the window needs {', '.join(missing)}, which is not installed; "
+                        f"install SIMS with its dependencies (make setup)")
 
 
 def _open_window(path, photos, first_viewpoint=False):

@@ -20,7 +20,6 @@ import os
 import threading
 import time
 
-from .. import _jit
 from ..errors import SimsError
 from ..formats.walklog_stream import StreamDecoder
 from ..output import Outputs, fsync_file
@@ -90,15 +89,8 @@ class LiveReader:
     def _warm(self) -> None:
         """Load the compiled decoder and filters before the port opens: a serial line's
         buffer holds well under a second, so the first bytes must not wait for them."""
-        if not _jit.activate():
-            return
-        from ..formats.records import encode_records
-        from ..sim.synthetic import random_records
-        dec = StreamDecoder()
-        lp = LiveProcessor(self.processor.settings)
-        lp.feed(dec.feed(encode_records(random_records(32))))
-        lp.feed(dec.finish())
-        lp.result()
+        from ..processing.pipeline import warm_up
+        warm_up()
 
     def stop(self, timeout: float = 5.0) -> None:
         """Stop reading, decide the last records, and close the capture (fsynced)."""

@@ -112,6 +112,12 @@ def _lobes(x, dt, det, start_area, start_open, start_pending, out_area):
 
 # --- signals ------------------------------------------------------------------------------
 
+def step_signals(records, settings: Settings) -> list:
+    """[(leg id, signal)] the detector reads for the chosen sensor (leg id -1: the torso):
+    what a signal plot shows, exactly what `detect_steps` thresholds."""
+    return [(leg, x) for leg, x, _thr, _rearm in _signals(records, settings)]
+
+
 def _signals(records, settings: Settings):
     """[(leg id, signal, threshold, rearm)] for the chosen sensor."""
     s = settings
