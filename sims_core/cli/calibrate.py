@@ -88,7 +88,6 @@ def _say(msg: str) -> None:
 
 def run(args) -> dict:
     """Run the sweep of parsed `args`, write the JSON, return a summary dict."""
-    from ..analysis import evaluation as ev
     from ..analysis import sweep as sw
     sw.check_setting(args.setting)
     values = parse_range(args.range)
@@ -96,7 +95,6 @@ def run(args) -> dict:
     metric = args.metric or sw.default_metric(args.setting)
     # checks the setting, metric, method and every value before any walk is read
     plan = sw.plan_sweep(args.setting, values, metric, settings, args.method)
-    need_ref = plan.metric in ev.REFERENCE_METRICS
     guard = Outputs()
     for path in args.walks:
         for name in ("", "walk.dat", "reference.txt"):
@@ -106,36 +104,63 @@ def run(args) -> dict:
     if args.json not in (None, "-"):
         guard.check(args.json)
 
+    out = sweep_walks(args.walks, args.setting, values, plan.metric, settings, args.method,
+                      say=_say)
+    _write(out, args.json, guard)
+    best = out["best"]
+    return {"setting": out["setting"], "metric": out["metric"], "method": out["method"],
+            "values": len(values), "walks": len(out["walks"]), "skipped": len(out["skipped"]),
+            "best": best, "path": out["path"], "json": args.json,
+            "elapsed_s": out["elapsed_s"]}
+
+
+def sweep_walks(walks, setting: str, values, metric: str | None = None,
+                settings: Settings | None = None, method: str | None = None,
+                say=None, progress=None) -> dict:
+    """The dict `sims calibrate --json` writes: the sweep of `setting` over `values` on the
+    walk folders `walks`, with the walks left out (`skipped`) and the time it took. `say`
+    gets one-line notes (a walk skipped); `progress(i, n, name)` follows each walk and may
+    raise to stop the sweep (the window's cancel). SimsError when nothing could be scored."""
+    import numpy as np
+    from ..analysis import evaluation as ev
+    from ..analysis import sweep as sw
+    say = say or (lambda msg: None)
+    settings = settings or Settings()
+    values = np.asarray(values, dtype=np.float64)
+    plan = sw.plan_sweep(setting, values, metric, settings, method)
+    need_ref = plan.metric in ev.REFERENCE_METRICS
     cases, skipped = [], []
-    names = ev.unique_names(args.walks)
-    for path, name in zip(args.walks, names):
+    names = ev.unique_names(walks)
+    for path, name in zip(walks, names):
         try:
             cases.append(sw.load_case(path, name, need_reference=need_ref))
         except SimsError as e:
             skipped.append({"walk": name, "reason": str(e)})
-            _say(f"skipping {name}: {e}")
+            say(f"skipping {name}: {e}")
     if not cases:
         raise SimsError(f"no walk could be used ({len(skipped)} skipped; the first: "
                         f"{skipped[0]['reason']})" if skipped else "no walks given")
     for note in plan.notes:
-        _say(note)
+        say(note)
 
     t0 = time.perf_counter()
     last = [t0]
 
-    def progress(i, n, name):
+    def step(i, n, name):
         now = time.perf_counter()
-        _say(f"[{i}/{n}] {name} ({now - last[0]:.2f} s)")
+        say(f"[{i}/{n}] {name} ({now - last[0]:.2f} s)")
         last[0] = now
+        if progress is not None:
+            progress(i, n, name)
 
     def failed(name, err):
         skipped.append({"walk": name, "reason": str(err)})
-        _say(f"skipping {name}: {err}")
+        say(f"skipping {name}: {err}")
 
-    result = sw.sweep(cases, args.setting, values, plan.metric, settings, args.method,
-                      progress=progress, on_error=failed)
+    result = sw.sweep(cases, setting, values, plan.metric, settings, method,
+                      progress=step, on_error=failed)
     for note in result.notes[len(plan.notes):]:
-        _say(note)
+        say(note)
     out = result.to_dict()
     out["skipped"] = skipped
     out["elapsed_s"] = round(time.perf_counter() - t0, 3)
@@ -143,12 +168,7 @@ def run(args) -> dict:
         raise SimsError(f"no walk could be scored: {plan.metric} is undefined for every walk "
                         f"and value" + (f" ({result.notes[-1]})" if result.notes else "")
                         + "; nothing was written")
-    _write(out, args.json, guard)
-    best = out["best"]
-    return {"setting": out["setting"], "metric": out["metric"], "method": out["method"],
-            "values": len(values), "walks": len(result.walks), "skipped": len(skipped),
-            "best": best, "path": out["path"], "json": args.json,
-            "elapsed_s": out["elapsed_s"]}
+    return out
 
 
 def cmd_calibrate(args) -> int:
