@@ -421,6 +421,13 @@ class Document(QObject):
         self.open(path, None, self.settings)
         return path
 
+    def end_live(self) -> None:
+        """Stop streaming without reopening (the window is closing): the capture is
+        fsynced and closed, and no reader thread outlives the window."""
+        session, self.live = self.live, None
+        if session is not None:
+            session.stop()
+
     def live_update(self, processed, capture: str) -> None:
         """The route so far of a live stream (from LiveSession, at most 10 times a second)."""
         first = self.log_path != capture or self.processed is None

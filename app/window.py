@@ -629,6 +629,7 @@ class MainWindow(QMainWindow):
             gc.freeze()
 
     def closeEvent(self, ev):
+        self.doc.end_live()
         self.save_layout()
         self.composite.close_dialogs()
         super().closeEvent(ev)

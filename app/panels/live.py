@@ -102,6 +102,23 @@ class LivePanel(QWidget):
         if not port:
             self.window.show_error("Choose the rig's serial port first.")
             return
+        from sims_core.processing import pipeline
+        if not pipeline.warmed():
+            # the compiled decoder and filters load before the port opens (a serial line's
+            # buffer holds well under a second), in the background: the window stays live
+            self.connect_btn.setEnabled(False)
+            self._message("loading the decoder and filters before connecting (a few "
+                          "seconds the first time SIMS runs)…")
+
+            def ready(_):
+                self.connect_btn.setEnabled(True)
+                self._connect_now(port, baud, capture)
+            self.doc.run(lambda job: pipeline.warm_up(), done=ready,
+                         name="loading the decoder and filters")
+            return
+        self._connect_now(port, baud, capture)
+
+    def _connect_now(self, port: str, baud: int, capture: str) -> None:
         try:
             session = self.doc.start_live(port, capture, baud)
         except SimsError as e:

@@ -8,6 +8,7 @@ recomputes the heading from the start when asked for a result.)
 """
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -107,6 +108,12 @@ class LiveProcessor:
 
 
 _warmed = False
+_warm_lock = threading.Lock()
+
+
+def warmed() -> bool:
+    """Whether `warm_up` has run in this process (a call now returns at once)."""
+    return _warmed
 
 
 def warm_up() -> bool:
@@ -114,17 +121,32 @@ def warm_up() -> bool:
     now (about a second), on a tiny walk, so that a long walk opened later does not wait for
     them. For an application to call in the background after it starts; once per process.
     Returns False where numba is not available."""
+    with _warm_lock:        # a second caller waits for the first instead of repeating it
+        return _warm_up()
+
+
+def _warm_up() -> bool:
     global _warmed
     from .. import _jit
     if _warmed or not _jit.activate():
         return _warmed
     from ..formats.records import encode_records
     from ..formats.walklog_scan import decode_bytes
+    from ..formats.walklog_stream import StreamDecoder
     from ..settings import METHODS
     from ..sim.synthetic import random_records
     data = bytearray(encode_records(random_records(400)))
     data[1000:1003] = b"\xab\xab\x00"          # damage: the scanner's resync paths too
     walk = Walk(decode_bytes(bytes(data)).records)
+    # a log read from a file or a serial line scans a writable buffer: its own compiled form
+    stream = StreamDecoder()
+    for i in range(0, len(data), 3000):
+        stream.feed(bytes(data[i:i + 3000]))
+    stream.finish()
+    live = LiveProcessor(Settings(), source="warm-up")
+    live.feed(walk.records[:200])
+    live.feed(walk.records[200:])
+    live.result()
     for m in METHODS:
         process(walk, Settings(method=m))
     for extra in ({"step_method": "zero_crossing"}, {"stride_mode": "swing"},

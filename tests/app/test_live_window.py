@@ -84,3 +84,22 @@ def test_a_wrong_port_or_an_existing_capture_is_a_message_not_a_crash(qtbot, tmp
         assert win.live_stats()["connected"] is False
     finally:
         win.close()
+
+
+def test_closing_the_window_while_streaming_stops_the_reader_and_keeps_the_capture(qtbot, rig,
+                                                                                 tmp_path):
+    import threading
+    from app.automation import open_window
+    from PySide6.QtWidgets import QApplication
+    win = open_window(None)
+    cap = tmp_path / "live.dat"
+    win.start_live(rig, capture=str(cap))
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline and win.live_stats()["records"] < 200:
+        QApplication.processEvents()
+        time.sleep(0.05)
+    assert win.live_stats()["records"] >= 200
+    win.close()
+    assert not any(t.name == "sims-live" and t.is_alive() for t in threading.enumerate())
+    got = cap.read_bytes()
+    assert len(got) > 0 and open(LOG, "rb").read().startswith(got)
