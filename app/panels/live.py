@@ -75,6 +75,9 @@ class LivePanel(QWidget):
         self.stats = QLabel("Not connected.")
         self.stats.setWordWrap(True)
         lay.addWidget(self.stats)
+        from .port_help import help_link
+        self.port_help_link = help_link(self)   # permissions (dialout) and port names
+        lay.addWidget(self.port_help_link)
         self.log = QListWidget()
         lay.addWidget(self.log, 1)
         self.refresh_ports()

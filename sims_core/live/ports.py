@@ -12,6 +12,27 @@ from ..errors import SimsError
 
 DIALOUT_HINT = ("on Linux, serial ports belong to the 'dialout' group: run "
                 "'sudo usermod -aG dialout $USER', then log out and back in")
+DIALOUT_COMMAND = "sudo usermod -aG dialout $USER"
+
+
+def dialout_status(group: str = "dialout") -> dict | None:
+    """Whether this process may open serial ports through their group (Linux):
+    {"group", "user", "member": listed in the group, "active": this login has it, "root"}.
+    A user added with usermod is a member at once but active only after logging in again.
+    None where the system has no such group (not Linux, or another distribution's naming)."""
+    if not sys.platform.startswith("linux"):
+        return None
+    try:
+        import grp
+        import pwd
+        g = grp.getgrnam(group)
+        me = pwd.getpwuid(os.getuid())
+    except (ImportError, KeyError):
+        return None
+    member = me.pw_name in g.gr_mem or me.pw_gid == g.gr_gid or os.getuid() == 0
+    active = g.gr_gid in os.getgroups() or os.getegid() == g.gr_gid or os.geteuid() == 0
+    return {"group": group, "user": me.pw_name, "member": member, "active": active,
+            "root": os.geteuid() == 0}
 
 
 def list_ports() -> list:
