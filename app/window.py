@@ -132,6 +132,8 @@ class MainWindow(QMainWindow):
         self._title()
         self._summary()
         self._actions_state()
+        from .firstrun import install as welcome    # the three ways in, while no walk is open
+        self.welcome = welcome(self)
 
     # --- actions and menus ----------------------------------------------------------------
     def _act(self, text, slot, shortcut=None, tip=None, name=None, checkable=False):
