@@ -38,6 +38,60 @@ def plan_image(path: str) -> None:
     im.save(path)
 
 
+def first_run_shots(out: str) -> list:
+    """The window as `sims gui` opens it with no walk (the welcome page); its third choice,
+    the Live panel brought forward, with the port help; and the window streaming the sample
+    walk from the rig emulator over a pseudo-terminal."""
+    import subprocess
+    import time
+    from PySide6.QtWidgets import QApplication
+    from app.automation import open_window
+    from app.exports import _save_qimage
+    from sims_core.output import Outputs
+    from sims_core.resources import resource
+    win = open_window(None, show=True)
+    mw = win.window
+    mw.resize(1500, 900)
+    win.wait()
+    paths = []
+
+    def shot(name, widget=None):
+        paths.append(os.path.join(out, name))
+        if widget is None:
+            win.grab(paths[-1])
+        else:
+            _save_qimage(widget.grab().toImage(), Outputs(), paths[-1])
+
+    shot("first-run.png")
+    mw.welcome.buttons["live"].click()
+    win.wait()
+    shot("live-connect.png")
+    mw.live_panel.port_help_link.linkActivated.emit("#port-help")
+    win.wait()
+    shot("port-help.png", mw.live_panel.port_help)
+    mw.live_panel.port_help.close()
+    rig = subprocess.Popen([sys.executable, "-m", "sims_core.cli.main", "rig", "--pty",
+                            os.path.join(resource("sample_walk"), "walk.dat"), "--speed", "10"],
+                           stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    try:
+        port = rig.stdout.readline().strip()
+        with tempfile.TemporaryDirectory() as tmp:
+            win.start_live(port, capture=os.path.join(tmp, "live.dat"))
+            end = time.monotonic() + 8       # a few laps of the sample walk
+            while time.monotonic() < end:
+                QApplication.processEvents()
+                time.sleep(0.02)
+            mw.route.fit()
+            win.wait()
+            shot("live.png")
+            win.stop_live()
+    finally:
+        rig.terminate()
+        rig.wait(10)
+    win.close()
+    return paths
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("-o", "--out", default=os.path.join(ROOT, "docs", "screenshots"))
@@ -111,6 +165,7 @@ def main(argv=None) -> int:
     shot("dark.png")
     mw.set_dark(False)
     win.close()
+    shots += first_run_shots(args.out)
     os.unlink(prefs.name)
     for p in shots:
         print(p)
