@@ -173,16 +173,32 @@ class Window:
     def summary(self) -> str:
         return self.doc.summary()
 
-    # --- later issues ---------------------------------------------------------------------
+    # --- the lab's panels -------------------------------------------------------------------
     def run_sweep(self, walk_dirs, setting, start, stop, step, metric="step_error"):
-        raise NotImplementedError("the sweeps panel comes with part 2 of the window; until "
-                                  "then use `sims calibrate`")
+        """The sweeps panel on `walk_dirs`: the dict `sims calibrate --json` writes for the
+        same arguments (the settings of the window as the base)."""
+        panel = self.window.sweeps
+        self.doc.set_lab_walks([os.fspath(w) for w in walk_dirs])
+        panel.set_form(setting, start, stop, step, metric)
+        panel.result = None
+        self._call(panel.run)
+        if panel.last_error:
+            raise SimsError(panel.last_error)
+        if panel.result is None:
+            raise SimsError(self.window.messages[-1] if self.window.messages
+                            else "the sweep did not run")
+        return panel.result
 
     def replay_to(self, t_s):
-        raise NotImplementedError("the replay slider comes with part 2 of the window")
+        """The replay slider at `t_s` seconds of the recording."""
+        self._call(self.doc.set_replay, float(t_s))
 
     def replay_position(self):
-        raise NotImplementedError("the replay slider comes with part 2 of the window")
+        """{"t_s", "x", "y", "heading"} of the walker the replay shows."""
+        if self.doc.replay_t is None:
+            raise SimsError("no replay: call replay_to(t_s) first")
+        w = self.doc.walker_at(self.doc.replay_t)
+        return {k: w[k] for k in ("t_s", "x", "y", "heading")}
 
     def start_live(self, port, baud=115200, capture=None):
         """The connect panel's Connect: stream from `port` into the window, keeping every

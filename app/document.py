@@ -10,6 +10,7 @@ panels, the method chooser, the automation surface and undo/redo all drive the o
 """
 from __future__ import annotations
 
+import dataclasses
 import os
 from dataclasses import dataclass, field
 
@@ -28,6 +29,28 @@ OKABE_ITO = ["#D55E00", "#0072B2", "#009E73", "#E69F00", "#CC79A7", "#56B4E9", "
              "#000000"]
 #: settings that change how photos are matched (the others only change the route)
 PHOTO_SETTINGS = ("photo_offset_s", "photo_tolerance_s", "sensor_width_mm", "sensor_height_mm")
+#: what each group of settings changes (the rest of the route is kept when only one does)
+HEADING_PREFIXES = ("method", "gyro_bias", "still_", "declination", "mag_", "comp_",
+                    "kalman_", "toggle_", "adaptive_")
+
+
+STEP_PREFIXES = ("step_", "leg_", "accnorm_", "accz_", "zc_", "min_step_", "stride_")
+
+
+def setting_kind(name: str) -> str:
+    """"photos", "heading", "steps" or "all": what a change of the setting `name`
+    recomputes. A setting of no known group recomputes everything."""
+    def of(prefixes):
+        return any(name == p or (p.endswith("_") and name.startswith(p)) for p in prefixes)
+    if name in PHOTO_SETTINGS:
+        return "photos"
+    if of(HEADING_PREFIXES):
+        return "heading"
+    if of(STEP_PREFIXES):
+        return "steps"
+    return "all"
+
+
 #: the composite's width on screen, px (photos are decoded at this scale)
 SCREEN_COMPOSITE_WIDTH = 1600
 
@@ -178,9 +201,29 @@ def _load_job(job, log, photos, settings):
     return walk, processed, match
 
 
-def _recompute_job(job, walk, photos, settings, rematch):
+def _recompute_job(job, walk, photos, settings, rematch, old=None, changed=()):
+    """The route at new settings, recomputing only what the changed settings affect: a
+    heading constant keeps the detected steps, a step constant keeps the heading, a photo
+    setting keeps the route (`old` is the processed walk before the change)."""
     from sims_core.processing.pipeline import process
-    processed = process(walk, settings)
+    kinds = {setting_kind(k) for k in changed}
+    if old is not None and kinds <= {"photos"}:
+        processed = dataclasses.replace(old, settings=settings)
+    elif old is not None and kinds <= {"heading"}:
+        processed = process(walk, settings, steps=old.steps)
+    elif old is not None and kinds <= {"steps"} and old.method == settings.method:
+        from sims_core.processing.route import build_route
+        from sims_core.processing.steps import detect_steps
+        steps = detect_steps(walk, settings)
+        notes = [n for n in old.notes if "no steps detected" not in n]
+        if len(walk) and len(steps) == 0 and walk.kind != "snapshots":
+            notes.append(f"{walk.source}: no steps detected with {settings.step_sensor} "
+                         f"{settings.step_method}; the route stays at the start")
+        processed = dataclasses.replace(old, settings=settings,
+                                        route=build_route(walk, steps, old.heading),
+                                        notes=notes)
+    else:
+        processed = process(walk, settings)
     match = None
     if rematch and photos:
         job.check()
@@ -270,6 +313,10 @@ class Document(QObject):
     settingsChanged = Signal()
     floorPlanChanged = Signal()
     busyChanged = Signal(bool)
+    cursorChanged = Signal(object)  # a time (s) hovered in a signal plot, or None
+    replayChanged = Signal()        # the replay time (None: the whole walk shown)
+    referenceChanged = Signal()     # reference annotations loaded, removed or re-evaluated
+    labWalksChanged = Signal()      # the lab's walk folders (sweeps, method comparison)
     progress = Signal(int, int, str)   # the long import: i of n, what it is doing
     failed = Signal(str)            # a one-line message for the user (bad input)
 
@@ -302,6 +349,14 @@ class Document(QObject):
         self._composite_task: Task | None = None
         self._after_load = None
         self.live = None                # a running LiveSession (app.live), or None
+        self.cursor_t: float | None = None      # the time cursor shared by plots and route
+        self.replay_t: float | None = None      # the replay's time; None: not replaying
+        self.reference = None           # the walk's ELAN annotations (sims_core), or None
+        self.reference_path: str | None = None
+        self.evaluation: dict | None = None     # evaluation.evaluate against the reference
+        self.reference_error: str | None = None  # the walk's reference.txt could not be read
+        self.routeChanged.connect(self._evaluate)
+        self.lab_walks: list[str] = prefs.lab_walks()
 
     # --- bookkeeping ----------------------------------------------------------------------
     @property
@@ -394,7 +449,9 @@ class Document(QObject):
         self.plan = None
         self.session_path = None
         self.highlight = None
+        self.replay_t = self.cursor_t = None
         self._marker_cats()
+        self._auto_reference()
         present = sorted({c for cats in self.marker_cats for c in cats}
                          | {int(c) for c in np.unique(walk.records["category"][
                              walk.snapshot_idx])})
@@ -469,6 +526,9 @@ class Document(QObject):
         for note in self.processed.notes:
             if note not in walk.notes:
                 out.append(Problem("processing", os.path.basename(walk.source), note))
+        if self.reference_error:
+            subject, _, text = self.reference_error.partition(": ")
+            out.append(Problem("reference", os.path.basename(subject), text or subject))
         if self.log_path is not None and self.photos_dir is None and len(walk.snapshot_idx):
             out.append(Problem("photos", "", f"no photo folder: the {len(walk.snapshot_idx)} "
                                f"snapshot(s) show no photos (File ▸ Open photo folder)"))
@@ -518,10 +578,11 @@ class Document(QObject):
         if self.walk is None:
             return
         rematch = any(getattr(old, k) != getattr(new, k) for k in PHOTO_SETTINGS)
+        changed = [k for k in old.to_dict() if getattr(old, k) != getattr(new, k)]
         self._route_gen += 1
         gen = self._route_gen
         task = Task(_recompute_job, self.walk, self.photos_dir, new, rematch,
-                    name="recomputing the route")
+                    self.processed, changed, name="recomputing the route")
 
         def done(result, gen=gen):
             if gen != self._route_gen:
@@ -540,6 +601,92 @@ class Document(QObject):
             elif self.selected >= 0:
                 self._render_composite()
         self._start(task, done)
+
+    # --- reference annotations (the lab's ground truth) -----------------------------------
+    def load_reference(self, path: str) -> None:
+        """The ELAN export for this walk; its metrics follow every settings change.
+        SimsError (naming the file) when it cannot be read; the previous one stays."""
+        from sims_core.analysis.evaluation import load_reference
+        if self.walk is None:
+            raise SimsError("open a walk before its reference annotations")
+        ann = load_reference(os.fspath(path))
+        self.reference, self.reference_path = ann, os.fspath(path)
+        self._evaluate()
+
+    def remove_reference(self) -> None:
+        self.reference = self.reference_path = self.evaluation = None
+        self.referenceChanged.emit()
+
+    def _auto_reference(self) -> None:
+        """A walk folder holding reference.txt (as the simulator and the lab leave them)
+        loads it; one that cannot be read is listed in Problems, nothing else."""
+        from sims_core.analysis.evaluation import reference_path
+        self.reference = self.reference_path = self.evaluation = None
+        self.reference_error = None
+        if self.log_path is None or self.live is not None:
+            return
+        path = reference_path(self.log_path)
+        if os.path.isfile(path):
+            try:
+                self.load_reference(path)
+            except SimsError as e:
+                self.reference_error = str(e)
+
+    def _evaluate(self) -> None:
+        if self.reference is None or self.processed is None:
+            return
+        from sims_core.analysis.evaluation import evaluate
+        try:
+            self.evaluation = evaluate(self.processed, self.reference)
+        except SimsError as e:
+            self.evaluation = {"error": str(e)}
+        self.referenceChanged.emit()
+
+    # --- the lab's walk folders ------------------------------------------------------------
+    def set_lab_walks(self, folders) -> None:
+        folders = list(dict.fromkeys(os.path.abspath(os.fspath(f)) for f in folders))
+        if folders != self.lab_walks:
+            self.lab_walks = folders
+            prefs.set_lab_walks(folders)
+            self.labWalksChanged.emit()
+
+    def add_lab_walks(self, folders) -> None:
+        self.set_lab_walks(self.lab_walks + [os.fspath(f) for f in folders])
+
+    # --- the time cursor and the replay ---------------------------------------------------
+    def set_cursor(self, t_s) -> None:
+        """A time hovered in a signal plot (None: the mouse left): the route shows where the
+        walker was then."""
+        t = None if t_s is None else float(t_s)
+        if t != self.cursor_t:
+            self.cursor_t = t
+            self.cursorChanged.emit(t)
+
+    def walker_at(self, t_s: float) -> dict:
+        from sims_core.processing.replay import walker_at
+        if self.processed is None:
+            raise SimsError("no walk is open")
+        return walker_at(self.processed, t_s)
+
+    def set_replay(self, t_s) -> None:
+        """Replay the walk up to `t_s` (the route and the viewpoints reached by then);
+        None ends the replay and shows the whole walk again."""
+        if t_s is not None:
+            if self.processed is None:
+                raise SimsError("no walk is open")
+            from sims_core.processing.replay import time_span
+            lo, hi = time_span(self.processed)
+            t_s = min(max(float(t_s), lo), hi)
+        if t_s != self.replay_t:
+            self.replay_t = t_s
+            self.replayChanged.emit()
+            self.categoriesChanged.emit()      # the markers reached so far
+
+    def reached(self, i: int) -> bool:
+        """Viewpoint i has had its first photo by the replay's time (always, not replaying)."""
+        if self.replay_t is None or self.processed is None:
+            return True
+        return self.processed.route.viewpoints[i].t_s <= self.replay_t
 
     # --- categories -----------------------------------------------------------------------
     def set_category_visible(self, cat: int, on: bool) -> None:
@@ -578,8 +725,8 @@ class Document(QObject):
         return c.colour if c else default_colour(cat)
 
     def marker_visible(self, i: int) -> bool:
-        return any(self.categories[c].visible for c in self.marker_cats[i]
-                   if c in self.categories)
+        return self.reached(i) and any(self.categories[c].visible for c in self.marker_cats[i]
+                                       if c in self.categories)
 
     def markers(self) -> list:
         vps = self.processed.route.viewpoints if self.processed else []
@@ -800,9 +947,15 @@ class Document(QObject):
         self._warm_task = Task(lambda job: warm_up(), name="loading the kernels")
         return self._warm_task.start()
 
-    def run(self, fn, *args, done, name="", progress=None) -> Task:
-        """Any other background work of the window (exports): fn(job, *args) → done(result)."""
-        return self._start(Task(fn, *args, name=name), done, progress=progress)
+    def run(self, fn, *args, done, name="", progress=None, failed=None,
+            cancelled=None) -> Task:
+        """Any other background work of the window (exports, sweeps): fn(job, *args) →
+        done(result); `failed(message)` instead of the window's error message, and
+        `cancelled()`, when given."""
+        task = Task(fn, *args, name=name)
+        if cancelled is not None:
+            task.signals.cancelled.connect(cancelled)
+        return self._start(task, done, failed=failed, progress=progress)
 
     # --- what the window shows, in the core's terms ---------------------------------------
     def route_xy(self):

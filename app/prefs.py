@@ -64,3 +64,15 @@ def add_recent(path: str) -> list:
 
 def dark() -> bool:
     return str(get("view/dark", "false")).lower() == "true"
+
+
+def lab_walks() -> list:
+    """The lab's walk folders (sweeps, method comparison) that still exist."""
+    v = get("lab/walks", [])
+    if isinstance(v, str):
+        v = [v]
+    return [p for p in (v or []) if isinstance(p, str) and os.path.isdir(p)]
+
+
+def set_lab_walks(folders: list) -> None:
+    put("lab/walks", list(folders))

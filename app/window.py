@@ -88,10 +88,22 @@ class MainWindow(QMainWindow):
         # the lab's panels: calibration (tabs beside the composite) and the step signal
         self.calibration = {k: CalibrationPanel(self.doc, k) for k in CALIBRATION_TITLES}
         self.signals = SignalsView(self.doc)
+        from .panels.reference import ReferencePanel
+        from .panels.replay import ReplayPanel
+        from .panels.sweeps import SweepsPanel
+        from .views.headings import HeadingView
+        self.headings = HeadingView(self.doc, link_to=self.signals.plot.getPlotItem())
+        self.reference = ReferencePanel(self.doc)
+        self.sweeps = SweepsPanel(self.doc)
+        self.replay = ReplayPanel(self.doc)
         for key, title, widget, area in (
                 *((k, t, self.calibration[k], Qt.DockWidgetArea.RightDockWidgetArea)
                   for k, t in CALIBRATION_TITLES.items()),
-                ("signals", "Step signal", self.signals, Qt.DockWidgetArea.BottomDockWidgetArea)):
+                ("signals", "Step signal", self.signals, Qt.DockWidgetArea.BottomDockWidgetArea),
+                ("headings", "Heading plots", self.headings,
+                 Qt.DockWidgetArea.BottomDockWidgetArea),
+                ("reference", "Reference", self.reference, Qt.DockWidgetArea.RightDockWidgetArea),
+                ("sweeps", "Sweeps", self.sweeps, Qt.DockWidgetArea.RightDockWidgetArea)):
             d = QDockWidget(title, self)
             d.setObjectName(f"{key}Dock")
             d.setWidget(widget)
@@ -100,12 +112,21 @@ class MainWindow(QMainWindow):
         self.tabifyDockWidget(self.docks["composite"], self.docks["steps"])
         self.tabifyDockWidget(self.docks["steps"], self.docks["heading"])
         self.docks["composite"].raise_()
+        self.tabifyDockWidget(self.docks["heading"], self.docks["reference"])
+        self.tabifyDockWidget(self.docks["reference"], self.docks["sweeps"])
         self.tabifyDockWidget(self.docks["problems"], self.docks["signals"])
+        self.tabifyDockWidget(self.docks["signals"], self.docks["headings"])
         self.docks["problems"].raise_()   # what an inspector needs first; the signal a tab away
         self.tabifyDockWidget(self.docks["composite"], self.docks["coverage"])
         self.docks["composite"].raise_()
         self.resizeDocks([self.docks["composite"]], [560], Qt.Orientation.Horizontal)
         self.resizeDocks([self.docks["problems"]], [240], Qt.Orientation.Vertical)
+        # the replay: a transport bar along the bottom, the width of the window
+        self.replay_bar = QToolBar("Replay", self)
+        self.replay_bar.setObjectName("replayToolbar")
+        self.replay_bar.setMovable(False)
+        self.replay_bar.addWidget(self.replay)
+        self.addToolBar(Qt.ToolBarArea.BottomToolBarArea, self.replay_bar)
         self.summary = QLabel()
         self.summary.setObjectName("statusSummary")
         self.busy_label = QLabel("")
@@ -237,6 +258,7 @@ class MainWindow(QMainWindow):
         v.addSeparator()
         for d in self.docks.values():
             v.addAction(d.toggleViewAction())
+        v.addAction(self.replay_bar.toggleViewAction())
         v.addSeparator()
         v.addAction(self.a_dark)
         ph = mb.addMenu("&Photos")

@@ -21,6 +21,8 @@ from PySide6.QtWidgets import QLabel, QToolTip, QVBoxLayout, QWidget
 MARKER_RADIUS = 9          # px
 ARROW_LENGTH = 70          # px
 DOT_SIZE = 4               # px
+WALKER = "#0072B2"         # the replay's walker and trail (Okabe & Ito blue)
+CURSOR = "#CC79A7"         # the signal plots' time cursor on the route
 
 LIGHT = dict(background="#fbfbf8", path="#5b5b5b", dots="#3a3a3a", gap="#b00020",
              outline="#202020", arrow="#111111", arrow_halo="#ffffff", text="#202020",
@@ -292,10 +294,11 @@ class Arrow(pg.GraphicsObject):
     """The direction arrow from the selected viewpoint (§6.4.2.4): a fixed length in
     pixels, pointing along a compass bearing (degrees clockwise from north)."""
 
-    def __init__(self):
+    def __init__(self, length_px: float = ARROW_LENGTH, start_px: float = MARKER_RADIUS + 3):
         super().__init__()
         self.origin = None
         self.bearing = None
+        self.length_px, self.start_px = length_px, start_px
         self.pen = QPen(QColor(LIGHT["arrow"]), 3)
         self.pen.setCosmetic(True)
         self.pen.setCapStyle(Qt.PenCapStyle.RoundCap)
@@ -320,7 +323,7 @@ class Arrow(pg.GraphicsObject):
         s = 1.0
         if px is not None and px[0] is not None:
             s = max(abs(px[0].x()) + abs(px[1].x()), abs(px[0].y()) + abs(px[1].y()))
-        L = (ARROW_LENGTH + 12) * s
+        L = (self.length_px + 12) * s
         return QRectF(self.origin[0] - L, self.origin[1] - L, 2 * L, 2 * L)
 
     def viewTransformChanged(self):
@@ -335,9 +338,9 @@ class Arrow(pg.GraphicsObject):
         vx, vy = X0[1] - X0[0], Y0[1] - Y0[0]
         n = math.hypot(vx, vy) or 1.0
         ux, uy = vx / n, vy / n
-        start = (MARKER_RADIUS + 3) * k
+        start = self.start_px * k
         return (X0[0] + ux * start, Y0[0] + uy * start,
-                X0[0] + ux * ARROW_LENGTH * k, Y0[0] + uy * ARROW_LENGTH * k)
+                X0[0] + ux * self.length_px * k, Y0[0] + uy * self.length_px * k)
 
     def paint(self, p, *args):
         if self.origin is None or self.bearing is None:
@@ -427,8 +430,21 @@ class RouteView(QWidget):
         self.end_label = pg.TextItem("end", anchor=(-0.25, -0.1), color=LIGHT["text"])
         self.markers = Markers()
         self.arrow = Arrow()
-        for z, item in enumerate((self.path, self.dots, self.gap, self.ends, self.markers,
-                                  self.arrow)):
+        # the replay: the route walked so far over the path, the walker facing its heading
+        self.trail = pg.PlotCurveItem(pen=pg.mkPen(WALKER, width=3), skipFiniteCheck=True)
+        self.trail.setVisible(False)
+        self.walker = Arrow(length_px=34, start_px=0)
+        self.walker.pen.setColor(QColor(WALKER))
+        self.walker_dot = pg.ScatterPlotItem(pxMode=True, size=12, symbol="o",
+                                             brush=pg.mkBrush(WALKER),
+                                             pen=pg.mkPen("#ffffff", width=2))
+        # the time cursor of the signal plots: where the walker was at the hovered time
+        self.cursor_dot = pg.ScatterPlotItem(pxMode=True, size=14, symbol="o",
+                                             brush=pg.mkBrush(0, 0, 0, 0),
+                                             pen=pg.mkPen(CURSOR, width=3))
+        for z, item in enumerate((self.path, self.dots, self.gap, self.ends, self.trail,
+                                  self.markers, self.arrow, self.walker, self.walker_dot,
+                                  self.cursor_dot)):
             item.setZValue(z)
             self.vb.addItem(item)
         self.vb.addItem(self.plan_item)
@@ -451,6 +467,10 @@ class RouteView(QWidget):
         doc.selectionChanged.connect(self._selection)
         doc.arrowChanged.connect(self._arrow)
         doc.floorPlanChanged.connect(self._plan)
+        doc.replayChanged.connect(self._replay)
+        doc.routeChanged.connect(self._replay)
+        doc.cursorChanged.connect(self._cursor)
+        doc.routeChanged.connect(lambda: self._cursor(doc.cursor_t))
 
     # --- look -----------------------------------------------------------------------------
     def set_dark(self, dark: bool):
@@ -504,6 +524,29 @@ class RouteView(QWidget):
         self.plot.setLabel("bottom", f"east ({unit})")
         self.plot.setLabel("left", f"north ({unit})")
         self._arrow()
+
+    def _replay(self):
+        """The replay's walker and the route walked so far (hidden when not replaying)."""
+        doc = self.doc
+        on = doc.replay_t is not None and doc.processed is not None
+        self.trail.setVisible(on)
+        if not on:
+            self.walker.set_arrow(None, None)
+            self.walker_dot.setData([], [])
+            return
+        w = doc.walker_at(doc.replay_t)
+        xs, ys = doc.route_xy()
+        k = w["steps"]
+        self.trail.setData(xs[:k + 1], ys[:k + 1])
+        self.walker_dot.setData([w["x"]], [w["y"]])
+        self.walker.set_arrow((w["x"], w["y"]), w["heading"])
+
+    def _cursor(self, t):
+        if t is None or self.doc.processed is None:
+            self.cursor_dot.setData([], [])
+            return
+        w = self.doc.walker_at(t)
+        self.cursor_dot.setData([w["x"]], [w["y"]])
 
     def _ends(self):
         if self.doc.processed is None:

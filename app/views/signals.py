@@ -28,6 +28,9 @@ MAX_RATE_HZ = 20            # threshold updates a second while the line is dragg
 LEG_COLOURS = ("#0072B2", "#D55E00")     # left, right (Okabe & Ito)
 TORSO_COLOUR = "#009E73"
 THRESHOLD_COLOUR = "#b00020"
+REFERENCE_COLOUR = "#7f3fbf"
+#: the re-arm setting the dashed line drives, per step sensor
+REARM_SETTING = {"legs": "leg_rearm", "accnorm": "accnorm_rearm", "accz": "accz_rearm"}
 
 
 
@@ -72,8 +75,39 @@ class SignalsView(QWidget):
                                                    anchors=[(0, 1), (0, 1)]))
         self.line.setZValue(10)
         self.plot.addItem(self.line)
-        self.line.sigPositionChanged.connect(self._moved)
-        self.line.sigPositionChangeFinished.connect(self._let_go)
+        # the re-arm level, when it is a number of its own (dashed, dragged as the threshold)
+        self.rearm_line = pg.InfiniteLine(angle=0, movable=True,
+                                          pen=pg.mkPen(THRESHOLD_COLOUR, width=1.5,
+                                                       style=Qt.PenStyle.DashLine),
+                                          hoverPen=pg.mkPen(THRESHOLD_COLOUR, width=3),
+                                          label="re-arm {value:.3g}",
+                                          labelOpts=dict(position=0.12, color=THRESHOLD_COLOUR,
+                                                         fill=pg.mkBrush(255, 255, 255, 210),
+                                                         anchors=[(0, 0), (0, 0)]))
+        self.rearm_line.setZValue(9)
+        self.rearm_line.setVisible(False)
+        self.plot.addItem(self.rearm_line)
+        for ln in (self.line, self.rearm_line):
+            ln.sigPositionChanged.connect(lambda *_, ln=ln: self._moved(ln))
+            ln.sigPositionChangeFinished.connect(lambda *_, ln=ln: self._let_go(ln))
+        # many detected steps as one path of ticks (a mark per step costs pyqtgraph a
+        # Python loop per paint); the reference's steps as ticks along the top
+        self.ticks = pg.PlotCurveItem(pen=pg.mkPen(TORSO_COLOUR, width=1.5), connect="pairs",
+                                      skipFiniteCheck=True)
+        self.plot.addItem(self.ticks)
+        self.ref_ticks = pg.PlotCurveItem(pen=pg.mkPen(REFERENCE_COLOUR, width=1.5),
+                                          connect="pairs", skipFiniteCheck=True,
+                                          name="reference steps")
+        self.plot.addItem(self.ref_ticks)
+        self.cursor_line = pg.InfiniteLine(angle=90, movable=False,
+                                           pen=pg.mkPen("#CC79A7", width=1.5))
+        self.replay_line = pg.InfiniteLine(angle=90, movable=False,
+                                           pen=pg.mkPen("#0072B2", width=2))
+        for ln in (self.cursor_line, self.replay_line):
+            ln.setVisible(False)
+            ln.setZValue(20)
+            self.plot.addItem(ln, ignoreBounds=True)
+        self.plot.scene().sigMouseMoved.connect(self._mouse)
         self.info = QLabel("")
         self.info.setObjectName("signalsInfo")
         lay = QVBoxLayout(self)
@@ -94,6 +128,10 @@ class SignalsView(QWidget):
         doc.loaded.connect(self._when_shown(self.refresh))
         doc.settingsChanged.connect(self._when_shown(self.refresh))
         doc.routeChanged.connect(self._when_shown(self._steps))
+        doc.referenceChanged.connect(self._when_shown(self._reference))
+        doc.cursorChanged.connect(lambda t: self._vline(self.cursor_line, t))
+        doc.replayChanged.connect(lambda: self._vline(self.replay_line, doc.replay_t))
+        self._drag_setting = None
         self.refresh()
 
     def _when_shown(self, fn):
@@ -117,20 +155,34 @@ class SignalsView(QWidget):
     def setting(self) -> str:
         return THRESHOLD_SETTING[self.doc.settings.step_sensor]
 
+    @property
+    def rearm_setting(self) -> str:
+        return REARM_SETTING[self.doc.settings.step_sensor]
+
+    def setting_of(self, line) -> str:
+        return self.setting if line is self.line else self.rearm_setting
+
     def refresh(self) -> None:
         s = self.doc.settings
         self._curves()
         threshold = s.step_method == "threshold"
         self.line.setVisible(threshold)
+        rearm = getattr(s, self.rearm_setting)
+        self.rearm_line.setVisible(threshold and rearm != "threshold")
         if threshold and not self._dragging:
             # not blockSignals: the line's own label follows sigPositionChanged
             self._showing = True
             try:
                 self.line.setValue(float(getattr(s, self.setting)))
+                if rearm != "threshold":
+                    self.rearm_line.setValue(float(rearm))
             finally:
                 self._showing = False
         self.line.setToolTip(f"Drag to set {self.setting} (the route recomputes)")
+        self.rearm_line.setToolTip(f"Drag to set {self.rearm_setting}: the detector re-arms "
+                                   f"when the signal falls below it")
         self._steps()
+        self._reference()
 
     def _curves(self) -> None:
         """The signal again if the walk (a new one, or a live one grown), the sensor or the
@@ -189,11 +241,50 @@ class SignalsView(QWidget):
             for j, (legno, x) in enumerate(self._signals):
                 on = leg == legno
                 y[on] = x[idx[on]]
-            # a brush per mark costs pyqtgraph a Python loop: thousands of steps share one
-            brushes = ([self.mark_brushes[int(k) if k in (0, 1) else 2] for k in leg.tolist()]
-                       if len(leg) <= MANY_MARKS else self.mark_brushes[2])
-        self.marks.setData(x=t, y=y, brush=brushes)
+            brushes = [self.mark_brushes[int(k) if k in (0, 1) else 2] for k in leg.tolist()]
+        if len(idx) <= MANY_MARKS:
+            self.marks.setData(x=t, y=y, brush=brushes)
+            self.ticks.setData([], [])
+        else:
+            self.marks.setData([], [])
+            h = self._tick_height()
+            self.ticks.setData(np.repeat(t, 2), np.column_stack((y, y + h)).ravel())
         self._info()
+
+    def _tick_height(self) -> float:
+        """A tick's height in data units: a twentieth of the signal's range."""
+        lo = min((float(np.nanmin(x)) for _, x in self._signals if len(x)), default=0.0)
+        hi = max((float(np.nanmax(x)) for _, x in self._signals if len(x)), default=1.0)
+        return (hi - lo) / 20.0 or 1.0
+
+    def _reference(self) -> None:
+        """The reference annotation's steps (begin times) as ticks along the top."""
+        ann, walk = self.doc.reference, self.doc.walk
+        tier = ann.tier("Steps") if ann is not None and walk is not None else None
+        if tier is None or not len(tier) or not self._signals:
+            self.ref_ticks.setData([], [])
+            return
+        hi = max(float(np.nanmax(x)) for _, x in self._signals if len(x))
+        h = self._tick_height()
+        t = np.asarray(tier.begin_s, dtype=np.float64)
+        self.ref_ticks.setData(np.repeat(t, 2), np.tile([hi + h * 0.5, hi + h * 1.5], len(t)))
+
+    # --- the time cursor and the replay ---------------------------------------------------
+    def _vline(self, line, t) -> None:
+        line.setVisible(t is not None)
+        if t is not None:
+            line.setValue(float(t))
+
+    def _mouse(self, pos) -> None:
+        vb = self.plot.getPlotItem().vb
+        if vb.sceneBoundingRect().contains(pos):
+            self.doc.set_cursor(vb.mapSceneToView(pos).x())
+        else:
+            self.doc.set_cursor(None)
+
+    def leaveEvent(self, ev):
+        super().leaveEvent(ev)
+        self.doc.set_cursor(None)
 
     def _info(self):
         s, p = self.doc.settings, self.doc.processed
@@ -203,30 +294,39 @@ class SignalsView(QWidget):
         if s.step_method == "threshold":
             unit = self._meta().get("unit", "")
             how = f"{self.setting} = {getattr(s, self.setting):g} {unit}"
+            rearm = getattr(s, self.rearm_setting)
+            if rearm != "threshold":
+                how += f", re-arm {rearm:g} {unit}"
         else:
             how = f"zero crossing over {s.zc_window_s:g} s (no threshold to drag)"
-        self.info.setText(f"{s.step_sensor}: {len(p.steps)} steps · {how}")
+        ev = self.doc.evaluation
+        ref = ""
+        if ev and ev.get("reference_steps") is not None:
+            ref = f" · reference {ev['reference_steps']} (error {ev['step_error']:+d})"
+        self.info.setText(f"{s.step_sensor}: {len(p.steps)} steps{ref} · {how}")
 
-    def _meta(self) -> dict:
-        """The threshold setting's metadata (unit, range) from the settings object itself."""
-        name = self.setting
+    def _meta(self, name: str | None = None) -> dict:
+        """A setting's metadata (unit, range) from the settings object itself (default:
+        the threshold's)."""
+        name = name or self.setting
         return next(f.metadata for f in dataclasses.fields(type(self.doc.settings))
                     if f.name == name)
 
-    # --- the line → the document ----------------------------------------------------------
-    def _moved(self, *_):
+    # --- the lines → the document ---------------------------------------------------------
+    def _moved(self, line):
         if self._showing:
             return
         if not self._dragging:
             self._dragging = True
-            self.doc.undo_stack.beginMacro(f"drag {self.setting}")
+            self._drag_line = line
+            self.doc.undo_stack.beginMacro(f"drag {self.setting_of(line)}")
         wait = 1.0 / MAX_RATE_HZ - (time.monotonic() - self._last_sent)
         if wait <= 0:
             self._send()
         elif not self._timer.isActive():
             self._timer.start(max(1, int(wait * 1000)))
 
-    def _let_go(self, *_):
+    def _let_go(self, line):
         if self._showing:
             return
         self._timer.stop()
@@ -237,13 +337,15 @@ class SignalsView(QWidget):
             self.refresh()
 
     def _send(self):
-        md = self._meta()
-        v = round(float(self.line.value()), 4)
+        line = getattr(self, "_drag_line", self.line)
+        name = self.setting_of(line)
+        md = self._meta(name)
+        v = round(float(line.value()), 4)
         lo = md["lo"] + (10 ** -4 if md.get("lo_open") else 0.0)
         v = min(max(v, lo), md["hi"])
         self._last_sent = time.monotonic()
         try:
-            self.doc.set_setting(self.setting, v)
+            self.doc.set_setting(name, v)
             self.sent += 1
         except SimsError as e:
             self.info.setText(str(e))

@@ -220,13 +220,6 @@ def test_fit_shows_the_whole_route(win, qtbot):
     assert x0 <= xs.min() and xs.max() <= x1 and y0 <= ys.min() and ys.max() <= y1
 
 
-def test_later_issue_calls_say_so(win):
-    for call, args in (("run_sweep", ([], "leg_threshold", 1, 2, 1)), ("replay_to", (1.0,)),
-                       ("replay_position", ())):
-        with pytest.raises(NotImplementedError, match="part 2"):
-            getattr(win, call)(*args)
-
-
 def test_angles_are_compass_bearings(win):
     """The arrow's drawn direction: bearing b is (sin b, cos b) in route coordinates, i.e.
     up on screen for north and right for east."""

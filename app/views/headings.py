@@ -1,0 +1,260 @@
+"""The heading plots (thesis §6.3, §7.5, Figures 66–75): the heading over time of any chosen
+methods together, and beneath it the raw sensors — the tilt-compensated compass, the 2-D
+compass of Eq. 4.2 and the integrated gyro — on a time axis linked to the step signal plot.
+
+The series come from `sims_core.processing.heading.heading_series` in a background task (a
+long walk's seven methods take a while) and are drawn wrapped to [0, 360) with the wrap
+jumps broken, peak-free subsampled and clipped to the view. Moving the mouse over either
+plot sets the document's time cursor (the route shows where the walker was); the replay's
+time is a line on both.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtWidgets import QCheckBox, QHBoxLayout, QLabel, QVBoxLayout, QWidget
+
+from sims_core.settings import METHODS
+
+#: a colour per method (Okabe & Ito, then greys), the same in both plots
+METHOD_COLOURS = {"compass": "#000000", "gyro": "#E69F00", "compass2d": "#56B4E9",
+                  "complementary": "#009E73", "kalman": "#0072B2", "toggle": "#D55E00",
+                  "compensating": "#CC79A7", "adaptive": "#7f3fbf"}
+#: the lower plot: what the fusion methods start from
+RAW = (("compass", "compass (tilt-compensated)"), ("compass2d", "2-D compass (Eq. 4.2)"),
+       ("gyro", "integrated gyro"))
+CURSOR_PEN = pg.mkPen("#CC79A7", width=1.5)
+REPLAY_PEN = pg.mkPen("#0072B2", width=2)
+#: samples a curve keeps before it is subsampled at a fixed factor (as the step signal)
+LONG_SAMPLES = 20_000
+
+
+def wrapped_with_breaks(h: np.ndarray) -> np.ndarray:
+    """An unwrapped heading as [0, 360) with NaN where it wraps (no line across the plot)."""
+    w = np.mod(h, 360.0)
+    jump = np.abs(np.diff(w)) > 180.0
+    if not jump.any():
+        return w
+    out = w.copy()
+    out[1:][jump] = np.nan
+    return out
+
+
+def _series_job(job, walk, settings, methods):
+    from sims_core.errors import SimsError
+    from sims_core.processing import heading
+    bias = heading.effective_gyro_bias(walk, settings).value
+    out, errors = {}, {}
+    for m in methods:
+        job.check()
+        try:
+            out[m] = heading.heading_series(walk, settings, m, bias=bias)
+        except SimsError as e:
+            errors[m] = str(e)
+    return out, errors
+
+
+def _heading_key(settings) -> tuple:
+    """The settings a heading series depends on (a step threshold changes none of them)."""
+    from ..document import setting_kind
+    return tuple(sorted((k, v) for k, v in settings.to_dict().items()
+                        if setting_kind(k) == "heading" and k != "method"))
+
+
+class HeadingView(QWidget):
+    def __init__(self, doc, link_to=None, parent=None):
+        super().__init__(parent)
+        self.doc = doc
+        self.setObjectName("headingView")
+        self.chosen = {doc.settings.method, "compass"}
+        self.boxes = {}
+        row = QHBoxLayout()
+        row.setContentsMargins(4, 0, 4, 0)
+        row.addWidget(QLabel("Methods:"))
+        for m in METHODS:
+            b = QCheckBox(m)
+            b.setObjectName(f"headingMethod_{m}")
+            b.setChecked(m in self.chosen)
+            b.setStyleSheet(f"QCheckBox {{ color: {METHOD_COLOURS.get(m, '#404040')}; }}")
+            b.setToolTip(f"Show the {m} heading in the upper plot")
+            b.toggled.connect(lambda on, m=m: self.set_method_shown(m, on))
+            row.addWidget(b)
+            self.boxes[m] = b
+        row.addStretch(1)
+        self.info = QLabel("")
+        self.info.setObjectName("headingInfo")
+        row.addWidget(self.info)
+
+        self.glw = pg.GraphicsLayoutWidget()
+        self.glw.setBackground("#fbfbf8")
+        self.upper = self.glw.addPlot(row=0, col=0)
+        self.lower = self.glw.addPlot(row=1, col=0)
+        self.lower.setXLink(self.upper)
+        if link_to is not None:
+            self.upper.setXLink(link_to)
+        for p, title in ((self.upper, "methods"), (self.lower, "sensors")):
+            p.showGrid(x=True, y=True, alpha=0.2)
+            p.setMouseEnabled(x=True, y=False)
+            p.setLabel("left", title, units="°")
+            p.getAxis("left").enableAutoSIPrefix(False)
+            p.setYRange(0, 360, padding=0.02)
+            p.getAxis("left").setTicks([[(v, f"{v}") for v in (0, 180, 360)],
+                                        [(v, "") for v in (90, 270)]])
+            p.addLegend(offset=(-10, 5), brush=pg.mkBrush(255, 255, 255, 210),
+                        pen=pg.mkPen("#c0c0c0"))
+        self.lower.setLabel("bottom", "time", units="s")
+        self.curves = {}
+        for m in METHODS:
+            c = pg.PlotDataItem(pen=pg.mkPen(METHOD_COLOURS.get(m, "#404040"), width=1.2),
+                                name=m, connect="finite")
+            c.setClipToView(True)
+            c.setDownsampling(auto=True, method="subsample")
+            c.setVisible(False)
+            self.upper.addItem(c)
+            self.curves[m] = c
+        self.raw = {}
+        for m, label in RAW:
+            c = pg.PlotDataItem(pen=pg.mkPen(METHOD_COLOURS[m], width=1), name=label,
+                                connect="finite")
+            c.setClipToView(True)
+            c.setDownsampling(auto=True, method="subsample")
+            self.lower.addItem(c)
+            self.raw[m] = c
+        self.cursor_lines, self.replay_lines = [], []
+        for p in (self.upper, self.lower):
+            cl = pg.InfiniteLine(angle=90, movable=False, pen=CURSOR_PEN)
+            rl = pg.InfiniteLine(angle=90, movable=False, pen=REPLAY_PEN)
+            for ln in (cl, rl):
+                ln.setVisible(False)
+                ln.setZValue(20)
+                p.addItem(ln, ignoreBounds=True)
+            self.cursor_lines.append(cl)
+            self.replay_lines.append(rl)
+        lay = QVBoxLayout(self)
+        lay.setContentsMargins(2, 2, 2, 2)
+        lay.addLayout(row)
+        lay.addWidget(self.glw, 1)
+        self.glw.scene().sigMouseMoved.connect(self._mouse)
+
+        self._series: dict = {}       # method → unwrapped heading of the current walk/key
+        self._key = None
+        self._task = None
+        self._stale = True
+        self.computed = 0             # series computed (tests: a step change computes none)
+        doc.loaded.connect(self._changed)
+        doc.routeChanged.connect(self._changed)
+        doc.cursorChanged.connect(self._cursor)
+        doc.replayChanged.connect(self._replay)
+
+    # --- choosing ---------------------------------------------------------------------------
+    def set_method_shown(self, method: str, on: bool) -> None:
+        if on:
+            self.chosen.add(method)
+        else:
+            self.chosen.discard(method)
+        b = self.boxes[method]
+        if b.isChecked() != on:
+            b.blockSignals(True)
+            b.setChecked(on)
+            b.blockSignals(False)
+        self._changed()
+
+    def shown_methods(self) -> list:
+        return [m for m in METHODS if m in self.chosen]
+
+    # --- the document → the plots ---------------------------------------------------------
+    def showEvent(self, ev):
+        super().showEvent(ev)
+        if self._stale:
+            self._changed()
+
+    def _changed(self) -> None:
+        doc = self.doc
+        if doc.walk is None or doc.processed is None:
+            return
+        if not self.isVisible():         # a hidden plot does no work; it catches up on show
+            self._stale = True
+            return
+        self._stale = False
+        key = (id(doc.walk), len(doc.walk), _heading_key(doc.settings))
+        if key != self._key:
+            self._key, self._series = key, {}
+        want = [m for m in METHODS if (m in self.chosen or m in dict(RAW))
+                and m not in self._series]
+        # the document already has the current method's series
+        if doc.processed.method not in self._series and doc.processed.settings is not None \
+                and _heading_key(doc.processed.settings) == key[2]:
+            self._series[doc.processed.method] = doc.processed.heading
+            want = [m for m in want if m != doc.processed.method]
+        if want:
+            if self._task is not None and self._task.running:
+                self._task.cancel()
+
+            def done(result, key=key):
+                if key != self._key:
+                    return
+                series, errors = result
+                self.computed += len(series)
+                self._series.update(series)
+                self._draw(errors)
+            self._task = doc.run(_series_job, doc.walk, doc.settings, want, done=done,
+                                 name="computing the heading series")
+        self._draw({})
+
+    def _draw(self, errors: dict) -> None:
+        t = self.doc.walk.t_s
+        ds = max(1, len(t) // LONG_SAMPLES)
+        for m, c in self.curves.items():
+            on = m in self.chosen and m in self._series
+            c.setVisible(on)
+            if on:
+                c.setDownsampling(ds=ds, auto=ds == 1, method="subsample")
+                c.setData(t, wrapped_with_breaks(self._series[m]))
+        for m, c in self.raw.items():
+            if m in self._series:
+                c.setDownsampling(ds=ds, auto=ds == 1, method="subsample")
+                c.setData(t, wrapped_with_breaks(self._series[m]))
+        self._legend()
+        msg = "; ".join(f"{m}: {e}" for m, e in errors.items())
+        self.info.setText(msg or f"{len(t):,} records · {self.doc.walk.duration_s:.0f} s")
+
+    def _legend(self) -> None:
+        legend = self.upper.legend
+        names = tuple(m for m in METHODS if m in self.chosen and m in self._series)
+        if getattr(self, "_legend_for", None) == names:
+            return
+        self._legend_for = names
+        legend.clear()
+        for m in names:
+            legend.addItem(self.curves[m], m)
+
+    # --- the time cursor and the replay ---------------------------------------------------
+    def _mouse(self, pos) -> None:
+        for p in (self.upper, self.lower):
+            if p.sceneBoundingRect().contains(pos):
+                t = p.vb.mapSceneToView(pos).x()
+                self.doc.set_cursor(t)
+                return
+        self.doc.set_cursor(None)
+
+    def leaveEvent(self, ev):
+        super().leaveEvent(ev)
+        self.doc.set_cursor(None)
+
+    def _cursor(self, t) -> None:
+        for ln in self.cursor_lines:
+            ln.setVisible(t is not None)
+            if t is not None:
+                ln.setValue(t)
+
+    def _replay(self) -> None:
+        t = self.doc.replay_t
+        for ln in self.replay_lines:
+            ln.setVisible(t is not None)
+            if t is not None:
+                ln.setValue(t)
+
+    def series(self, method: str):
+        """The unwrapped heading drawn for `method` (None: not computed)."""
+        return self._series.get(method)
+
