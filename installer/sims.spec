@@ -3,11 +3,16 @@
 # `make bundle-check`. Run from the repository root with SIMS installed (not editable) in the
 # building environment:  pyinstaller --noconfirm installer/sims.spec
 import os
+import shutil
+import subprocess
+import sys
 
 from PyInstaller.utils.hooks import collect_data_files, collect_submodules
 
 HERE = os.path.abspath(SPECPATH)
-# no strip: stripping the wheels' auditwheel-patched libraries (numpy's OpenBLAS) breaks them
+# PyInstaller's strip=True strips every library, and that breaks the wheels' libraries that
+# auditwheel patched (numpy's OpenBLAS: "ELF load command address/offset not page-aligned"),
+# so only the libraries no wheel repair touched are stripped, by `stripped()` below
 
 # one Qt binding only (PyInstaller aborts on two), and none of the Qt modules SIMS does not use
 EXCLUDES = [
@@ -20,7 +25,13 @@ EXCLUDES = [
     "PySide6.QtMultimediaWidgets", "PySide6.QtCharts", "PySide6.QtDataVisualization",
     "PySide6.QtPdf", "PySide6.QtPdfWidgets", "PySide6.QtDesigner", "PySide6.QtHelp",
     "PySide6.QtBluetooth", "PySide6.QtNfc", "PySide6.QtPositioning", "PySide6.QtSensors",
-    "PySide6.QtSql", "PySide6.QtTest", "PySide6.QtUiTools",
+    "PySide6.QtSql", "PySide6.QtTest", "PySide6.QtUiTools", "PySide6.QtNetwork",
+    "PySide6.QtDBus",
+    # Pillow's AVIF and Tk support (SIMS reads JPEG photos and common plan images)
+    "PIL._avif", "PIL.AvifImagePlugin", "PIL._imagingtk", "PIL.ImageTk",
+    # scipy's subpackages that neither scipy.stats nor scipy.signal import
+    "scipy.io", "scipy.cluster", "scipy.odr", "scipy.datasets", "scipy.misc",
+    "scipy.fftpack", "scipy.differentiate",
 ]
 # Qt libraries, plugins and data the excluded modules would have brought in
 DROP = ("translations", "Qt6Qml", "Qt6Quick", "Qt6WebEngine", "Qt6Pdf", "Qt63D",
@@ -34,12 +45,28 @@ DROP = ("translations", "Qt6Qml", "Qt6Quick", "Qt6WebEngine", "Qt6Pdf", "Qt63D",
         "libdatrie", "libpixman", "libXcomposite", "libXcursor", "libXdamage", "libXinerama",
         "libXi.", "libXrandr",
         # embedded-Linux (EGLFS) display integrations
-        "egldeviceintegrations", "libQt6EglFs")
+        "egldeviceintegrations", "libQt6EglFs",
+        # Qt's network stack (SIMS opens no sockets; pyqtgraph does not import QtNetwork), the
+        # platforms of devices without a desktop (framebuffer, VNC, Vulkan display, EGL), and
+        # the touch and keyboard input those platforms read from /dev/input
+        "libQt6Network", "libqlinuxfb", "libqvnc", "libqvkkhrdisplay", "libqeglfs",
+        "libqminimalegl",
+        # Pillow's AVIF codec
+        "libavif")
+
+
+# whole Qt plugin folders: network information and TLS (with the network stack), and the
+# touch, tablet and keyboard input of the framebuffer platforms
+DROP_PLUGINS = ("networkinformation", "tls", "generic")
 
 
 def keep(entry):
     dest = entry[0].replace("\\", "/")
-    return not any(part.startswith(DROP) for part in dest.split("/"))
+    parts = dest.split("/")
+    if "plugins" in parts and parts.index("plugins") + 1 < len(parts) \
+            and parts[parts.index("plugins") + 1] in DROP_PLUGINS:
+        return False
+    return not any(part.startswith(DROP) for part in parts)
 
 
 # pyqtgraph imports these with importlib, out of PyInstaller's sight
@@ -48,12 +75,46 @@ hidden = (collect_submodules("sims_core") + collect_submodules("app")
 datas = collect_data_files("sims_core", excludes=["**/__pycache__"])
 
 
+def _repaired(path):
+    """A library a wheel repair (auditwheel's patchelf) rewrote: vendored into a `*.libs`
+    folder, or told to look for its libraries there through an $ORIGIN run path."""
+    if any(part.endswith(".libs") for part in path.replace("\\", "/").split("/")):
+        return True
+    out = subprocess.run(["readelf", "-d", path], capture_output=True, text=True).stdout
+    return "$ORIGIN" in out
+
+
+def _elf(path):
+    with open(path, "rb") as f:
+        return f.read(4) == b"\x7fELF"
+
+
+STRIP_DIR = os.path.join(workpath, "stripped")
+
+
+def stripped(entry):
+    """The entry with its library stripped of symbols (libllvmlite loses 19 MB, libpython
+    17, the standard library's extensions 7, numba's 3.5), or unchanged where stripping is
+    unsafe (a repaired wheel library) or not done (not Linux: macOS signs its binaries)."""
+    dest, src, kind = entry
+    tools = shutil.which("strip") and shutil.which("readelf")
+    if (not sys.platform.startswith("linux") or not tools or not os.path.isfile(src)
+            or not _elf(src) or _repaired(src)):
+        return entry
+    out = os.path.join(STRIP_DIR, dest)
+    if not os.path.exists(out) or os.path.getmtime(out) < os.path.getmtime(src):
+        os.makedirs(os.path.dirname(out), exist_ok=True)
+        subprocess.run(["strip", "--strip-unneeded", "-o", out, src], check=True)
+        shutil.copymode(src, out)
+    return (dest, out, kind)
+
+
 def analysis(script):
     a = Analysis([os.path.join(HERE, script)], pathex=[], binaries=[], datas=datas,
                  hiddenimports=hidden, hookspath=[],
                  runtime_hooks=[os.path.join(HERE, "rthook_numba.py")],
                  excludes=EXCLUDES, noarchive=False)
-    a.binaries = [b for b in a.binaries if keep(b)]
+    a.binaries = [stripped(b) for b in a.binaries if keep(b)]
     a.datas = [d for d in a.datas if keep(d)]
     return a
 
