@@ -556,8 +556,9 @@ class Document(QObject):
             for note in m.notes:
                 if note.startswith("nearly ambiguous"):
                     out.append(Problem("clock offset", "", note))
-        self.problems = out
-        self.problemsChanged.emit()
+        if out != self.problems:         # a route recomputed while dragging: usually the same
+            self.problems = out
+            self.problemsChanged.emit()
 
     # --- settings (undoable) --------------------------------------------------------------
     def set_setting(self, name: str, value) -> None:

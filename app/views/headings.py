@@ -54,11 +54,25 @@ def _series_job(job, walk, settings, methods):
     return out, errors
 
 
-def _heading_key(settings) -> tuple:
-    """The settings a heading series depends on (a step threshold changes none of them)."""
+#: constants that belong to one method alone: changing them recomputes no other method
+OWN = {"kalman": ("kalman_",), "complementary": ("comp_z",),
+       "compensating": ("comp_field", "comp_c"), "toggle": ("toggle_",)}
+
+
+def _owned_by(name: str) -> str | None:
+    for method, keys in OWN.items():
+        if any(name == k or (k.endswith("_") and name.startswith(k)) for k in keys):
+            return method
+    return None
+
+
+def _heading_key(settings, method: str) -> tuple:
+    """The settings `method`'s series depends on: every heading setting except the
+    constants of the other methods (a step threshold changes none of them)."""
     from ..document import setting_kind
     return tuple(sorted((k, v) for k, v in settings.to_dict().items()
-                        if setting_kind(k) == "heading" and k != "method"))
+                        if setting_kind(k) == "heading" and k != "method"
+                        and _owned_by(k) in (None, method)))
 
 
 class HeadingView(QWidget):
@@ -136,8 +150,9 @@ class HeadingView(QWidget):
         lay.addWidget(self.glw, 1)
         self.glw.scene().sigMouseMoved.connect(self._mouse)
 
-        self._series: dict = {}       # method → unwrapped heading of the current walk/key
-        self._key = None
+        self._series: dict = {}       # method → unwrapped heading drawn (or about to be)
+        self._keys: dict = {}         # method → (walk, settings) its series was computed at
+        self._drawn: dict = {}        # (curve set, method) → the series it was last given
         self._task = None
         self._stale = True
         self.computed = 0             # series computed (tests: a step change computes none)
@@ -176,26 +191,28 @@ class HeadingView(QWidget):
             self._stale = True
             return
         self._stale = False
-        key = (id(doc.walk), len(doc.walk), _heading_key(doc.settings))
-        if key != self._key:
-            self._key, self._series = key, {}
+        def key_for(m, settings=doc.settings):
+            return (id(doc.walk), len(doc.walk), _heading_key(settings, m))
+        # the series shown stay until their successors arrive (no blank plot meanwhile)
         want = [m for m in METHODS if (m in self.chosen or m in dict(RAW))
-                and m not in self._series]
+                and self._keys.get(m) != key_for(m)]
         # the document already has the current method's series
-        if doc.processed.method not in self._series and doc.processed.settings is not None \
-                and _heading_key(doc.processed.settings) == key[2]:
-            self._series[doc.processed.method] = doc.processed.heading
-            want = [m for m in want if m != doc.processed.method]
+        m = doc.processed.method
+        if m in want and key_for(m, doc.processed.settings) == key_for(m):
+            self._series[m] = doc.processed.heading
+            self._keys[m] = key_for(m)
+            want.remove(m)
         if want:
             if self._task is not None and self._task.running:
                 self._task.cancel()
+            asked = {m: key_for(m) for m in want}
 
-            def done(result, key=key):
-                if key != self._key:
-                    return
+            def done(result, asked=asked):
                 series, errors = result
-                self.computed += len(series)
-                self._series.update(series)
+                now = {m: h for m, h in series.items() if asked[m] == key_for(m)}
+                self.computed += len(now)
+                self._series.update(now)
+                self._keys.update({m: asked[m] for m in now})
                 self._draw(errors)
             self._task = doc.run(_series_job, doc.walk, doc.settings, want, done=done,
                                  name="computing the heading series")
@@ -204,16 +221,17 @@ class HeadingView(QWidget):
     def _draw(self, errors: dict) -> None:
         t = self.doc.walk.t_s
         ds = max(1, len(t) // LONG_SAMPLES)
-        for m, c in self.curves.items():
-            on = m in self.chosen and m in self._series
-            c.setVisible(on)
-            if on:
-                c.setDownsampling(ds=ds, auto=ds == 1, method="subsample")
-                c.setData(t, wrapped_with_breaks(self._series[m]))
-        for m, c in self.raw.items():
-            if m in self._series:
-                c.setDownsampling(ds=ds, auto=ds == 1, method="subsample")
-                c.setData(t, wrapped_with_breaks(self._series[m]))
+        for curves, shown in ((self.curves, self.chosen), (self.raw, set(dict(RAW)))):
+            for m, c in curves.items():
+                on = m in shown and m in self._series
+                c.setVisible(on)
+                h = self._series.get(m)
+                # a curve is given data only when its series is new (a step change, a
+                # replay, a hover leave them as they are)
+                if on and self._drawn.get((id(curves), m)) is not h:
+                    c.setDownsampling(ds=ds, auto=ds == 1, method="subsample")
+                    c.setData(t, wrapped_with_breaks(h))
+                    self._drawn[(id(curves), m)] = h
         self._legend()
         msg = "; ".join(f"{m}: {e}" for m, e in errors.items())
         self.info.setText(msg or f"{len(t):,} records · {self.doc.walk.duration_s:.0f} s")
@@ -255,6 +273,11 @@ class HeadingView(QWidget):
                 ln.setValue(t)
 
     def series(self, method: str):
-        """The unwrapped heading drawn for `method` (None: not computed)."""
+        """The unwrapped heading drawn for `method` at the current settings (None: not
+        computed yet)."""
+        doc = self.doc
+        if doc.walk is None or self._keys.get(method) != (
+                id(doc.walk), len(doc.walk), _heading_key(doc.settings, method)):
+            return None
         return self._series.get(method)
 

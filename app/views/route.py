@@ -21,6 +21,7 @@ from PySide6.QtWidgets import QLabel, QToolTip, QVBoxLayout, QWidget
 MARKER_RADIUS = 9          # px
 ARROW_LENGTH = 70          # px
 DOT_SIZE = 4               # px
+LONG_DOTS = 2000           # step dots above which a paint draws them square and de-duplicated
 WALKER = "#0072B2"         # the replay's walker and trail (Okabe & Ito blue)
 CURSOR = "#CC79A7"         # the signal plots' time cursor on the route
 
@@ -58,7 +59,7 @@ class RoutePath(pg.PlotCurveItem):
     thousands, so a paint stays well inside the 50 ms the window may stall. Exports (SVG,
     print) draw every point."""
 
-    LONG = 5000
+    LONG = 2000
 
     def paint(self, p, opt, widget):
         x, y = self.xData, self.yData
@@ -145,7 +146,7 @@ class StepDots(_PixelSized):
     def paint(self, p, *args):
         if self._poly.isEmpty():
             return
-        many = self._poly.size() > 5000 and not getattr(self, "_exportOpts", False)
+        many = self._poly.size() > LONG_DOTS and not getattr(self, "_exportOpts", False)
         # thousands of dots: square and unsmoothed (they are 4 px: it looks the same)
         p.setRenderHint(p.RenderHint.Antialiasing, not many)
         self.pen.setCapStyle(Qt.PenCapStyle.SquareCap if many else Qt.PenCapStyle.RoundCap)
@@ -508,7 +509,7 @@ class RouteView(QWidget):
         xs, ys = doc.route_xy()
         # a long walk's path is drawn without antialiasing: tens of thousands of smoothed
         # segments cost a paint more than the 50 ms the window may stall
-        self.path.setData(xs, ys, antialias=len(xs) < 5000)
+        self.path.setData(xs, ys, antialias=len(xs) < RoutePath.LONG)
         self.dots.set_points(xs[1:], ys[1:])
         vps = doc.processed.route.viewpoints
         self._mx = np.array([vp.x for vp in vps], float)

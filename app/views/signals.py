@@ -2,9 +2,11 @@
 threshold as a line to drag, and the detected steps as marks.
 
 Dragging the line sets the sensor's threshold setting through the document's one settings
-path (`Document.set_setting`, the undo stack) at most 20 times a second while it moves and
-once when it is let go; a whole drag is one undo step. The route recomputes through the
-document as for any other setting. Items are created once and updated with `setData`.
+path (`Document.set_setting`, the undo stack) at most MAX_RATE_HZ times a second while it
+moves and once when it is let go; a whole drag is one undo step. A numeric re-arm level is
+a dashed line dragged the same way. The route recomputes through the document as for any
+other setting. Items are created once and updated with `setData`; a long walk's steps are
+drawn as two paths of ticks (one per leg) rather than a mark each.
 """
 from __future__ import annotations
 
@@ -24,7 +26,7 @@ THRESHOLD_SETTING = {"legs": "leg_threshold", "accnorm": "accnorm_threshold",
 #: what the plotted signal is, per step sensor
 SIGNAL_LABEL = {"legs": ("gyro − rest", "counts"),
                 "accnorm": ("|a|", "g"), "accz": ("acc z", "g")}
-MAX_RATE_HZ = 20            # threshold updates a second while the line is dragged
+MAX_RATE_HZ = 30            # threshold updates a second while the line is dragged
 LEG_COLOURS = ("#0072B2", "#D55E00")     # left, right (Okabe & Ito)
 TORSO_COLOUR = "#009E73"
 THRESHOLD_COLOUR = "#b00020"
@@ -37,7 +39,7 @@ REARM_SETTING = {"legs": "leg_rearm", "accnorm": "accnorm_rearm", "accz": "accz_
 #: samples a curve keeps on screen before it is peak-downsampled at a fixed factor
 LONG_SAMPLES = 20_000
 #: steps above which the marks share one brush
-MANY_MARKS = 5_000
+MANY_MARKS = 1_000
 
 class SignalsView(QWidget):
     def __init__(self, doc, parent=None):
@@ -94,7 +96,10 @@ class SignalsView(QWidget):
         # Python loop per paint); the reference's steps as ticks along the top
         self.ticks = pg.PlotCurveItem(pen=pg.mkPen(TORSO_COLOUR, width=1.5), connect="pairs",
                                       skipFiniteCheck=True)
+        self.ticks_r = pg.PlotCurveItem(pen=pg.mkPen(LEG_COLOURS[1], width=1.5),
+                                        connect="pairs", skipFiniteCheck=True)
         self.plot.addItem(self.ticks)
+        self.plot.addItem(self.ticks_r)
         self.ref_ticks = pg.PlotCurveItem(pen=pg.mkPen(REFERENCE_COLOUR, width=1.5),
                                           connect="pairs", skipFiniteCheck=True,
                                           name="reference steps")
@@ -126,7 +131,7 @@ class SignalsView(QWidget):
         self.sent = 0               # threshold settings sent by drags (benchmarks, tests)
         self._stale = False
         doc.loaded.connect(self._when_shown(self.refresh))
-        doc.settingsChanged.connect(self._when_shown(self.refresh))
+        doc.settingsChanged.connect(self._when_shown(self._settings_changed))
         doc.routeChanged.connect(self._when_shown(self._steps))
         doc.referenceChanged.connect(self._when_shown(self._reference))
         doc.cursorChanged.connect(lambda t: self._vline(self.cursor_line, t))
@@ -163,6 +168,12 @@ class SignalsView(QWidget):
         return self.setting if line is self.line else self.rearm_setting
 
     def refresh(self) -> None:
+        self._settings_changed()
+        self._steps()
+        self._reference()
+
+    def _settings_changed(self) -> None:
+        """The lines and the signal at new settings (the steps follow with the route)."""
         s = self.doc.settings
         self._curves()
         threshold = s.step_method == "threshold"
@@ -181,8 +192,7 @@ class SignalsView(QWidget):
         self.line.setToolTip(f"Drag to set {self.setting} (the route recomputes)")
         self.rearm_line.setToolTip(f"Drag to set {self.rearm_setting}: the detector re-arms "
                                    f"when the signal falls below it")
-        self._steps()
-        self._reference()
+        self._info()
 
     def _curves(self) -> None:
         """The signal again if the walk (a new one, or a live one grown), the sensor or the
@@ -192,6 +202,7 @@ class SignalsView(QWidget):
         if self._key is None or self._key[0] is not walk or self._key[1:] != key:
             self._key = (walk, *key)
             self._signals = self.doc.step_signals()
+            self._height_for = None
             t = self.doc.walk.t_s if self.doc.walk is not None else np.zeros(0)
             legs = s.step_sensor == "legs"
             legend = self.plot.getPlotItem().legend
@@ -233,29 +244,40 @@ class SignalsView(QWidget):
         idx, leg = st.idx, st.leg
         t = self.doc.walk.t_s[idx]
         y = np.empty(len(idx))
-        brushes = []
-        if self._signals[0][0] == -1:
+        torso = self._signals[0][0] == -1
+        if torso:
             y[:] = self._signals[0][1][idx]
-            brushes = self.mark_brushes[2]
         else:
             for j, (legno, x) in enumerate(self._signals):
                 on = leg == legno
                 y[on] = x[idx[on]]
-            brushes = [self.mark_brushes[int(k) if k in (0, 1) else 2] for k in leg.tolist()]
         if len(idx) <= MANY_MARKS:
+            brushes = self.mark_brushes[2] if torso else [
+                self.mark_brushes[int(k) if k in (0, 1) else 2] for k in leg.tolist()]
             self.marks.setData(x=t, y=y, brush=brushes)
             self.ticks.setData([], [])
+            self.ticks_r.setData([], [])
         else:
+            # a long walk: the marks as two paths of ticks (one per leg), drawn in one go
             self.marks.setData([], [])
             h = self._tick_height()
-            self.ticks.setData(np.repeat(t, 2), np.column_stack((y, y + h)).ravel())
+            right = np.zeros(len(idx), bool) if torso else leg == 1
+            for item, on, colour in ((self.ticks, ~right, TORSO_COLOUR if torso
+                                      else LEG_COLOURS[0]), (self.ticks_r, right, None)):
+                if colour is not None:
+                    item.setPen(pg.mkPen(colour, width=1.5))
+                item.setData(np.repeat(t[on], 2), np.column_stack((y[on], y[on] + h)).ravel())
         self._info()
 
     def _tick_height(self) -> float:
-        """A tick's height in data units: a twentieth of the signal's range."""
-        lo = min((float(np.nanmin(x)) for _, x in self._signals if len(x)), default=0.0)
-        hi = max((float(np.nanmax(x)) for _, x in self._signals if len(x)), default=1.0)
-        return (hi - lo) / 20.0 or 1.0
+        """A tick's height in data units: a twentieth of the signal's range (per signal)."""
+        key = True
+        if getattr(self, "_height_for", None) is None:
+            lo = min((float(np.nanmin(x)) for _, x in self._signals if len(x)), default=0.0)
+            hi = max((float(np.nanmax(x)) for _, x in self._signals if len(x)), default=1.0)
+            self._height_for, self._height = key, ((hi - lo) / 20.0 or 1.0,
+                                                   hi)
+        return self._height[0]
 
     def _reference(self) -> None:
         """The reference annotation's steps (begin times) as ticks along the top."""
@@ -264,8 +286,8 @@ class SignalsView(QWidget):
         if tier is None or not len(tier) or not self._signals:
             self.ref_ticks.setData([], [])
             return
-        hi = max(float(np.nanmax(x)) for _, x in self._signals if len(x))
         h = self._tick_height()
+        hi = self._height[1]
         t = np.asarray(tier.begin_s, dtype=np.float64)
         self.ref_ticks.setData(np.repeat(t, 2), np.tile([hi + h * 0.5, hi + h * 1.5], len(t)))
 

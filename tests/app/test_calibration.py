@@ -250,8 +250,9 @@ def test_dragging_the_threshold_line_sets_it_and_the_steps_follow(win, qtbot, wa
     np.testing.assert_allclose(view.marks.data["x"], walk.t_s[core.idx])
     assert f"{len(core)} steps" in view.info.text()
     _route_equals(win, s, walk)
-    # at most 20 updates a second while it moved, plus the one when it was let go
-    assert 2 <= view.sent <= int(took * 20) + 2
+    # at most MAX_RATE_HZ updates a second while it moved, plus the one when it was let go
+    from app.views.signals import MAX_RATE_HZ
+    assert 2 <= view.sent <= int(took * MAX_RATE_HZ) + 2
     # the whole drag is one undo step
     assert win.doc.undo_stack.count() == 1
     win.undo()

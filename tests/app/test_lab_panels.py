@@ -133,9 +133,15 @@ def test_many_steps_are_drawn_as_one_path_of_ticks(win, qtbot, monkeypatch):
     view = _signals(win, qtbot)
     monkeypatch.setattr(signals, "MANY_MARKS", 10)
     view._steps()
-    x, _ = view.ticks.getData()
+    steps = win.doc.processed.steps
     assert len(view.marks.data) == 0
-    np.testing.assert_allclose(x[::2], win.doc.walk.t_s[win.doc.processed.steps.idx])
+    for item, leg in ((view.ticks, 0), (view.ticks_r, 1)):
+        x, y = item.getData()
+        idx = steps.idx[steps.leg == leg]
+        assert len(idx) > 0
+        np.testing.assert_allclose(x[::2], win.doc.walk.t_s[idx])
+        sig = dict(view._signals)[leg]
+        np.testing.assert_allclose(y[::2], sig[idx])
 
 
 # --- the reference panel --------------------------------------------------------------------
