@@ -55,6 +55,27 @@ def apply_palette(app: QApplication, dark: bool) -> None:
     app.setPalette(p)
 
 
+def _scrolled(panel):
+    """A tall panel in a scroll area: its minimum size never widens the window."""
+    from PySide6.QtWidgets import QFrame, QScrollArea
+    area = QScrollArea()
+    area.setWidgetResizable(True)
+    area.setFrameShape(QFrame.Shape.NoFrame)
+    area.setWidget(panel)
+    area.setMinimumWidth(240)
+    return area
+
+
+def default_size() -> tuple:
+    """Most of the screen, up to 1600 × 1000 (a saved geometry replaces it)."""
+    screen = QApplication.primaryScreen()
+    if screen is None:
+        return 1400, 860
+    g = screen.availableGeometry()
+    return (max(1000, min(1600, int(g.width() * 0.94))),
+            max(700, min(1000, int(g.height() * 0.94))))
+
+
 class MainWindow(QMainWindow):
     def __init__(self, quiet: bool = False):
         super().__init__()
@@ -102,8 +123,10 @@ class MainWindow(QMainWindow):
                 ("signals", "Step signal", self.signals, Qt.DockWidgetArea.BottomDockWidgetArea),
                 ("headings", "Heading plots", self.headings,
                  Qt.DockWidgetArea.BottomDockWidgetArea),
-                ("reference", "Reference", self.reference, Qt.DockWidgetArea.RightDockWidgetArea),
-                ("sweeps", "Sweeps", self.sweeps, Qt.DockWidgetArea.RightDockWidgetArea)):
+                ("reference", "Reference", _scrolled(self.reference),
+                 Qt.DockWidgetArea.RightDockWidgetArea),
+                ("sweeps", "Sweeps", _scrolled(self.sweeps),
+                 Qt.DockWidgetArea.RightDockWidgetArea)):
             d = QDockWidget(title, self)
             d.setObjectName(f"{key}Dock")
             d.setWidget(widget)
@@ -118,9 +141,14 @@ class MainWindow(QMainWindow):
         self.tabifyDockWidget(self.docks["signals"], self.docks["headings"])
         self.docks["problems"].raise_()   # what an inspector needs first; the signal a tab away
         self.tabifyDockWidget(self.docks["composite"], self.docks["coverage"])
+        self.docks["coverage"].hide()     # the photographer's guide: it comes with a live rig
         self.docks["composite"].raise_()
-        self.resizeDocks([self.docks["composite"]], [560], Qt.Orientation.Horizontal)
-        self.resizeDocks([self.docks["problems"]], [240], Qt.Orientation.Vertical)
+        # the right-hand panels run the window's full height (the composite needs it); the
+        # route keeps the middle, with Problems and the plots beneath it
+        self.setCorner(Qt.Corner.BottomRightCorner, Qt.DockWidgetArea.RightDockWidgetArea)
+        self.resizeDocks([self.docks["composite"], self.docks["categories"]], [500, 230],
+                         Qt.Orientation.Horizontal)
+        self.resizeDocks([self.docks["problems"]], [190], Qt.Orientation.Vertical)
         # the replay: a transport bar along the bottom, the width of the window
         self.replay_bar = QToolBar("Replay", self)
         self.replay_bar.setObjectName("replayToolbar")
@@ -135,7 +163,7 @@ class MainWindow(QMainWindow):
         self.progress: QProgressDialog | None = None
         self._build_actions()
         self.setAcceptDrops(True)
-        self.resize(1400, 860)
+        self.resize(*default_size())
 
         d = self.doc
         d.loaded.connect(self._loaded)

@@ -77,12 +77,12 @@ class ReferencePanel(QWidget):
 
         # the method comparison across walks
         self.walks = WalkList(doc)
-        self.metric = QComboBox()
-        self.metric.setObjectName("compareMetric")
+        self.metric_box = QComboBox()
+        self.metric_box.setObjectName("compareMetric")
         from sims_core.analysis import metrics
         for m in metrics.METRICS:
-            self.metric.addItem(m)
-        self.metric.setCurrentText("loop_closure_percent")
+            self.metric_box.addItem(m)
+        self.metric_box.setCurrentText("loop_closure_percent")
         self.compare_btn = QPushButton("Compare methods")
         self.compare_btn.setObjectName("compareRun")
         self.compare_btn.clicked.connect(self.compare)
@@ -105,7 +105,7 @@ class ReferencePanel(QWidget):
         self.task = None
         crow = QHBoxLayout()
         crow.addWidget(QLabel("Metric"))
-        crow.addWidget(self.metric, 1)
+        crow.addWidget(self.metric_box, 1)
         crow.addWidget(self.compare_btn)
         crow.addWidget(self.cancel_btn)
 
@@ -190,7 +190,7 @@ class ReferencePanel(QWidget):
         self.progress.setRange(0, len(walks))
         self.progress.setValue(0)
         self.task = self.doc.run(compare_job, walks, self.doc.settings,
-                                 self.metric.currentText(), done=self._compared,
+                                 self.metric_box.currentText(), done=self._compared,
                                  name="comparing the methods", progress=self._progress,
                                  failed=self._failed, cancelled=self._finish)
 

@@ -79,12 +79,12 @@ class SweepsPanel(QWidget):
             if name not in ("photo_offset_s",):
                 self.setting.addItem(name)
         self.start, self.stop, self.step = (self._spin(n) for n in ("start", "stop", "step"))
-        self.metric = QComboBox()
-        self.metric.setObjectName("sweepMetric")
+        self.metric_box = QComboBox()
+        self.metric_box.setObjectName("sweepMetric")
         from sims_core.analysis import metrics
-        self.metric.addItem("default for the setting", None)
+        self.metric_box.addItem("default for the setting", None)
         for m in metrics.METRICS:
-            self.metric.addItem(m, m)
+            self.metric_box.addItem(m, m)
         self.method = QComboBox()
         self.method.setObjectName("sweepMethod")
         self.method.addItem("the one the setting tunes", None)
@@ -139,20 +139,26 @@ class SweepsPanel(QWidget):
             rng.addWidget(QLabel(label))
             rng.addWidget(w, 1)
         form.addRow("Range", rng)
-        form.addRow("Metric", self.metric)
+        form.addRow("Metric", self.metric_box)
         form.addRow("Method", self.method)
         buttons = QHBoxLayout()
-        for b in (self.run_btn, self.cancel_btn, self.apply_btn, self.csv_btn, self.png_btn):
+        for b in (self.run_btn, self.cancel_btn, self.apply_btn):
             buttons.addWidget(b)
         buttons.addStretch(1)
+        exports = QHBoxLayout()
+        for b in (self.csv_btn, self.png_btn):
+            exports.addWidget(b)
+        exports.addStretch(1)
         lay = QVBoxLayout(self)
         lay.setContentsMargins(4, 4, 4, 4)
         lay.addWidget(QLabel("Walks"))
         lay.addWidget(self.walks)
         lay.addLayout(form)
         lay.addLayout(buttons)
+        lay.addLayout(exports)
         lay.addWidget(self.progress)
         lay.addWidget(self.summary)
+        self.plot.setMinimumHeight(220)
         lay.addWidget(self.plot, 1)
         doc.settingsChanged.connect(self._show_current)
         last = prefs.get("sweep/setting", "leg_threshold")
@@ -201,7 +207,7 @@ class SweepsPanel(QWidget):
         self.start.setValue(float(start))
         self.stop.setValue(float(stop))
         self.step.setValue(float(step))
-        self.metric.setCurrentIndex(max(0, self.metric.findData(metric)))
+        self.metric_box.setCurrentIndex(max(0, self.metric_box.findData(metric)))
         self.method.setCurrentIndex(max(0, self.method.findData(method)))
 
     def values(self):
@@ -220,7 +226,7 @@ class SweepsPanel(QWidget):
         try:
             values = self.values()
             from sims_core.analysis import sweep as sw
-            sw.plan_sweep(self.setting.currentText(), values, self.metric.currentData(),
+            sw.plan_sweep(self.setting.currentText(), values, self.metric_box.currentData(),
                           self.doc.settings, self.method.currentData())
         except SimsError as e:
             self.window().show_error(str(e))
@@ -236,7 +242,7 @@ class SweepsPanel(QWidget):
                              f"values on {len(walks)} walk(s)…")
         self._swept = walks
         self.task = self.doc.run(sweep_job, walks, self.setting.currentText(), values,
-                                 self.metric.currentData(), self.doc.settings,
+                                 self.metric_box.currentData(), self.doc.settings,
                                  self.method.currentData(), done=self._done,
                                  name="the sweep", progress=self._progress,
                                  failed=self._failed, cancelled=self._cancelled)

@@ -125,7 +125,8 @@ def test_the_reference_steps_are_ticks_at_their_times(win, qtbot):
     ann = load_reference(SAMPLE)
     x, _ = view.ref_ticks.getData()
     np.testing.assert_allclose(x[::2], ann.tier("Steps").begin_s)
-    assert "reference 180 (error -3)" in view.info.text()
+    ev = evaluate(win.doc.processed, ann)
+    assert f"reference {ev['reference_steps']} (error {ev['step_error']:+d})" in view.info.text()
 
 
 def test_many_steps_are_drawn_as_one_path_of_ticks(win, qtbot, monkeypatch):
@@ -155,9 +156,10 @@ def test_the_walks_reference_loads_with_it_and_its_errors_follow_the_settings(wi
     shown = panel.shown()
     assert shown["steps"] == f"{want['step_count']} / {want['reference_steps']}"
     assert shown["turn_error_deg"] == f"{want['turn_error_deg']:.2f}°"
+    n = want["step_count"]
     win.set_setting("leg_threshold", 200.0)
     want = evaluate(win.doc.processed, ann)
-    assert want["step_count"] < 177
+    assert want["step_count"] < n
     assert panel.shown()["step_error"].startswith(f"{want['step_error']:+d} (")
     win.set_setting("kalman_q_yaw", 10.0)
     want = evaluate(win.doc.processed, ann)
@@ -182,7 +184,7 @@ def test_the_method_comparison_equals_the_core(win, qtbot, tmp_path):
         walks.append(str(d))
     win.doc.set_lab_walks(walks)
     panel = win.window.reference
-    panel.metric.setCurrentText("turn_error_deg")
+    panel.metric_box.setCurrentText("turn_error_deg")
     win.window.docks["reference"].raise_()
     qtbot.mouseClick(panel.compare_btn, Qt.MouseButton.LeftButton)
     win.wait()
