@@ -55,17 +55,6 @@ def apply_palette(app: QApplication, dark: bool) -> None:
     app.setPalette(p)
 
 
-def _scrolled(panel):
-    """A tall panel in a scroll area: its minimum size never widens the window."""
-    from PySide6.QtWidgets import QFrame, QScrollArea
-    area = QScrollArea()
-    area.setWidgetResizable(True)
-    area.setFrameShape(QFrame.Shape.NoFrame)
-    area.setWidget(panel)
-    area.setMinimumWidth(240)
-    return area
-
-
 def default_size() -> tuple:
     """Most of the screen, up to 1600 × 1000 (a saved geometry replaces it)."""
     screen = QApplication.primaryScreen()
@@ -123,10 +112,8 @@ class MainWindow(QMainWindow):
                 ("signals", "Step signal", self.signals, Qt.DockWidgetArea.BottomDockWidgetArea),
                 ("headings", "Heading plots", self.headings,
                  Qt.DockWidgetArea.BottomDockWidgetArea),
-                ("reference", "Reference", _scrolled(self.reference),
-                 Qt.DockWidgetArea.RightDockWidgetArea),
-                ("sweeps", "Sweeps", _scrolled(self.sweeps),
-                 Qt.DockWidgetArea.RightDockWidgetArea)):
+                ("reference", "Reference", self.reference, Qt.DockWidgetArea.RightDockWidgetArea),
+                ("sweeps", "Sweeps", self.sweeps, Qt.DockWidgetArea.RightDockWidgetArea)):
             d = QDockWidget(title, self)
             d.setObjectName(f"{key}Dock")
             d.setWidget(widget)

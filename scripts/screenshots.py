@@ -12,6 +12,8 @@ import os
 import sys
 import tempfile
 
+from PySide6.QtCore import Qt
+
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
@@ -92,6 +94,49 @@ def first_run_shots(out: str) -> list:
     return paths
 
 
+def lab_shots(win, shot) -> None:
+    """The lab's part: tuning with the step signal, the heading plots with the reference,
+    a sweep over simulated walks, and the replay."""
+    import subprocess
+    mw = win.window
+    win.select_viewpoint(-1)
+    # 7: the step detection panel and the step signal with its threshold line
+    mw.docks["steps"].raise_()
+    mw.docks["signals"].raise_()
+    mw.resizeDocks([mw.docks["signals"]], [300], Qt.Orientation.Vertical)
+    win.set_setting("leg_threshold", 120.0)
+    shot("tune.png")
+    # 8: the heading plots, the hover cursor on the route, and the reference's errors
+    mw.docks["headings"].raise_()
+    mw.docks["reference"].raise_()
+    mw.headings.set_method_shown("toggle", True)
+    win.wait()
+    win.doc.set_cursor(120.0)
+    win.wait()
+    shot("headings.png")
+    win.doc.set_cursor(None)
+    win.undo()
+    # 9: a sweep of the leg threshold over four simulated walks
+    with tempfile.TemporaryDirectory() as tmp:
+        walks = []
+        for seed in range(1, 5):
+            d = os.path.join(tmp, f"walk{seed}")
+            subprocess.run([sys.executable, "-m", "sims_core.cli.main", "simulate", d,
+                            "--seed", str(seed), "--laps", "2"], check=True,
+                           capture_output=True)
+            walks.append(d)
+        mw.docks["sweeps"].raise_()
+        win.run_sweep(walks, "leg_threshold", 40, 240, 10, metric="step_error")
+        shot("sweep.png")
+    # 10: the replay, half way through the walk
+    mw.docks["problems"].raise_()
+    mw.resizeDocks([mw.docks["problems"]], [190], Qt.Orientation.Vertical)
+    t = win.doc.walk.t_s
+    win.replay_to(float(t[0] + (t[-1] - t[0]) * 0.55))
+    shot("replay.png")
+    mw.replay.stop()
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("-o", "--out", default=os.path.join(ROOT, "docs", "screenshots"))
@@ -164,6 +209,7 @@ def main(argv=None) -> int:
     win.select_viewpoint(10)
     shot("dark.png")
     mw.set_dark(False)
+    lab_shots(win, shot)
     win.close()
     shots += first_run_shots(args.out)
     os.unlink(prefs.name)

@@ -134,11 +134,9 @@ class SweepsPanel(QWidget):
 
         form = QFormLayout()
         form.addRow("Setting", self.setting)
-        rng = QHBoxLayout()
-        for label, w in (("from", self.start), ("to", self.stop), ("step", self.step)):
-            rng.addWidget(QLabel(label))
-            rng.addWidget(w, 1)
-        form.addRow("Range", rng)
+        form.addRow("From", self.start)
+        form.addRow("To", self.stop)
+        form.addRow("Step", self.step)
         form.addRow("Metric", self.metric_box)
         form.addRow("Method", self.method)
         buttons = QHBoxLayout()
@@ -158,7 +156,7 @@ class SweepsPanel(QWidget):
         lay.addLayout(exports)
         lay.addWidget(self.progress)
         lay.addWidget(self.summary)
-        self.plot.setMinimumHeight(220)
+        self.plot.setMinimumHeight(150)
         lay.addWidget(self.plot, 1)
         doc.settingsChanged.connect(self._show_current)
         last = prefs.get("sweep/setting", "leg_threshold")
@@ -170,6 +168,7 @@ class SweepsPanel(QWidget):
         s.setObjectName(f"sweep_{name}")
         s.setDecimals(4)
         s.setRange(-BIG, BIG)
+        s.setMinimumWidth(120)
         s.setKeyboardTracking(False)
         return s
 

@@ -41,7 +41,7 @@ class WalkList(QWidget):
         self.list.setSelectionMode(QListWidget.SelectionMode.ExtendedSelection)
         self.list.setToolTip("Walk folders (walk.dat, and reference.txt for the metrics "
                              "against a reference)")
-        self.list.setMaximumHeight(110)
+        self.list.setMaximumHeight(72)
         add = QPushButton("Add folders…")
         add.setToolTip("A walk folder, or a folder of walk folders")
         add.clicked.connect(self._browse)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 import pyqtgraph as pg
+from PySide6.QtGui import QColor, QPalette
 from PySide6.QtWidgets import QCheckBox, QHBoxLayout, QLabel, QVBoxLayout, QWidget
 
 from sims_core.settings import METHODS
@@ -89,7 +90,10 @@ class HeadingView(QWidget):
             b = QCheckBox(m)
             b.setObjectName(f"headingMethod_{m}")
             b.setChecked(m in self.chosen)
-            b.setStyleSheet(f"QCheckBox {{ color: {METHOD_COLOURS.get(m, '#404040')}; }}")
+            pal = b.palette()          # the text in the method's colour (a style sheet
+            pal.setColor(QPalette.ColorRole.WindowText,   # would redraw the box itself)
+                         QColor(METHOD_COLOURS.get(m, "#404040")))
+            b.setPalette(pal)
             b.setToolTip(f"Show the {m} heading in the upper plot")
             b.toggled.connect(lambda on, m=m: self.set_method_shown(m, on))
             row.addWidget(b)
@@ -114,8 +118,9 @@ class HeadingView(QWidget):
             p.setYRange(0, 360, padding=0.02)
             p.getAxis("left").setTicks([[(v, f"{v}") for v in (0, 180, 360)],
                                         [(v, "") for v in (90, 270)]])
-            p.addLegend(offset=(-10, 5), brush=pg.mkBrush(255, 255, 255, 210),
-                        pen=pg.mkPen("#c0c0c0"))
+            legend = p.addLegend(offset=(-10, 2), brush=pg.mkBrush(255, 255, 255, 200),
+                                 pen=pg.mkPen("#c0c0c0"), verSpacing=-6)
+            legend.setColumnCount(4)       # one row across the top: the curves stay visible
         self.lower.setLabel("bottom", "time", units="s")
         self.curves = {}
         for m in METHODS:
