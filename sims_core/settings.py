@@ -13,7 +13,12 @@ from dataclasses import dataclass, field
 
 from .errors import SimsError
 
-METHODS = ("compass", "gyro", "compass2d", "complementary", "kalman", "toggle", "compensating")
+METHODS = ("compass", "gyro", "compass2d", "complementary", "kalman", "toggle", "compensating",
+           "adaptive")
+#: how the toggle filter reads its threshold t (SPEC §2.2): "rate", the trapezoid-mean gyro
+#: rate in °/s (§7.5.3's sweep over 0-30 °/s); "change", the per-sample heading change in
+#: degrees (Eq. 6.32-6.33 read literally)
+TOGGLE_READINGS = ("rate", "change")
 STEP_SENSORS = ("legs", "accnorm", "accz")
 STEP_METHODS = ("threshold", "zero_crossing")
 STRIDE_MODES = ("unit", "metres", "swing")
@@ -96,13 +101,50 @@ class Settings:
                                  "Eq. 6.19)", "deg²", 0, 1e9, lo_open=True, ref="§6.3.1.2")
     kalman_r_gyro: float = _f(0.48, "Kalman measurement noise of the gyro rate (R[1,1])",
                               "(°/s)²", 0, 1e9, lo_open=True, ref="§6.3.1.2")
-    toggle_t: float = _f(3.0, "toggle filter: integrate the gyro while its per-sample "
-                         "heading change is at most this, else take the compass (Eq. 6.32)",
-                         "°", 0, 360, ref="§7.5.3")
+    toggle_t: float = _f(3.0, "toggle filter: integrate the gyro while its reading "
+                         "(toggle_reading) is at most this, else take the compass (Eq. 6.32)",
+                         "°/s (rate) or ° (change)", 0, 360, ref="§7.5.3")
+    toggle_reading: str = _c("rate", TOGGLE_READINGS,
+                             "what the toggle threshold is compared with: 'rate', the "
+                             "trapezoid-mean gyro rate (ω_k + ω_k-1)/2 in °/s, as §7.5.3 tunes "
+                             "t over 0-30 °/s; 'change', the per-sample heading change "
+                             "Δt (ω_k + ω_k-1)/2 in degrees, Eq. 6.32-6.33 read literally",
+                             "§6.3.1.3, §7.5.3")
     comp_field: float = _f(0.489, "compensating filter: the local magnetic field strength "
                            "(Eq. 6.36)", "G", 0, 10, lo_open=True, ref="§6.3.1.4")
     comp_c: float = _f(1.0, "compensating filter constant c (Eq. 6.36)", "", 0, 1,
                        ref="§7.5.4")
+    # --- adaptive heading (SPEC §2.2, beyond the thesis; FIELD-NOTES: Fusion, VQF) ------
+    adaptive_tau_s: float = _f(100.0, "adaptive: time constant of the compass correction of "
+                               "the integrated gyro heading (larger: trusts the gyro longer)",
+                               "s", 0, 1e6, lo_open=True)
+    adaptive_bias_tau_s: float = _f(1000.0, "adaptive: time constant of the gyro bias learnt "
+                                    "from the compass while walking (the integral term; "
+                                    "larger: slower)", "s", 0, 1e6, lo_open=True)
+    adaptive_rest_tau_s: float = _f(0.5, "adaptive: time constant of the gyro bias learnt "
+                                    "while at rest (the rate at rest is all bias)", "s", 0,
+                                    1e6, lo_open=True)
+    adaptive_rest_dps: float = _f(2.0, "adaptive: at rest, the gyro rate stays within this "
+                                  "of its low-passed value (VQF's 2 °/s)", "°/s", 0, 100,
+                                  lo_open=True)
+    adaptive_rest_acc_g: float = _f(0.05, "adaptive: at rest, |a| stays within this of 1 g "
+                                    "(VQF's 0.5 m/s²)", "g", 0, 2, lo_open=True)
+    adaptive_rest_s: float = _f(1.5, "adaptive: shortest rest used for the bias (VQF's "
+                                "1.5 s); the compass may also move at most "
+                                "adaptive_rest_dps × this over the rest", "s", 0, 600,
+                                lo_open=True)
+    adaptive_mag_tol: float = _f(0.10, "adaptive: the compass correction is gated off while "
+                                 "|m| departs from the local field by more than this "
+                                 "fraction (VQF's 10 %)", "", 0, 10, lo_open=True)
+    adaptive_dip_tol_deg: float = _f(10.0, "adaptive: ... or the field's dip departs from the "
+                                     "local dip by more than this (VQF's 10°)", "°", 0, 180,
+                                     lo_open=True)
+    adaptive_field_lp_s: float = _f(1.0, "adaptive: time constant of the low pass on |m| and "
+                                    "the dip before they are compared (averages the walking "
+                                    "tilt out of the dip)", "s", 0, 60)
+    adaptive_recover_s: float = _f(20.0, "adaptive: a departure that lasts this long is taken "
+                                   "as the new local field and the correction resumes "
+                                   "(VQF's 20 s)", "s", 0, 1e6, lo_open=True)
 
     # --- photos (SPEC §1.4, §2.4, thesis §5.2.3) ------------------------------------------
     photo_offset_s: float | str = field(default="auto", metadata=dict(

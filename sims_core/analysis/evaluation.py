@@ -48,7 +48,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import SimsError
-from .metrics import METRICS, REFERENCE_METRICS, ROUTE_METRICS, STEP_METRICS  # noqa: F401
+from .metrics import (DISTANCE_FILE, DISTANCE_METRICS, METRICS, REFERENCE_METRICS,  # noqa: F401
+                      ROUTE_METRICS, STEP_METRICS)
 from ..formats.elan import Annotations, read_elan
 from ..processing.route import group_viewpoints
 from ..settings import METHODS, Settings

@@ -6,6 +6,9 @@ REFERENCE_METRICS = {"step_error": "Steps", "step_error_percent": "Steps",
                      "straight_heading_error_deg": "Straights"}
 #: metrics of the route alone
 ROUTE_METRICS = ("loop_closure_percent", "loop_closure_error", "path_length")
-METRICS = tuple(REFERENCE_METRICS) + ROUTE_METRICS
+#: metrics of the route against the distance really walked (distance.txt beside walk.dat)
+DISTANCE_METRICS = ("path_length_error_percent",)
+DISTANCE_FILE = "distance.txt"
+METRICS = tuple(REFERENCE_METRICS) + ROUTE_METRICS + DISTANCE_METRICS
 #: metrics that depend on the detected steps only (no heading needed)
 STEP_METRICS = ("step_error", "step_error_percent")

@@ -3,7 +3,8 @@
 
 `sweep(walks, setting, values, metric)` evaluates one metric of `evaluation` (step_error,
 step_error_percent, turn_error_deg, stability_deg, straight_heading_error_deg,
-loop_closure_percent, loop_closure_error, path_length) on every walk for every value and
+loop_closure_percent, loop_closure_error, path_length, path_length_error_percent) on every
+walk for every value and
 returns a `SweepResult` (walks × values, mean and sd per value, the best value). The work is vectorised across the parameter axis where the maths allows:
 
 - "kernel:steps": the hysteresis threshold detector's parameters (leg_rest, leg_threshold,
@@ -12,8 +13,8 @@ returns a `SweepResult` (walks × values, mean and sd per value, the best value)
   (`threshold_counts`), giving exactly the step counts of `detect_steps`.
 - "kernel:heading": the heading constants (gyro_bias, still_* with gyro_bias=auto,
   declination, comp_z, kalman_q_yaw, kalman_q_rate, kalman_r_compass, kalman_r_gyro,
-  toggle_t, comp_field, comp_c): the walk's inputs are prepared once and the heading
-  module's own compiled kernel runs once per value on them, into one (values × records)
+  toggle_t, comp_field, comp_c, adaptive_*): the walk's inputs are prepared once and the
+  heading module's own compiled kernel runs once per value on them, into one (values × records)
   array; the metrics are then computed for all values at once (`evaluation.*_table`). The
   steps are detected once per walk.
 - "loop:steps": other step settings (zc_window_s, stride_m, leg_length_m), and the
@@ -28,12 +29,18 @@ The sweep makes the swept setting matter: a sensor's threshold selects that sens
 crossing; leg_length_m selects stride_mode=swing; still_* select gyro_bias=auto. Without an
 explicit `method`, a heading constant is evaluated with the method it tunes, as in the
 thesis (gyro_bias → gyro, §7.4; comp_z → complementary; kalman_* → kalman; toggle_t →
-toggle; comp_c, comp_field → compensating; declination → compass2d). Each such choice is
-said in `notes`.
+toggle; comp_c, comp_field → compensating; declination → compass2d; adaptive_* →
+adaptive). Each such choice is said in `notes`.
 
 A re-arm level follows its threshold when it is 'threshold' (the default: the thesis's
 detector) or a number equal to the threshold in the base settings; another number stays,
 lowered to the threshold where it would exceed it.
+
+leg_length_m, the scale of stride_mode=swing (Eq. 6.38), is calibrated per walker against the
+distance walked: path_length_error_percent = 100 |path_length − D| / D with D from the walk
+folder's distance.txt (the simulator writes the true distance; for a real walker, the
+measured course), signed in `per_walk_signed`; it is its default metric. (The loop closure
+in percent of the path does not depend on it.)
 
 Step errors are signed (step_count − reference_steps); the sweep's step_error and
 step_error_percent are their absolute values (the error of Figures 7-12), the signed ones
@@ -71,7 +78,8 @@ STEP_SETTINGS = set(THRESHOLD_PARAMS) | {"zc_window_s", "stride_m", "leg_length_
 #: settings that change the heading only
 HEADING_SETTINGS = {"gyro_bias", "still_rate_dps", "still_acc_g", "still_min_s", "declination",
                     "comp_z", "kalman_q_yaw", "kalman_q_rate", "kalman_r_compass",
-                    "kalman_r_gyro", "toggle_t", "comp_field", "comp_c"}
+                    "kalman_r_gyro", "toggle_t", "comp_field", "comp_c"} | {
+                        n for n in names() if n.startswith("adaptive_")}
 _BIAS = {"gyro_bias", "still_rate_dps", "still_acc_g", "still_min_s"}
 #: the heading settings each method reads
 USES = {
@@ -79,6 +87,7 @@ USES = {
     "gyro": set(_BIAS), "complementary": _BIAS | {"comp_z"},
     "kalman": _BIAS | {"kalman_q_yaw", "kalman_q_rate", "kalman_r_compass", "kalman_r_gyro"},
     "toggle": _BIAS | {"toggle_t"}, "compensating": _BIAS | {"comp_field", "comp_c"},
+    "adaptive": _BIAS | {n for n in names() if n.startswith("adaptive_")},
 }
 #: the method a heading constant is calibrated with (thesis §7.4-7.5)
 CALIBRATION_METHOD = {
@@ -86,6 +95,7 @@ CALIBRATION_METHOD = {
     "declination": "compass2d", "comp_z": "complementary", "kalman_q_yaw": "kalman",
     "kalman_q_rate": "kalman", "kalman_r_compass": "kalman", "kalman_r_gyro": "kalman",
     "toggle_t": "toggle", "comp_field": "compensating", "comp_c": "compensating",
+    **{n: "adaptive" for n in names() if n.startswith("adaptive_")},
 }
 _SENSOR_PREFIX = {"legs": "leg", "accnorm": "accnorm", "accz": "accz"}
 
@@ -93,6 +103,8 @@ _SENSOR_PREFIX = {"legs": "leg", "accnorm": "accnorm", "accz": "accz"}
 def default_metric(setting: str) -> str:
     """The thesis's measure for a setting: step error for step detection (§4.8.1), loop
     closure ("total displacement", §7.4-7.5) for everything else."""
+    if setting == "leg_length_m":
+        return "path_length_error_percent"     # a stride's scale: against the distance walked
     return "step_error" if setting in THRESHOLD_PARAMS or setting == "zc_window_s" \
         else "loop_closure_percent"
 
@@ -201,6 +213,7 @@ class Case:
     name: str
     walk: object
     annotations: Annotations | None = None
+    distance_m: float | None = None     # the distance really walked (distance.txt), if known
 
 
 def load_case(path, name: str | None = None, need_reference: bool = False) -> Case:
@@ -220,7 +233,26 @@ def load_case(path, name: str | None = None, need_reference: bool = False) -> Ca
             raise SimsError(f"{os.fspath(path)}: no {ev.REFERENCE_FILE} (reference "
                             "annotations), which this metric needs")
         ann = ev.load_reference(ref_path)
-    return Case(name or ev.walk_name(path), walk, ann)
+    return Case(name or ev.walk_name(path), walk, ann, load_distance(path))
+
+
+def load_distance(path) -> float | None:
+    """The distance really walked, in metres, from the `distance.txt` in the walk's folder
+    (one number; the simulator writes the true one, an inspector the measured course);
+    None when there is none. SimsError when it is there but not a positive number."""
+    from .metrics import DISTANCE_FILE
+    folder = path if os.path.isdir(path) else os.path.dirname(os.fspath(path))
+    f = os.path.join(folder, DISTANCE_FILE)
+    if not os.path.isfile(f):
+        return None
+    try:
+        text = open(f, encoding="utf-8").read().split("#")[0].strip()
+        d = float(text)
+    except (OSError, ValueError):
+        raise SimsError(f"{f}: expected the distance walked in metres (one number)") from None
+    if not (math.isfinite(d) and d > 0):
+        raise SimsError(f"{f}: the distance walked must be a positive number of metres")
+    return d
 
 
 def _cases(walks, need_reference) -> list:
@@ -324,6 +356,8 @@ def plan_sweep(setting, values, metric=None, settings=None, method=None) -> Plan
     if setting in STEP_SETTINGS:
         if metric in ev.STEP_METRICS and setting in ("stride_m", "leg_length_m"):
             path = "constant"
+        elif metric in ev.DISTANCE_METRICS:
+            path = "loop:steps"
         elif metric in ("turn_error_deg", "stability_deg", "straight_heading_error_deg"):
             path = "constant"
         elif setting in THRESHOLD_PARAMS and metric in ev.STEP_METRICS and \
@@ -451,10 +485,15 @@ def heading_table(walk, plan: Plan) -> np.ndarray:
                 hf.kalman_kernel(c, w, dt, float(s.kalman_q_yaw), float(s.kalman_q_rate),
                                  float(s.kalman_r_compass), float(s.kalman_r_gyro), st, out[j])
             elif method == "toggle":
-                hf.toggle_kernel(c, w, dt, float(s.toggle_t), st, out[j])
+                hf.toggle_kernel(c, w, dt, float(s.toggle_t), s.toggle_reading == "change",
+                                 st, out[j])
             elif method == "compensating":
                 hf.compensating_kernel(c, w, dt, p.anorm, p.mnorm, float(s.comp_field),
                                        float(s.comp_c), st, out[j])
+            elif method == "adaptive":
+                from ..processing.heading.adaptive import adaptive_kernel, adaptive_params
+                adaptive_kernel(c, w, dt, p.anorm, p.mnorm, p.sdip, adaptive_params(s), st,
+                                out[j])
             else:
                 raise SimsError(f"unknown heading method {method!r}")
     for j in range(len(sv)):
@@ -524,6 +563,15 @@ def _walk_row(case: Case, plan: Plan):
         notes.extend(ref.notes)
     if metric in ev.REFERENCE_METRICS and ref is None:
         raise SimsError(f"{case.name}: no reference annotations, which {metric} needs")
+    if metric in ev.DISTANCE_METRICS:
+        if case.distance_m is None:
+            raise SimsError(f"{case.name}: no {ev.DISTANCE_FILE} (the distance walked, in "
+                            f"metres), which {metric} needs")
+        sub = Plan(plan.setting, "path_length", plan.method, plan.values, plan.base,
+                   plan.per_value, plan.path, plan.notes)
+        length, _, notes = _walk_row(case, sub)
+        signed = 100.0 * (length - case.distance_m) / case.distance_m
+        return np.abs(signed), signed, notes
     signed = None
     path = plan.path
     if path == "constant":
@@ -598,7 +646,7 @@ def sweep(walks, setting: str, values, metric: str | None = None,
         raise SimsError("no walk could be processed")
     cases = used
     per_walk = np.vstack(rows)
-    signed = (np.vstack(signed_rows) if plan.metric in ev.STEP_METRICS
+    signed = (np.vstack(signed_rows) if plan.metric in ev.STEP_METRICS + ev.DISTANCE_METRICS
               and all(s is not None for s in signed_rows) else None)
     missing = [c.name for c, r in zip(cases, rows) if not np.isfinite(r).any()]
     if missing:

@@ -189,8 +189,9 @@ def test_turn_errors_of_the_methods(one):
         dur = u["end_s"] - u["begin_s"]
         assert u["detected_deg"] - g["detected_deg"] == pytest.approx(-bias * dur, abs=1e-6)
     assert raw["turn_error_deg"] > gyro["turn_error_deg"] + 3.0
-    # the compass suffers from the walk's accelerations and the interference, still < 20°
-    assert compass["turn_error_deg"] < 20.0
+    # the compass suffers from the walk's accelerations, the interference, its soft iron
+    # and its lag (0.15-0.3 s, which the end of a quick turn shows in full), still < 35°
+    assert compass["turn_error_deg"] < 35.0
     # and the gyro is the steadier on the straights (thesis §4.8.4)
     assert gyro["stability_deg"] < compass["stability_deg"]
 
@@ -242,10 +243,11 @@ def test_pairwise_adjusts_over_all_pairs():
     base = rng.normal(10, 1, 8)
     table = {m: base + k * 0.3 + rng.normal(0, 0.2, 8) for k, m in enumerate(METHODS)}
     rows = ev.pairwise(table)
-    assert len(rows) == 21
+    n = len(METHODS) * (len(METHODS) - 1) // 2          # 28: the thesis's 21 and adaptive's 7
+    assert len(rows) == n == 28
     for r in rows:
         p = stats.ttest_rel(table[r["a"]], table[r["b"]]).pvalue
-        assert r["p_t_sidak"] == pytest.approx(min(1.0, 1 - (1 - p) ** 21), rel=1e-9, abs=1e-15)
+        assert r["p_t_sidak"] == pytest.approx(min(1.0, 1 - (1 - p) ** n), rel=1e-9, abs=1e-15)
         assert r["significant_t"] == (r["p_t_sidak"] < 0.05)
 
 
@@ -259,12 +261,12 @@ def test_compass2d_is_significantly_worse_than_compass(twenty_dirs):
     """The thesis's main finding (§7.6, Figure 77) holds on twenty simulated walks.
 
     (On six walks it does not reliably: the simulator's 2-D compass is sometimes as good
-    as the tilt-compensated one, and Šidák over 21 pairs asks for p < 0.0024.)"""
+    as the tilt-compensated one, and Šidák over 28 pairs asks for p < 0.0018.)"""
     seen = []
     r = ev.compare_methods(twenty_dirs,
                            progress=lambda i, n, name: seen.append((i, n, name)))
     assert seen[-1] == (20, 20, "w620")
-    assert r["comparisons"] == 21 and len(r["walks"]) == 20
+    assert r["comparisons"] == 28 and len(r["walks"]) == 20
     pair = next(x for x in r["pairwise"] if (x["a"], x["b"]) == ("compass", "compass2d"))
     assert pair["n"] == 20
     assert pair["mean_difference"] < -3.0          # compass − compass2d: 2-D is worse

@@ -1,7 +1,8 @@
-"""Heading: seven ways to tell which way the walker faces (SPEC §2.2, thesis §4.6.2, §6.3).
+"""Heading: eight ways to tell which way the walker faces (SPEC §2.2, thesis §4.6.2, §6.3):
+the thesis's seven and `adaptive`, beyond the thesis (`adaptive`).
 
     heading_series(walk, settings, method=None) -> float64 degrees per record, unwrapped
-    all_headings(walk, settings)                 -> {method: series} for all seven
+    all_headings(walk, settings)                 -> {method: series} for all eight
     effective_gyro_bias(walk, settings)          -> the °/s offset added to every gyro rate
     gyro_bias_note(walk, settings)               -> what to tell the user about it, or None
     HeadingFilter(method, settings).run(...)     -> the same, live, chunk by chunk
@@ -20,16 +21,17 @@ from ...settings import METHODS
 from .compass import (DEFAULT_GYRO_BIAS, GyroBias, compass2d_raw, effective_gyro_bias,
                       estimate_gyro_bias, fill_leading, gyro_bias_note, unwrap_deg, wrap180,
                       wrap360)
-from .filters import (FIELDS, ComplementaryHeading, Compass2DHeading, CompassHeading,
-                      CompensatingHeading, GyroHeading, HeadingFilter, KalmanHeading,
-                      Prepared, ToggleHeading, load_calibration, new_state, run_method)
+from .filters import (FIELDS, AdaptiveHeading, ComplementaryHeading, Compass2DHeading,
+                      CompassHeading, CompensatingHeading, GyroHeading, HeadingFilter,
+                      KalmanHeading, Prepared, ToggleHeading, load_calibration, new_state,
+                      run_method)
 from .magcal import MagCalibration
 
 __all__ = [
     "METHODS", "heading_series", "all_headings", "effective_gyro_bias", "estimate_gyro_bias",
     "gyro_bias_note", "GyroBias", "DEFAULT_GYRO_BIAS", "HeadingFilter", "CompassHeading",
     "GyroHeading", "Compass2DHeading", "ComplementaryHeading", "KalmanHeading",
-    "ToggleHeading", "CompensatingHeading", "MagCalibration", "wrap180", "wrap360",
+    "ToggleHeading", "CompensatingHeading", "AdaptiveHeading", "MagCalibration", "wrap180", "wrap360",
     "unwrap_deg", "compass2d_raw", "prepare",
 ]
 
@@ -68,7 +70,7 @@ def heading_series(walk, settings, method: str | None = None, *, bias=None) -> n
 
 
 def all_headings(walk, settings, *, bias=None) -> dict:
-    """{method: heading_series(walk, settings, method)} for the seven methods, sharing
+    """{method: heading_series(walk, settings, method)} for every method, sharing
     one preparation of the inputs."""
     p = prepare(walk, settings, bias)
     return {m: _series(m, p, settings, walk.source) for m in METHODS}

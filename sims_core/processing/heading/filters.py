@@ -1,4 +1,5 @@
-"""The seven heading methods (SPEC §2.2, thesis §6.3) as compiled kernels and a live filter.
+"""The heading methods (SPEC §2.2, thesis §6.3) as compiled kernels and a live filter: the
+seven of the thesis here, the eighth (`adaptive`, beyond the thesis) in `adaptive`.
 
 Every method is one sequential kernel `k(inputs..., params, state, out)` that continues from
 `state`, so the batch series (one call over the whole walk) and the live filter (one call per
@@ -187,16 +188,25 @@ def kalman_kernel(c, w, dt, q0, q1, r0, r1, state, out):
 
 
 @kernel
-def toggle_kernel(c, w, dt, t, state, out):
-    """Eq. 6.32-6.33: alpha_k = dt (omega_k + omega_{k-1}) / 2; |alpha_k| <= t: integrate
-    gamma_{k-1} + omega_k dt, else take the compass on the branch nearest gamma_{k-1}."""
+def toggle_kernel(c, w, dt, t, per_sample, state, out):
+    """Eq. 6.32-6.33: the gyro's reading x_k <= t: integrate gamma_{k-1} + omega_k dt, else
+    take the compass on the branch nearest gamma_{k-1}.
+
+    per_sample false (toggle_reading=rate, the default): x_k = |omega_k + omega_{k-1}| / 2,
+    the trapezoid-mean rate in °/s, which is what §7.5.3 tunes ("between 0 and 30 degrees
+    per second", from rates that "average at around 16 degrees per second") and what §7.6
+    measured (toggle equal to the compass). per_sample true (toggle_reading=change): x_k =
+    |alpha_k| = |dt (omega_k + omega_{k-1}) / 2|, the per-sample heading change in degrees
+    of Eq. 6.32-6.33 read literally."""
     for k in range(len(c)):
         if state[INIT] == 0.0:
             _begin(state, _ok(c[k]) and _ok(w[k]) and _ok(dt[k]), c[k], w[k], out, k)
             continue
         if _ok(c[k]) and _ok(w[k]) and _ok(dt[k]):
             h = _interval(state, dt[k])
-            alpha = h * (w[k] + state[PREV_RATE]) * 0.5
+            alpha = (w[k] + state[PREV_RATE]) * 0.5
+            if per_sample:
+                alpha *= h
             if abs(alpha) <= t:
                 state[EST] += w[k] * h
             else:
@@ -236,7 +246,9 @@ NEEDS = {"compass": ("compass_heading",), "gyro": ("compass_heading", "gyro_rate
          "compass2d": ("mag_x", "mag_y"), "complementary": ("compass_heading", "gyro_rate"),
          "kalman": ("compass_heading", "gyro_rate"), "toggle": ("compass_heading", "gyro_rate"),
          "compensating": ("compass_heading", "gyro_rate", "mag_x", "mag_y", "mag_z",
-                          "acc_x", "acc_y", "acc_z")}
+                          "acc_x", "acc_y", "acc_z"),
+         "adaptive": ("compass_heading", "gyro_rate", "mag_x", "mag_y", "mag_z",
+                      "acc_x", "acc_y", "acc_z")}
 FIELDS = ("compass_heading", "gyro_rate", "mag_x", "mag_y", "mag_z", "acc_x", "acc_y", "acc_z")
 
 
@@ -293,6 +305,21 @@ def _mnorm(p):
     return np.sqrt(p._get("mag_x") ** 2 + p._get("mag_y") ** 2 + p._get("mag_z") ** 2)
 
 
+def _sin_dip(p):
+    """sin of the field's dip below the plane normal to the accelerometer's "down":
+    m·a / (|m| |a|) (the sign convention does not matter: the adaptive method compares it
+    with the value it learnt on the same walk)."""
+    if p.cal is not None:
+        m = p.mag_cal
+        mx, my, mz = m[:, 0], m[:, 1], m[:, 2]
+    else:
+        mx, my, mz = p._get("mag_x"), p._get("mag_y"), p._get("mag_z")
+    ax, ay, az = p._get("acc_x"), p._get("acc_y"), p._get("acc_z")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s = (mx * ax + my * ay + mz * az) / (p.mnorm * p.anorm)
+    return np.ascontiguousarray(s)
+
+
 _DERIVED = {
     "compass": lambda p: p._get("compass_heading"),
     "rate": lambda p: p._get("gyro_rate") + p.bias,
@@ -301,6 +328,7 @@ _DERIVED = {
     "anorm": lambda p: np.sqrt(p._get("acc_x") ** 2 + p._get("acc_y") ** 2
                                + p._get("acc_z") ** 2),
     "mnorm": _mnorm,
+    "sdip": _sin_dip,
 }
 
 
@@ -321,10 +349,15 @@ def run_method(method: str, p: Prepared, settings, state: np.ndarray) -> np.ndar
         kalman_kernel(p.compass, p.rate, p.dt, float(s.kalman_q_yaw), float(s.kalman_q_rate),
                       float(s.kalman_r_compass), float(s.kalman_r_gyro), state, out)
     elif method == "toggle":
-        toggle_kernel(p.compass, p.rate, p.dt, float(s.toggle_t), state, out)
+        toggle_kernel(p.compass, p.rate, p.dt, float(s.toggle_t),
+                      s.toggle_reading == "change", state, out)
     elif method == "compensating":
         compensating_kernel(p.compass, p.rate, p.dt, p.anorm, p.mnorm, float(s.comp_field),
                             float(s.comp_c), state, out)
+    elif method == "adaptive":
+        from .adaptive import adaptive_kernel, adaptive_params
+        adaptive_kernel(p.compass, p.rate, p.dt, p.anorm, p.mnorm, p.sdip,
+                        adaptive_params(s), state, out)
     else:
         raise SimsError(f"unknown heading method {method!r}: choose one of "
                         + ", ".join(METHODS))
@@ -332,6 +365,9 @@ def run_method(method: str, p: Prepared, settings, state: np.ndarray) -> np.ndar
 
 
 def new_state(method: str) -> np.ndarray:
+    if method == "adaptive":
+        from .adaptive import A_STATE_LEN
+        return np.zeros(A_STATE_LEN)
     return np.zeros(U_STATE if method in ("compass", "compass2d") else STATE_LEN)
 
 
@@ -423,3 +459,4 @@ ComplementaryHeading = _method_filter("ComplementaryHeading", "complementary")
 KalmanHeading = _method_filter("KalmanHeading", "kalman")
 ToggleHeading = _method_filter("ToggleHeading", "toggle")
 CompensatingHeading = _method_filter("CompensatingHeading", "compensating")
+AdaptiveHeading = _method_filter("AdaptiveHeading", "adaptive")

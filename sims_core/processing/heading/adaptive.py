@@ -1,0 +1,173 @@
+"""The eighth heading method, `adaptive` (SPEC §2.2; beyond the thesis).
+
+The thesis's fusions lean on the compass sample by sample, so they inherit its walking tilt
+errors, its lag in turns and every magnetic disturbance, which the compensating filter
+(Eq. 6.34-6.37) only down-weights. `adaptive` turns that round: the heading is the
+integrated gyro (trapezoid rule, Eq. 6.8) and the compass is a slow correction, in the
+manner of a complementary filter with an integral term (Mahony-style; the anchors in
+FIELD-NOTES are Fusion/imufusion and VQF):
+
+- heading: gamma += dt (r_k + r_{k-1}) / 2 with r = omega + b (omega already carries the
+  gyro_bias offset); then, while the field is trusted,
+  gamma += dt / (tau + dt) · e with e = wrap180(compass − gamma), the innovation wrapped to
+  ±180° so a walk facing north never jumps (the state stays unwrapped);
+- bias b, online, two ways:
+  * at rest, quickly: a rest is a run of records where |a| stays within
+    `adaptive_rest_acc_g` of 1 g, the rate within `adaptive_rest_dps` of the run's mean rate,
+    and the compass within adaptive_rest_dps × adaptive_rest_s of where the run began
+    (steadiness, as VQF's rest detector, so a wrong bias does not hide a rest). Once a run has
+    lasted `adaptive_rest_s` the rate there is all bias: b moves toward −omega with time
+    constant `adaptive_rest_tau_s` for as long as the rest lasts (the heading keeps
+    integrating the corrected rate, so a slow turn the detector missed is not thrown away);
+  * while walking, slowly: b += dt · e / (tau · adaptive_bias_tau_s), the integral term of
+    the compass correction (while the field is trusted);
+- gate: |m| and the dip of the field (the angle between m and the accelerometer's "down",
+  both low-passed over `adaptive_field_lp_s` so the walking tilt averages out) are compared
+  with the local field, learnt at the first record. While |m| departs by more than
+  `adaptive_mag_tol` (a fraction) or the dip by more than `adaptive_dip_tol_deg`, the compass
+  correction is off (VQF flags a disturbance at 10 % and 10°); it resumes as soon as both are
+  back. A departure lasting `adaptive_recover_s` is taken as the new local field (VQF's
+  "new field" time; Fusion forces recovery after a timeout likewise), so a walk that starts
+  in a disturbed spot or moves to another building recovers.
+
+Every constant is a setting (`settings.Settings.adaptive_*`). The kernel follows the
+conventions of `filters` (start at the first usable record, skipped non-finite records,
+no integration across a rig pause) and carries all of its state in `state`, so the live
+filter over any chunking equals the batch series.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..._jit import kernel
+from .compass import nearest_branch, wrap180_scalar
+from .filters import CARRY, EST, INIT, PREV_RATE, _begin, _interval, _ok, _skip
+
+# state layout (INIT, CARRY, EST, PREV_RATE as in `filters`)
+A_BIAS = 4        # online bias correction added to the rate, °/s
+A_RUN_T = 5       # length of the current steady run, s
+A_RUN_INT = 6     # integral of the rate over the run (deg) — its mean rate × its length
+A_RUN_G0 = 7      # the heading where the run began (for inspection)
+A_RUN_C0 = 8      # the (unwrapped) compass where the run began
+A_CUNW = 9        # the compass, unwrapped
+A_MLP = 10        # low-passed |m|
+A_SLP = 11        # low-passed sin(dip)
+A_REF_M = 12      # the local field: |m| ...
+A_REF_DIP = 13    # ... and its dip, degrees
+A_DIST_T = 14     # how long the field has departed from it, s
+A_REST = 15       # 1 while at rest (the run has lasted adaptive_rest_s)
+A_GATE = 16       # 1 while the compass correction is gated off (for inspection)
+A_STATE_LEN = 17
+
+# parameter vector layout
+P_TAU, P_BIAS_TAU, P_REST_TAU, P_REST_DPS, P_REST_ACC, P_REST_S, P_MAG_TOL, P_DIP_TOL, \
+    P_LP_S, P_RECOVER_S = range(10)
+
+
+def adaptive_params(settings) -> np.ndarray:
+    """The kernel's constants, from the settings, as one float64 vector."""
+    s = settings
+    return np.array([s.adaptive_tau_s, s.adaptive_bias_tau_s, s.adaptive_rest_tau_s,
+                     s.adaptive_rest_dps, s.adaptive_rest_acc_g, s.adaptive_rest_s,
+                     s.adaptive_mag_tol, s.adaptive_dip_tol_deg, s.adaptive_field_lp_s,
+                     s.adaptive_recover_s], dtype=np.float64)
+
+
+@kernel(inline=True)
+def _dip_deg(sdip):
+    if sdip > 1.0:
+        sdip = 1.0
+    elif sdip < -1.0:
+        sdip = -1.0
+    return math.degrees(math.asin(sdip))
+
+
+@kernel
+def adaptive_kernel(c, w, dt, anorm, mnorm, sdip, prm, state, out):
+    """The adaptive heading (module docstring) of one chunk, continuing from `state`."""
+    tau = prm[P_TAU]
+    k_bias = 1.0 / (prm[P_TAU] * prm[P_BIAS_TAU])
+    rest_tau = prm[P_REST_TAU]
+    rest_dps = prm[P_REST_DPS]
+    rest_acc = prm[P_REST_ACC]
+    rest_s = prm[P_REST_S]
+    rest_deg = rest_dps * rest_s
+    mag_tol = prm[P_MAG_TOL]
+    dip_tol = prm[P_DIP_TOL]
+    lp_s = prm[P_LP_S]
+    recover_s = prm[P_RECOVER_S]
+    for k in range(len(c)):
+        usable = (_ok(c[k]) and _ok(w[k]) and _ok(dt[k]) and _ok(anorm[k]) and _ok(mnorm[k])
+                  and _ok(sdip[k]))
+        if state[INIT] == 0.0:
+            if _begin(state, usable, c[k], w[k], out, k):
+                state[A_BIAS] = 0.0
+                state[A_RUN_T] = 0.0
+                state[A_RUN_INT] = 0.0
+                state[A_RUN_G0] = c[k]
+                state[A_RUN_C0] = c[k]
+                state[A_CUNW] = c[k]
+                state[A_MLP] = mnorm[k]
+                state[A_SLP] = sdip[k]
+                state[A_REF_M] = mnorm[k]
+                state[A_REF_DIP] = _dip_deg(sdip[k])
+                state[A_DIST_T] = 0.0
+                state[A_REST] = 0.0
+                state[A_GATE] = 0.0
+            continue
+        if not usable:
+            _skip(state, dt[k])
+            out[k] = state[EST]
+            continue
+        h = _interval(state, dt[k])
+        cu = nearest_branch(c[k], state[A_CUNW])
+        state[A_CUNW] = cu
+        # --- the gate: the field against the local field ---------------------------------
+        a = h / (lp_s + h) if lp_s + h > 0.0 else 1.0
+        state[A_MLP] += a * (mnorm[k] - state[A_MLP])
+        state[A_SLP] += a * (sdip[k] - state[A_SLP])
+        dip = _dip_deg(state[A_SLP])
+        ref_m = state[A_REF_M]
+        gated = (abs(state[A_MLP] - ref_m) > mag_tol * abs(ref_m)
+                 or abs(dip - state[A_REF_DIP]) > dip_tol)
+        if gated:
+            state[A_DIST_T] += h
+            if state[A_DIST_T] >= recover_s:      # a lasting departure: the new local field
+                state[A_REF_M] = state[A_MLP]
+                state[A_REF_DIP] = dip
+                state[A_DIST_T] = 0.0
+                gated = False
+        else:
+            state[A_DIST_T] = 0.0
+        state[A_GATE] = 1.0 if gated else 0.0
+        # --- rest: a steady run of records -----------------------------------------------
+        run_t = state[A_RUN_T]
+        steady = abs(anorm[k] - 1.0) <= rest_acc and abs(cu - state[A_RUN_C0]) <= rest_deg
+        if steady and run_t > 0.0:
+            steady = abs(w[k] - state[A_RUN_INT] / run_t) <= rest_dps
+        if steady and h > 0.0:
+            state[A_RUN_T] = run_t + h
+            state[A_RUN_INT] += h * w[k]
+        elif not steady:
+            state[A_RUN_T] = 0.0
+            state[A_RUN_INT] = 0.0
+            state[A_RUN_G0] = state[EST]
+            state[A_RUN_C0] = cu
+        if state[A_RUN_T] >= rest_s:
+            # at rest: the rate is all bias
+            state[A_REST] = 1.0
+            state[A_BIAS] += h / (rest_tau + h) * (-w[k] - state[A_BIAS])
+        else:
+            state[A_REST] = 0.0
+        r = w[k] + state[A_BIAS]
+        state[EST] += h * (r + state[PREV_RATE]) * 0.5
+        state[PREV_RATE] = r
+        # --- the compass correction ------------------------------------------------------
+        if not gated and h > 0.0:
+            e = wrap180_scalar(c[k] - state[EST])
+            state[EST] += h / (tau + h) * e
+            if state[A_REST] == 0.0:
+                state[A_BIAS] += h * k_bias * e
+        out[k] = state[EST]
