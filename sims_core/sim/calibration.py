@@ -9,9 +9,15 @@ offset, non-circular ellipses). The same distortion applies to the walk's magnet
 calibration fitted here corrects the walk. The recording ends 5 minutes before the walk
 starts, on the same rig clock; it has no photos, the legs rest.
 
-Distortion by default (with `calibration_spin` and no `hard_iron` / `soft_iron` given):
-hard iron 0.03-0.08 G per axis (random sign), soft iron S = Q·diag(1 + e)·Qᵀ with a random
-rotation Q and e uniform in ±0.15; `soft_iron` F sets e uniform in ±F.
+Distortion by default (no `hard_iron` / `soft_iron` given): every rig carries iron (the
+battery pack, the camera's motor and the wiring beside the torso unit), so every walk has
+some. Hard iron HARD_IRON_G per axis (random sign), soft iron S = Q·diag(1 + e)·Qᵀ with a
+random rotation Q and e uniform in ±SOFT_IRON; with `calibration_spin` the distortion is the
+larger one a calibration is made for (hard iron 0.03-0.08 G per axis, e in ±0.15).
+`soft_iron` F sets e uniform in ±F. The sizes are modelling choices: Figure 51 shows the
+thesis's rig's offset ellipses without figures, and the HMC6343's own calibration removes
+only the hard iron from its heading (FIELD-NOTES), so the tilt-compensated compass keeps the
+soft iron and the 2-D compass (Eq. 4.2, from the raw readings) keeps both.
 """
 from __future__ import annotations
 
@@ -32,16 +38,20 @@ def random_rotation(rng: np.random.Generator) -> np.ndarray:
     return q
 
 
+#: default distortion of a walk without a calibration spin: hard iron per axis (G), soft iron ±
+HARD_IRON_G = (0.06, 0.1)
+SOFT_IRON = 0.05
+
+
 def make_distortion(o, rng: np.random.Generator):
     """(hard_iron (3,), soft_iron (3, 3)) of the torso magnetometer."""
     want = o.calibration_spin
+    lo, hi = (0.03, 0.08) if want else HARD_IRON_G
     if o.hard_iron is not None:
         hard = np.array(o.hard_iron, dtype=float)
-    elif want:
-        hard = rng.uniform(0.03, 0.08, 3) * rng.choice([-1.0, 1.0], 3)
     else:
-        hard = np.zeros(3)
-    f = o.soft_iron if o.soft_iron is not None else (0.15 if want else 0.0)
+        hard = rng.uniform(lo, hi, 3) * rng.choice([-1.0, 1.0], 3)
+    f = o.soft_iron if o.soft_iron is not None else (0.15 if want else SOFT_IRON)
     if f > 0:
         q = random_rotation(rng)
         soft = q @ np.diag(1.0 + rng.uniform(-f, f, 3)) @ q.T

@@ -6,15 +6,29 @@ camera (0.8 s), shoot, re-aim and shoot again, lower the camera, leave (3-5 s in
 torso turns part of the way (30-60 %) toward the subject and back. The first stand (the start
 tone at t = 0) and the last last about 3 s.
 
+The walker. Each seed draws one walker, so walks of different seeds differ in rhythm as
+the thesis's eight participants did (§7.6 found the gyro's error to differ by participant):
+a cadence of `cadence` × 0.88-1.12, a pace at the photo spots (every stand's timings × 0.8-1.5)
+and a habit of lingering there (up to 0-2.5 s more per photo stand, drawn per stand), the leg that
+starts a bout, and the leg-gyro swing below.
+
 Steps. A bout of length D takes n steps of `stride` metres at full pace: the first two and
 last two are shorter (55 %, 85 %, ..., 85 %, 50 %), steps touching a corner arc 20 % shorter,
 each varies by 4 %, and n is the count that needs the least stretching to add up to D. A
-step lasts 1/`cadence` s ± 3 % (first and last 10 % longer, on an arc 5 % longer). Legs
-alternate, the walker's preferred leg first 70 % of the time. Each step's leg-gyro swing
-peak (counts above rest) grows with its stride, `swing = A·(0.65 + 0.35·stride/L)` ± 5 %
-with A = 170-190 for the walker, so stride correlates with swing (Eq. 6.38); 1.5 % of steps
-are weak (55-72 %). The shank's swing is a half-sine over 80 % of the step before heel
-strike, with negative lobes at toe-off (20 %) and heel strike (30 %).
+step lasts 1/cadence s ± 3 % (first and last 10 % longer, on an arc 5 % longer). Legs
+alternate, the walker's preferred leg first 70 % of the time.
+
+Leg-gyro swing (Eq. 6.38, after Tong & Granat 1999 as the thesis cites them: stride ≈ the
+shank's inclination range over the swing × a length of the leg). Each step's range is
+stride / l_w ± 3 %, with l_w the walker's own length, so the lobe's integral follows the
+stride. The lobe is a half-sine before heel strike lasting 80 % of the step × (stride/L)^0.7
+(short steps swing quicker as well as through less), so its peak grows as (stride/L)^0.3 over
+the step's duration; at full stride the peak is A = 215-245 counts for the walker (≈ 520-590
+°/s at the thesis's 2.4 °/s per count), which puts the shortest steps (the first and last of
+a bout, ≈ 75 % of A) at about 160-180 counts, clear of the thesis's 110-count threshold, as
+the thesis's participants' steps were (§4.8.1.1: 110 was a threshold common to all). 1.5 % of
+steps are weak (peak 75-90 %, the range likewise). Negative lobes at toe-off (20 % of the peak) and
+heel strike (30 %).
 
 Torso. Along the path the torso advances by a cubic Hermite per step, 10 % faster than the
 step's mean at heel strike and slower mid-stance, which gives the forward braking and
@@ -39,7 +53,8 @@ LAT_AMP = 0.02               # m
 ROLL_AMP = 2.5               # deg
 YAW_SWAY = 1.5               # deg
 NOD_AMP = 1.5                # deg
-SWING_FRACTION = 0.8         # swing phase / step duration
+SWING_FRACTION = 0.8         # swing phase / step duration (at full stride)
+LEG_DPS_PER_COUNT = 2.4      # the leg gyroscopes' °/s per ADC count (thesis §4.8.1.1)
 
 
 @dataclass
@@ -53,6 +68,7 @@ class Steps:
     leg: np.ndarray           # 0 = left, 1 = right
     stride: np.ndarray        # m
     swing: np.ndarray         # leg-gyro peak, ADC counts above rest
+    swing_s: np.ndarray       # duration of the swing lobe, s
     vert: np.ndarray          # bob amplitude (m, peak to peak)
     lat: np.ndarray           # lateral sway (m)
     impact: np.ndarray        # heel-strike impact (m/s²)
@@ -210,8 +226,7 @@ class Motion:
         out = np.zeros(len(t))
         if len(sel) == 0:
             return out
-        hs, T, A = st.hs[sel], st.T[sel], st.swing[sel]
-        tsw = SWING_FRACTION * T
+        hs, A, tsw = st.hs[sel], st.swing[sel], st.swing_s[sel]
         lo = hs - tsw - 0.2
         j = np.searchsorted(lo, t, side="right") - 1
         for cand in (j, j - 1):
@@ -265,7 +280,7 @@ def _plan_bout(path, s_a, s_b, t0, bout, o, rng, walker):
             key=lambda m: abs(np.log(shaped(profile(m))[2])))
     f, on_arc, _ = shaped(profile(n) * rng.normal(1.0, 0.04, n))
     stride = f * L
-    T = (1.0 / o.cadence) * rng.normal(1.0, 0.03, n) * np.where(on_arc, 1.05, 1.0)
+    T = (1.0 / walker["cadence"]) * rng.normal(1.0, 0.03, n) * np.where(on_arc, 1.05, 1.0)
     T[0] *= 1.12
     T[-1] *= 1.1
     hs = t0 + np.cumsum(T)
@@ -282,22 +297,27 @@ def _plan_bout(path, s_a, s_b, t0, bout, o, rng, walker):
     first = walker["first_leg"] if rng.random() < 0.7 else 1 - walker["first_leg"]
     leg = (first + np.arange(n)) % 2
     rel = stride / L
-    swing = walker["swing"] * (0.65 + 0.35 * rel) * rng.normal(1.0, 0.05, n)
-    weak = rng.random(n) < 0.015
-    swing = np.where(weak, swing * rng.uniform(0.55, 0.72, n), swing)
+    # Eq. 6.38: the inclination range over the swing (deg) is stride / l_w, ± 3 %
+    weak = np.where(rng.random(n) < 0.015, rng.uniform(0.75, 0.90, n), 1.0)
+    range_deg = np.degrees(stride / walker["leg_m"]) * rng.normal(1.0, 0.03, n) * weak
+    swing_s = SWING_FRACTION * T * rel ** 0.7
+    # a half-sine of duration d and peak P (counts) integrates to P · LEG_DPS · 2d/π degrees
+    swing = range_deg * np.pi / (2.0 * swing_s * LEG_DPS_PER_COUNT)
     vert = VERT_AMP * (0.5 + 0.5 * rel) * rng.normal(1.0, 0.08, n)
     lat = LAT_AMP * (0.6 + 0.4 * rel) * rng.normal(1.0, 0.1, n)
     impact = G * rng.uniform(0.08, 0.25, n) * (0.6 + 0.4 * rel)
     return dict(hs=hs, T=T, s0=s0, s1=s1, m0=m0, m1=m1, leg=leg, stride=stride, swing=swing,
-                vert=vert, lat=lat, impact=impact, bout=np.full(n, bout))
+                swing_s=swing_s, vert=vert, lat=lat, impact=impact, bout=np.full(n, bout))
 
 
-def _schedule_stand(stop, idx, t_arrive, travel_heading, rng, shots_out, presses, category):
+def _schedule_stand(stop, idx, t_arrive, travel_heading, rng, shots_out, presses, category,
+                    walker):
     """Times of one stand; appends its shots and button presses. Returns (Stand, category)."""
     stand = Stand(t_arrive, t_arrive, stop.s, idx)
     t = t_arrive
+    pace = walker["pace"]
     if stop.shots:
-        t += rng.uniform(0.5, 0.9)
+        t += rng.uniform(0.5, 0.9) * pace + rng.uniform(0.0, walker["linger"])
         if stop.shots[0].category != category:
             category = stop.shots[0].category
             presses.append((t, category))
@@ -305,21 +325,21 @@ def _schedule_stand(stop, idx, t_arrive, travel_heading, rng, shots_out, presses
         stand.raise_ = (r0, r0 + 0.8)
         t = r0 + 0.8
         aim_from = t
-        shot_t = t + rng.uniform(0.3, 0.7)
+        shot_t = t + rng.uniform(0.3, 0.7) * pace
         for j, plan in enumerate(stop.shots):
             if j > 0:
                 move_start = shots_out[-1].t + 0.15
                 if plan.category != category:
                     category = plan.category
                     presses.append((shots_out[-1].t + 0.3, category))
-                aim_from = move_start + rng.uniform(0.6, 0.9)
-                shot_t = aim_from + rng.uniform(0.3, 0.6)
+                aim_from = move_start + rng.uniform(0.6, 0.9) * pace
+                shot_t = aim_from + rng.uniform(0.3, 0.6) * pace
             stand.shots.append(len(shots_out))
             shots_out.append(Shot(float(shot_t), idx, j, plan, float(aim_from),
                                   float(shot_t + 0.15)))
-        l0 = shots_out[-1].t + rng.uniform(0.2, 0.4)
+        l0 = shots_out[-1].t + rng.uniform(0.2, 0.4) * pace
         stand.lower = (l0, l0 + 0.6)
-        t = l0 + 0.6 + rng.uniform(0.3, 0.7)
+        t = l0 + 0.6 + rng.uniform(0.3, 0.7) * pace
     t += stop.hold
     if t - t_arrive < 2.0:
         t = t_arrive + 2.0
@@ -332,9 +352,24 @@ def _schedule_stand(stop, idx, t_arrive, travel_heading, rng, shots_out, presses
     return stand, category
 
 
+def walker_traits(o, rng: np.random.Generator) -> dict:
+    """The walker of one seed (module docstring): cadence, pace and lingering at the photo
+    spots, starting leg, swing peak A and the length l_w of Eq. 6.38."""
+    first_leg = int(rng.integers(0, 2))
+    cadence = float(o.cadence * rng.uniform(0.88, 1.12))
+    pace = float(rng.uniform(0.8, 1.5))
+    linger = float(rng.uniform(0.0, 2.5))
+    peak = float(rng.uniform(215, 245))
+    # l_w such that a full stride's half-sine lobe of duration SWING_FRACTION / cadence
+    # peaks at `peak` counts
+    range_rad = np.radians(peak * LEG_DPS_PER_COUNT * 2.0 * SWING_FRACTION / cadence / np.pi)
+    return {"first_leg": first_leg, "cadence": cadence, "pace": pace, "linger": linger,
+            "swing": peak, "leg_m": float(o.stride / range_rad)}
+
+
 def build_motion(route: Route, o, rng: np.random.Generator) -> Motion:
     """Schedule the whole walk along `route`."""
-    walker = {"first_leg": int(rng.integers(0, 2)), "swing": float(rng.uniform(170, 190))}
+    walker = walker_traits(o, rng)
     stands, shots, presses, bouts, parts = [], [], [], [], []
     category = 1
     t = 0.0
@@ -342,7 +377,7 @@ def build_motion(route: Route, o, rng: np.random.Generator) -> Motion:
     for i, stop in enumerate(stops):
         _, _, head, _ = route.path.at(np.array([stop.s]))
         stand, category = _schedule_stand(stop, i, t, float(head[0]), rng, shots, presses,
-                                          category)
+                                          category, walker)
         stands.append(stand)
         t = stand.t1
         if i + 1 < len(stops):

@@ -33,6 +33,7 @@ class SimOptions:
     gc_interval: float = 6.0         # mean seconds between garbage-collection pauses (0: none)
     compass_hz: float = 10.0         # HMC6343 output rate, held in between (0: every record)
     gyro_bias: float = 5.2           # torso gyro rate bias at the start, °/s
+    gyro_bias_spread: float = 0.15   # the walk's own bias departs from gyro_bias by N(0, this), °/s
     gyro_bias_walk: float = 0.003    # bias random walk, °/s per √s
     gyro_noise: float = 0.5          # rate noise, °/s (1 σ)
     interference: float = 0.12       # peak field of the magnetic interference zone, gauss (0: none)
@@ -101,6 +102,8 @@ def validate(o: SimOptions) -> SimOptions:
          f"--gc-interval must be 0 or at least 1.5 s (got {o.gc_interval})")
     need(0 <= o.compass_hz <= 100, f"--compass-hz must be 0..100 (got {o.compass_hz})")
     need(abs(o.gyro_bias) <= 100, f"--gyro-bias must be within ±100 °/s (got {o.gyro_bias})")
+    need(0 <= o.gyro_bias_spread <= 10,
+         f"--gyro-bias-spread must be 0..10 °/s (got {o.gyro_bias_spread})")
     need(0 <= o.gyro_bias_walk <= 1, f"--gyro-bias-walk must be 0..1 (got {o.gyro_bias_walk})")
     need(0 <= o.gyro_noise <= 20, f"--gyro-noise must be 0..20 °/s (got {o.gyro_noise})")
     need(0 <= o.interference <= 2, f"--interference must be 0..2 gauss (got {o.interference})")
@@ -172,6 +175,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     a("--compass-hz", type=float, default=d.compass_hz,
       help="HMC6343 output rate (records in between repeat it); 0: a new value every record")
     a("--gyro-bias", type=float, default=d.gyro_bias, help="torso gyro rate bias, °/s")
+    a("--gyro-bias-spread", type=float, default=d.gyro_bias_spread,
+      help="the walk's own bias at switch-on departs from --gyro-bias by a normal draw of this "
+           "standard deviation, °/s (0: exactly --gyro-bias)")
     a("--gyro-bias-walk", type=float, default=d.gyro_bias_walk,
       help="random walk of the gyro bias, °/s per √s")
     a("--gyro-noise", type=float, default=d.gyro_noise, help="torso gyro rate noise, °/s")

@@ -15,11 +15,19 @@ Torso unit (HMC6343 compass and ADIS16255 gyroscope, at the back of the neck):
   offset, noise 0.002 G;
 - compass_heading: the HMC6343's tilt-compensated heading from its own accelerometer and
   magnetometer, taking the accelerometer for gravity (so walking accelerations tilt its idea of
-  "down" and give heading errors) after its hard-iron calibration (soft iron stays), noise
-  0.3° on top of what the sensors' noise gives, 0.1° steps, [0, 360); with `compass_hz` > 0
-  these three are updated at that rate and repeated in between (Appendix D shows this);
-- gyro_rate, °/s, positive clockwise: true yaw rate + bias (starting at `gyro_bias`, random
-  walk `gyro_bias_walk`) + noise `gyro_noise`, in steps of 0.07326 °/s;
+  "down" and give heading errors) after its hard-iron calibration (soft iron stays; see
+  `calibration` for the distortion every walk has), lagging the truth through a first-order
+  filter of 0.15-0.3 s per walk (the module's own averaging before each output: a modelling
+  choice that makes the compass trail the gyro through the corners, which §6.3.1.3's toggle
+  filter was designed around), noise 0.3° on top of what the sensors' noise gives, 0.1°
+  steps, [0, 360); with `compass_hz` > 0 these three are updated at that rate and repeated
+  in between (Appendix D shows this);
+- gyro_rate, °/s, positive clockwise: true yaw rate + bias + noise `gyro_noise`, in steps of
+  0.07326 °/s. The bias starts at `gyro_bias` + N(0, `gyro_bias_spread`) (the switch-on bias
+  differs from walk to walk: the thesis calibrated one offset, −5.2 °/s, for all its walks
+  (§7.4), yet the bias-corrected gyro's error ranged from 4 % to 20 % of the path between
+  participants (§7.6, Figure 80); a spread of 0.15 °/s drifts 45° over a 300 s walk) and
+  random-walks by `gyro_bias_walk`;
 - gyro_angle_raw: the gyro's own integrated angle, counter-clockwise whole degrees, such that
   (-raw) mod 360 = an arbitrary start angle + the true heading change + 0.02-0.05 °/s drift.
 
@@ -44,6 +52,8 @@ FIELD_G = 0.489
 DIP_DEG = 66.0
 DECLINATION_DEG = 2.0
 ZONE_SIGMA = 0.8
+#: time constant of the HMC6343 heading's lag, drawn per walk (s)
+COMPASS_LAG_S = (0.15, 0.3)
 
 
 def sample_times(duration: float, rate: float, gc_interval: float, rng: np.random.Generator):
@@ -124,6 +134,26 @@ def tilt_compensated_heading(acc, mag):
     return wrap360(np.degrees(np.arctan2(east[:, 0], north[:, 0])))
 
 
+def compass_lag(heading, t, tau):
+    """The heading (deg) at times t through a first-order lag of time constant tau (s),
+    unwrapped so the filter never averages across 0/360; back in [0, 360)."""
+    u = np.unwrap(np.asarray(heading, dtype=float), period=360.0)
+    out = np.empty_like(u)
+    if len(u) == 0:
+        return out
+    out[0] = u[0]
+    a = 1.0 - np.exp(-np.diff(t, prepend=t[0]) / tau)
+    from scipy.signal import lfilter
+    # y_k = y_{k-1} + a_k (x_k - y_{k-1}); a varies with the interval, so loop in blocks
+    # of the common interval (the update clock is regular but for the first)
+    if len(u) > 1 and np.allclose(a[1:], a[1]):
+        out[1:], _ = lfilter([a[1]], [1.0, -(1.0 - a[1])], u[1:], zi=[(1.0 - a[1]) * u[0]])
+    else:
+        for k in range(1, len(u)):
+            out[k] = out[k - 1] + a[k] * (u[k] - out[k - 1])
+    return wrap360(out)
+
+
 def torso_readings(motion, times, o, mag: MagModel, rng: np.random.Generator):
     """Accelerometer, magnetometer and compass heading at `times`, after the HMC6343's
     sample-and-hold. Returns dict of arrays and the true state at `times`."""
@@ -145,6 +175,7 @@ def torso_readings(motion, times, o, mag: MagModel, rng: np.random.Generator):
     mag_noise = rng.normal(0, 0.002, b_soft.shape)
     m_raw = b_soft + mag.hard_iron[None, :] + mag_noise
     heading = tilt_compensated_heading(acc, b_soft + mag_noise)
+    heading = compass_lag(heading, ut, rng.uniform(*COMPASS_LAG_S))
     heading = heading + rng.normal(0, 0.3, len(heading))
     heading = wrap360(np.round(heading * 10) / 10)
     heading = np.where(heading >= 359.95, 0.0, heading)
@@ -153,7 +184,8 @@ def torso_readings(motion, times, o, mag: MagModel, rng: np.random.Generator):
 
 def gyro_readings(state, times, o, rng: np.random.Generator):
     """gyro_rate (°/s, quantised) and gyro_angle_raw (int16) at `times`; and the truth."""
-    bias = o.gyro_bias + random_walk(rng, times, o.gyro_bias_walk)
+    bias0 = o.gyro_bias + (rng.normal(0.0, o.gyro_bias_spread) if o.gyro_bias_spread else 0.0)
+    bias = bias0 + random_walk(rng, times, o.gyro_bias_walk)
     rate = state["yaw_rate"] + bias + rng.normal(0, o.gyro_noise, len(times))
     rate = np.round(rate / GYRO_LSB) * GYRO_LSB
     start = float(rng.uniform(0, 360))
@@ -161,7 +193,9 @@ def gyro_readings(state, times, o, rng: np.random.Generator):
     ang = start + (state["yaw"] - state["yaw"][0]) + drift * times + rng.normal(0, 0.15, len(times))
     heading_int = np.mod(np.rint(ang), 360).astype(np.int64)
     raw = np.mod(-heading_int, 360).astype(np.int16)
-    return rate, raw, {"bias_start_dps": float(o.gyro_bias), "bias_end_dps": float(bias[-1]),
+    return rate, raw, {"bias_nominal_dps": float(o.gyro_bias), "bias_spread_dps":
+                       float(o.gyro_bias_spread), "bias_start_dps": float(bias0),
+                       "bias_end_dps": float(bias[-1]),
                        "bias_mean_dps": float(bias.mean()), "bias_walk": float(o.gyro_bias_walk),
                        "noise_dps": float(o.gyro_noise), "lsb_dps": GYRO_LSB,
                        "angle_start_deg": start, "angle_drift_dps": drift}

@@ -6,6 +6,8 @@ OUTDIR/
   photos/SAM_0001.JPG …  the camera's files (see `photos`)
   panoramas/spotN.jpg    with `panoramas`: the scene around each photo spot (see `scene`)
   reference.txt          ELAN export of steps, turns, straights and laps (see `reference`)
+  distance.txt           the distance walked, metres (the reference `sims calibrate --setting
+                         leg_length_m` calibrates the swing stride against)
   truth.json             what really happened (keys below)
 
 truth.json (sorted keys, floats rounded to 6 decimals, nothing from the wall clock):
@@ -20,7 +22,7 @@ truth.json (sorted keys, floats rounded to 6 decimals, nothing from the wall clo
            subsec_ms, focal_mm, hfov, vfov, zoomed; walk photos also true {yaw, pitch, roll},
            measured {yaw, pitch, roll} (as in the record), spot, lap, category, range_in,
            range_m (true distance along the camera axis), position [x, y, z] of the camera}],
-  gyro {bias_start_dps, bias_mean_dps, bias_end_dps, bias_walk, noise_dps, lsb_dps,
+  gyro {bias_nominal_dps, bias_spread_dps, bias_start_dps, bias_mean_dps, bias_end_dps, bias_walk, noise_dps, lsb_dps,
         angle_start_deg, angle_drift_dps, offset_to_apply_dps},
   magnetic {field_g, dip_deg, declination_deg, north, interference {center, sigma_m,
             vector_g, peak_g}, hard_iron_g, soft_iron},
@@ -55,7 +57,7 @@ from .scene import build_scene, panorama
 from .sensors import build_records, make_mag_model
 
 TRUTH_FORMAT = "sims-simulation-truth"
-OUR_FILES = ("walk.dat", "mag_calibration.dat", "reference.txt", "truth.json")
+OUR_FILES = ("walk.dat", "mag_calibration.dat", "reference.txt", "distance.txt", "truth.json")
 PHOTO_NAME = re.compile(r"^SAM_\d{4}\.JPG$")
 PANO_NAME = re.compile(r"^spot\d+\.jpg$")
 
@@ -183,6 +185,9 @@ def simulate(outdir, options: SimOptions | None = None, progress=None) -> dict:
     tiers = annotations(motion)
     out.write_text(os.path.join(outdir, "reference.txt"), elan_text(tiers, o.elan_time,
                                                                     o.elan_header))
+
+    out.write_text(os.path.join(outdir, "distance.txt"),
+                   f"{float(np.sum(motion.steps.stride)):.3f}\n")
 
     spot_lap = _spots_and_laps(motion)
     if o.panoramas:

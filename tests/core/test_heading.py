@@ -42,8 +42,8 @@ def _sim(tmp_path_factory, name, **kw):
 
 @pytest.fixture(scope="session")
 def sim3(tmp_path_factory):
-    """Three laps of the table, no magnetometer distortion."""
-    return _sim(tmp_path_factory, "heading3", seed=11, laps=3)
+    """Three laps of the table; the gyro's bias exactly the thesis's (no per-walk spread)."""
+    return _sim(tmp_path_factory, "heading3", seed=11, laps=3, gyro_bias_spread=0.0)
 
 
 @pytest.fixture(scope="session")
@@ -101,12 +101,12 @@ def _rms(e):
 # --- against the simulator's truth ----------------------------------------------------------
 
 # RMS / max error bounds (degrees) on the 3-lap walk. The simulated compass carries walking
-# tilt errors, 10 Hz sample-and-hold lag in turns and an interference zone at one corner
-# (±45°); the bias-corrected gyro has none of these. The toggle filter snaps to the compass
-# at the end of fast turns, where it lags, and keeps that error along the next side.
-BOUNDS = {"compass": (12, 50), "gyro": (5, 10), "compass2d": (14, 50),
-          "complementary": (12, 50), "kalman": (12, 50), "toggle": (22, 50),
-          "compensating": (12, 50)}
+# tilt errors, soft iron, a 0.15-0.3 s lag and 10 Hz sample-and-hold in turns and an
+# interference zone at one corner (±50°); the 2-D compass has the rig's hard iron as well;
+# the bias-corrected gyro has none of these, and the adaptive method follows it.
+BOUNDS = {"compass": (13, 55), "gyro": (5, 10), "compass2d": (42, 100),
+          "complementary": (13, 55), "kalman": (13, 55), "toggle": (13, 55),
+          "compensating": (13, 55), "adaptive": (5, 10)}
 
 
 def test_every_method_follows_the_true_heading(sim3):
@@ -116,7 +116,9 @@ def test_every_method_follows_the_true_heading(sim3):
     for m, h in hs.items():
         assert h.dtype == np.float64 and h.shape == (len(sim3["walk"]),)
         assert np.all(np.isfinite(h))
-        assert np.max(np.abs(np.diff(h))) < 60, m            # unwrapped: no 360° jumps
+        # unwrapped: no 360° jumps (the 2-D compass's hard iron, every rig's since the
+        # simulator gives each one, swings it fast where the field's horizontal part is weak)
+        assert np.max(np.abs(np.diff(h))) < (150 if m == "compass2d" else 60), m
         ref = sim3["true"] + (DEFAULT.declination if m == "compass2d" else 0.0)
         e = H.wrap180(h - ref)
         errors[m] = _rms(e)
@@ -124,7 +126,9 @@ def test_every_method_follows_the_true_heading(sim3):
         assert errors[m] < rms and np.max(np.abs(e)) < worst, (m, errors[m])
         # three counter-clockwise laps: the unwrapped series turns by about -1080°
         assert abs((h[-1] - h[0]) - (ref[-1] - ref[0])) < 40, m
-    assert errors["gyro"] < 0.5 * min(v for k, v in errors.items() if k != "gyro")
+    assert errors["gyro"] < 0.5 * min(v for k, v in errors.items() if k not in ("gyro",
+                                                                                "adaptive"))
+    assert errors["adaptive"] < 0.5 * errors["compass"]
     # the fusions that follow the compass are no worse than it
     for m in ("complementary", "kalman", "compensating"):
         assert errors[m] < errors["compass"] + 0.5, m
@@ -307,7 +311,7 @@ def test_compensating_constant_extremes(sim3):
     # Eq. 6.35's rectangle rule drifts from the trapezoid rule (Eq. 6.8) where the rig
     # samples slowly (~5 Hz garbage-collection stretches) during turns
     gyro = H.heading_series(w, DEFAULT, "gyro")
-    assert 0.5 < np.max(np.abs(c0 - gyro)) < 12.0
+    assert 0.5 < np.max(np.abs(c0 - gyro)) < 25.0
     # perfect sensors (|a| = 1 g, |m| = the local field): weight 1, the compass
     syn = synthetic_walk(30 * np.sin(np.linspace(0, 6, 400)) + 120)
     comp = H.heading_series(syn, DEFAULT, "compensating")
@@ -366,7 +370,8 @@ SKIP_FIELDS = {"compass": ["compass_heading"], "gyro": ["gyro_rate"],
                "complementary": ["compass_heading", "gyro_rate"],
                "kalman": ["compass_heading", "gyro_rate"],
                "toggle": ["compass_heading", "gyro_rate"],
-               "compensating": ["compass_heading", "gyro_rate", "mag_z", "acc_x"]}
+               "compensating": ["compass_heading", "gyro_rate", "mag_z", "acc_x"],
+               "adaptive": ["compass_heading", "gyro_rate", "mag_z", "acc_x"]}
 
 
 @pytest.mark.parametrize("method", METHODS)

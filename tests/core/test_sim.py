@@ -217,7 +217,11 @@ def test_tilt_compensation_convention():
 
 def test_magnetometer_field_and_interference_zone(walk3):
     rec, t, truth = walk3["rec"], walk3["t"], walk3["truth"]
-    m = np.stack([rec["mag_x"], rec["mag_y"], rec["mag_z"]], axis=1).astype(float)
+    raw = np.stack([rec["mag_x"], rec["mag_y"], rec["mag_z"]], axis=1).astype(float)
+    # every walk's rig carries hard and soft iron (sim.calibration): undo it to see the field
+    mag = truth["magnetic"]
+    assert np.linalg.norm(mag["hard_iron_g"]) > 0.05
+    m = (raw - np.array(mag["hard_iron_g"])) @ np.linalg.inv(np.array(mag["soft_iron"])).T
     norm = np.linalg.norm(m, axis=1)
     rest = t < 2.0
     acc = np.stack([rec["acc_x"], rec["acc_y"], rec["acc_z"]], axis=1).astype(float)
@@ -251,7 +255,7 @@ def test_interference_zone_turns_the_compass(walk3, tmp_path):
     d = np.hypot(x - zone["center"][0], y - zone["center"][1])
     dh = np.abs(_wrap180(rec["compass_heading"] - clean["compass_heading"]))
     assert np.median(dh[d < zone["sigma_m"]]) > 5.0
-    assert np.percentile(dh[d > 3 * zone["sigma_m"]], 99) < 0.5
+    assert np.percentile(dh[d > 3 * zone["sigma_m"]], 99) < 1.0   # the lag carries it a little
 
 
 # --- photos -------------------------------------------------------------------------------
@@ -425,7 +429,8 @@ def test_truth_json_schema(walk):
     for lap in truth["laps"]:
         i = np.searchsorted(path["t_s"], lap["end_s"] + 0.5)
         assert np.hypot(path["x"][i], path["y"][i]) < 0.1
-    assert truth["gyro"]["bias_start_dps"] == 5.2
+    assert truth["gyro"]["bias_nominal_dps"] == 5.2 and truth["gyro"]["bias_spread_dps"] == 0.15
+    assert truth["gyro"]["bias_start_dps"] != 5.2 and abs(truth["gyro"]["bias_start_dps"] - 5.2) < 1
     assert truth["options"]["laps"] == 2
     assert truth["damage"] == [] and truth["damaged_records"] == []
     text = (walk["dir"] / "truth.json").read_text()

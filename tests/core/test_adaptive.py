@@ -1,0 +1,200 @@
+"""Issue 13: the toggle filter's two readings, the adaptive method (live equal to batch, the
+wrap, the gate, the bias), the swing stride calibrated per walker, walkers that differ."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from sims_core.analysis import sweep as sw
+from sims_core.processing import heading as H
+from sims_core.processing.heading import filters as F
+from sims_core.processing.heading.adaptive import A_GATE, adaptive_kernel, adaptive_params
+from sims_core.processing.pipeline import LiveProcessor, process
+from sims_core.processing.walk import Walk
+from sims_core.settings import Settings
+from sims_core.sim import SimOptions, simulate
+
+from .test_heading import synthetic_walk
+
+S = Settings()
+
+
+@pytest.fixture(scope="module")
+def walk(tmp_path_factory):
+    d = tmp_path_factory.mktemp("adaptive")
+    simulate(d, SimOptions(seed=21, laps=3, photos=False), progress=lambda m: None)
+    return Walk.load(d / "walk.dat"), json.loads((d / "truth.json").read_text()), d
+
+
+def _true(walk, truth):
+    p = truth["path"]
+    return np.interp(walk.t_s, p["t_s"], np.unwrap(np.array(p["heading"]), period=360))
+
+
+# --- toggle ----------------------------------------------------------------------------------
+
+def test_toggle_reads_the_rate_by_default_and_the_change_when_asked(walk):
+    w = walk[0]
+    rate = w.field("gyro_rate") - 5.2
+    mean = np.r_[0.0, (rate[1:] + rate[:-1]) / 2]
+    change = np.r_[0.0, w.dt_s[1:] * (rate[1:] + rate[:-1]) / 2]
+    compass = H.heading_series(w, S, "compass")
+    for reading, x in (("rate", mean), ("change", change)):
+        t = H.heading_series(w, S.replace(toggle_reading=reading), "toggle")
+        snap = np.abs(x) > 3
+        snap[0] = False
+        # the compass exactly where the reading exceeds t, on the estimate's branch
+        assert np.allclose(t[snap], np.mod(compass[snap], 360) + 360 * np.round(
+            (t[snap] - np.mod(compass[snap], 360)) / 360), atol=1e-9), reading
+        if reading == "rate":
+            assert snap.mean() > 0.4           # largely the compass: §7.6's toggle ≈ compass
+        else:
+            assert snap.mean() < 0.1           # hardly ever: the literal reading
+    assert np.array_equal(H.heading_series(w, S, "toggle"),
+                          H.heading_series(w, S.replace(toggle_reading="rate"), "toggle"))
+
+
+# --- adaptive --------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("chunks", [[1], [7, 300], [1000]])
+def test_adaptive_live_equals_batch(walk, chunks):
+    w = walk[0]
+    batch = H.heading_series(w, S, "adaptive")
+    f = H.AdaptiveHeading(S)
+    out, i, k = [], 0, 0
+    while i < len(w):
+        n = chunks[k % len(chunks)]
+        out.append(f.run(w.records[i:i + n], w.dt_s[i:i + n]))
+        i, k = i + n, k + 1
+    assert np.array_equal(np.concatenate(out), batch)
+    live = LiveProcessor(S, "adaptive")
+    for j in range(0, len(w), 500):
+        live.feed(w.records[j:j + 500])
+    np.testing.assert_array_equal(live.result().heading, process(w, S, "adaptive").heading)
+
+
+def test_adaptive_beats_compass_and_follows_the_truth(walk):
+    w, truth, _ = walk
+    true = _true(w, truth)
+    rms = {m: float(np.sqrt(np.mean(H.wrap180(H.heading_series(w, S, m) - true) ** 2)))
+           for m in ("compass", "adaptive")}
+    assert rms["adaptive"] < 0.8 * rms["compass"] and rms["adaptive"] < 8
+
+
+def test_adaptive_is_wrap_safe():
+    # turning back and forth across north: compass 350 .. 10 .. 350
+    h = 10 * np.sin(np.linspace(0, 12 * np.pi, 3000)) + 360.0
+    syn = synthetic_walk(h, bias=0.0)
+    syn.records["acc_z"] = -1.1                 # walking, never at rest
+    a = H.heading_series(syn, S.replace(gyro_bias=0.0), "adaptive")
+    assert np.max(np.abs(np.diff(a))) < 5
+    assert np.max(np.abs(H.wrap180(a - h))) < 1.0
+    # a compass that disagrees across the wrap pulls the short way, not 360° round
+    syn.records["compass_heading"] = np.mod(h + 4.0, 360)
+    b = H.heading_series(syn, S.replace(gyro_bias=0.0, adaptive_tau_s=1.0), "adaptive")
+    assert np.max(np.abs(H.wrap180(b - h - 4.0)[-500:])) < 1.0
+    assert np.max(np.abs(np.diff(b))) < 5 and np.max(np.abs(H.wrap180(b - h))) < 10
+
+
+def _gate(walk, settings):
+    p = H.prepare(walk, settings)
+    st = F.new_state("adaptive")
+    gate = np.empty(len(walk))
+    o = np.empty(1)
+    prm = adaptive_params(settings)
+    for k in range(len(walk)):
+        adaptive_kernel.py_func(p.compass[k:k + 1], p.rate[k:k + 1], p.dt[k:k + 1],
+                                p.anorm[k:k + 1], p.mnorm[k:k + 1], p.sdip[k:k + 1], prm,
+                                st, o)
+        gate[k] = st[A_GATE]
+    return gate
+
+
+def test_adaptive_gates_the_compass_off_in_a_disturbance_and_recovers():
+    n = 1800                                  # 60 s still, facing 40°
+    syn = synthetic_walk(np.full(n, 40.0), bias=0.0)
+    r = syn.records
+    # from 20 s to 30 s a magnet strengthens the field by 30 % and turns the compass by 30°
+    dist = slice(600, 900)
+    for f in ("mag_x", "mag_y", "mag_z"):
+        r[f][dist] *= 1.3
+    r["compass_heading"][dist] = 70.0
+    s = S.replace(gyro_bias=0.0, adaptive_tau_s=2.0, adaptive_field_lp_s=0.1)
+    a = H.heading_series(syn, s, "adaptive")
+    gate = _gate(syn, s)
+    assert gate[:580].sum() == 0 and gate[650:900].all() and gate[1000:].sum() == 0
+    assert np.max(np.abs(a[dist] - 40.0)) < 2.0          # the gyro held it
+    comp = H.heading_series(syn, s.replace(comp_c=1.0), "compensating")
+    assert np.max(np.abs(comp[dist] - 40.0)) > 10.0       # Eq. 6.36 only down-weights
+    # a departure that lasts adaptive_recover_s becomes the local field
+    long = synthetic_walk(np.full(n, 40.0), bias=0.0)
+    for f in ("mag_x", "mag_y", "mag_z"):
+        long.records[f][600:] *= 1.5
+    g2 = _gate(long, s.replace(adaptive_recover_s=5.0))
+    assert g2[650:700].all() and g2[600 + 5 * 30 + 40:].sum() == 0
+
+
+def test_adaptive_learns_a_wrong_gyro_bias_at_rest(tmp_path):
+    # the walk's gyro reads 2 °/s where the settings expect 5.2: −3.2 °/s left over
+    simulate(tmp_path, SimOptions(seed=22, laps=3, photos=False, gyro_bias=2.0,
+                                  gyro_bias_spread=0.0), progress=lambda m: None)
+    w = Walk.load(tmp_path / "walk.dat")
+    truth = json.loads((tmp_path / "truth.json").read_text())
+    true = _true(w, truth)
+    p = H.prepare(w, S)
+    st = F.new_state("adaptive")
+    out = np.empty(len(w))
+    adaptive_kernel(p.compass, p.rate, p.dt, p.anorm, p.mnorm, p.sdip, adaptive_params(S),
+                    st, out)
+    learnt = -(p.bias + st[4])                        # the bias the filter ended with
+    assert learnt == pytest.approx(truth["gyro"]["bias_end_dps"], abs=0.3)
+    gyro = H.heading_series(w, S, "gyro")
+    e_g = np.abs(H.wrap180(gyro - true))[-300:].mean()
+    e_a = np.abs(H.wrap180(out - true))[-300:].mean()
+    assert e_g > 100 and e_a < 10
+
+
+# --- strides ---------------------------------------------------------------------------------
+
+def test_swing_stride_calibrated_per_walker(tmp_path):
+    dirs = []
+    for seed in (31, 32):
+        d = tmp_path / f"w{seed}"
+        simulate(d, SimOptions(seed=seed, laps=3, photos=False), progress=lambda m: None)
+        dirs.append(d)
+    best = []
+    for d in dirs:
+        r = sw.sweep([sw.load_case(d)], "leg_length_m", np.arange(0.15, 0.4, 0.0025))
+        assert r.metric == "path_length_error_percent" and r.path == "loop:steps"
+        best.append(r.best_value)
+        assert r.mean[r.best_index] < 1.5          # within 1.5 % of the distance walked
+        walked = float((d / "distance.txt").read_text())
+        p = process(Walk.load(d), S.replace(stride_mode="swing", leg_length_m=r.best_value))
+        assert p.route.path_length == pytest.approx(walked, rel=0.015)
+        # swing strides close the loop better than unit strides (shorter steps at the spots)
+        unit = process(Walk.load(d), S, "gyro").route.loop_closure_percent
+        swing = process(Walk.load(d), S.replace(stride_mode="swing"), "gyro")
+        assert swing.route.loop_closure_percent < 0.5 * unit
+    assert abs(best[0] - best[1]) > 0.005               # two walkers, two leg lengths
+
+
+# --- the simulator's walkers -----------------------------------------------------------------
+
+def test_seeds_differ_in_cadence_stops_and_photo_times(tmp_path):
+    t = {}
+    for seed in (41, 42):
+        simulate(tmp_path / str(seed), SimOptions(seed=seed, laps=3, photos=False),
+                 progress=lambda m: None)
+        t[seed] = json.loads((tmp_path / str(seed) / "truth.json").read_text())
+    steps = {s: np.array([x["t_s"] for x in t[s]["steps"]]) for s in t}
+    cadence = {s: 1 / np.median(np.diff(steps[s])) for s in t}
+    assert abs(cadence[41] - cadence[42]) > 0.02
+    stands = {s: np.array([x["end_s"] - x["begin_s"] for x in t[s]["stops"]]) for s in t}
+    assert np.mean(np.abs(stands[41] - stands[42])) > 0.3
+    shots = {s: np.array([p["t_s"] for p in t[s]["photos"] if p["kind"] == "walk"]) for s in t}
+    # after the best shift of one walk's photo times onto the other's, few fall within 0.5 s
+    best = max(np.sum(np.min(np.abs(shots[41][:, None] + off - shots[42][None, :]), axis=1)
+                      < 0.5) for off in (shots[42][None, :] - shots[41][:, None]).ravel())
+    assert best <= 0.7 * len(shots[41])
