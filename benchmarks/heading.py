@@ -1,4 +1,5 @@
-"""Heading throughput: the Kalman kernel against filterpy, and all seven methods, same run.
+"""Heading throughput: the Kalman kernel against filterpy, the adaptive kernel against the
+Kalman kernel, and every method, same run.
 
     .venv/bin/python benchmarks/heading.py [--records 860000] [--filterpy 20000]
                                            [--repeat 5] [--json OUT]
@@ -10,8 +11,11 @@ clock running on) to `--records` records (860,000 ≈ an 8-hour walk at 30 Hz), 
   (preparation included), against filterpy's `KalmanFilter` predict/update loop on the
   first `--filterpy` records; their ratio, and the largest difference between the two on
   those records (filterpy fed the unwrapped compass, as it cannot wrap its residual);
-- every method's `heading_series` time and `all_headings` (the seven sharing one
-  preparation), medians.
+- adaptive: µs per sample of `adaptive_kernel` over the whole walk and its ratio to the
+  Kalman kernel's (goal ≤ 2), and whether the live filter over 1,000-record chunks equals the
+  batch series bit for bit;
+- every method's `heading_series` time and `all_headings` (all sharing one preparation),
+  medians.
 """
 from __future__ import annotations
 
@@ -93,6 +97,8 @@ def main(argv=None):
     ap.add_argument("--json", metavar="OUT")
     a = ap.parse_args(argv)
     s = Settings()
+    from sims_core import _jit
+    _jit.activate()          # 860,000 records is under the automatic switch (1,000,000 items)
     walk = long_walk(a.records)
     n = len(walk)
     p = H.prepare(walk, s)
@@ -109,6 +115,22 @@ def main(argv=None):
     first_call = time.perf_counter() - t0
     k_med, _ = timed(kernel_run, a.repeat)
     s_med, _ = timed(lambda: H.heading_series(walk, s, "kalman"), a.repeat)
+
+    from sims_core.processing.heading.adaptive import adaptive_kernel, adaptive_params
+    an, mn, sd, prm = p.anorm, p.mnorm, p.sdip, adaptive_params(s)
+
+    def adaptive_run():
+        out = np.empty(n)
+        adaptive_kernel(c, w, dt, an, mn, sd, prm, F.new_state("adaptive"), out)
+        return out
+
+    adaptive_run()                                   # compiles (or loads the cache)
+    a_med, _ = timed(adaptive_run, a.repeat)
+    batch = H.heading_series(walk, s, "adaptive")
+    live = H.AdaptiveHeading(s)
+    chunks = [live.run(walk.records[i:i + 1000], walk.dt_s[i:i + 1000])
+              for i in range(0, n, 1000)]
+    live_equal = bool(np.array_equal(np.concatenate(chunks), batch))
 
     m = min(a.filterpy, n)
     cu = np.unwrap(c[:m], period=360)
@@ -134,6 +156,9 @@ def main(argv=None):
                    "ratio_kernel": (fp_s / m) / (k_med / n),
                    "ratio_heading_series": (fp_s / m) / (s_med / n),
                    "max_abs_diff_deg": diff},
+        "adaptive": {"kernel_us_per_sample": a_med / n * 1e6,
+                     "ratio_to_kalman_kernel": a_med / k_med,
+                     "live_equals_batch": live_equal},
         "heading_series_s": per_method,
         "all_headings_s": all_med, "all_headings_runs_s": all_times,
     }
@@ -152,9 +177,13 @@ def main(argv=None):
     print(f"ratio filterpy/ours     {kk['ratio_kernel']:8.0f}x kernel, "
           f"{kk['ratio_heading_series']:.0f}x heading_series")
     print(f"max |ours - filterpy|   {diff:.3e} deg over the first {m} records")
+    aa = res["adaptive"]
+    print(f"adaptive kernel         {aa['kernel_us_per_sample']:8.4f} µs/sample "
+          f"= {aa['ratio_to_kalman_kernel']:.2f} x the Kalman kernel (goal <= 2)")
+    print(f"adaptive live == batch  {live_equal} (1,000-record chunks)")
     for meth, t in per_method.items():
         print(f"heading_series {meth:14s} {t * 1e3:8.2f} ms")
-    print(f"all_headings (7 methods)      {all_med * 1e3:8.2f} ms")
+    print(f"all_headings ({len(METHODS)} methods)      {all_med * 1e3:8.2f} ms")
     if a.json:
         with open(a.json, "w") as f:
             json.dump(res, f, indent=1)

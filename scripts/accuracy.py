@@ -1,7 +1,11 @@
-"""Writes docs/accuracy.md: every heading method's loop closure and every step detector's
-count error on simulated walks with fixed seeds, beside the thesis's figures.
+"""Writes docs/accuracy.md: every heading method's loop closure (unit and swing strides side
+by side) and its difference from the compass beside the thesis's own (§7.6, Figure 77), the
+adaptive method against the better of compass and gyro walk by walk (on the accuracy set and
+on walks with a stronger interference or another gyro bias), the step-error curve of the leg
+threshold and every step detector's count error, on simulated walks with fixed seeds.
 
-    .venv/bin/python scripts/accuracy.py [--walks 20] [--laps 10] [--out docs/accuracy.md]
+    .venv/bin/python scripts/accuracy.py [--walks 20] [--laps 10] [--hard-walks 10]
+                                         [--out docs/accuracy.md]
 """
 from __future__ import annotations
 
@@ -26,69 +30,152 @@ from sims_core.processing.walk import Walk  # noqa: E402
 
 THESIS = {  # §7.6, Figure 78: loop-closure error as % of path length
     "compass": "≈ 9", "gyro": "≈ 11", "compass2d": "≈ 29", "complementary": "≈ 9",
-    "kalman": "≈ 9", "toggle": "≈ 9", "compensating": "≈ 9"}
+    "kalman": "≈ 9", "toggle": "≈ 9", "compensating": "≈ 9", "adaptive": "(beyond the thesis)"}
+#: §7.6, Figure 77: mean difference (method − compass), percentage points, and its Šidák p
+THESIS_DIFF = {"gyro": ("+0.954", "0.949"), "compass2d": ("+21.913", "< 0.001"),
+               "complementary": ("+0.052", "0.698"), "kalman": ("+0.030", "0.189"),
+               "toggle": ("−0.015", "1.000"), "compensating": ("+0.309", "< 0.001")}
 DETECTORS = [("legs", "threshold"), ("accnorm", "threshold"), ("accz", "threshold"),
              ("legs", "zero_crossing"), ("accnorm", "zero_crossing"), ("accz", "zero_crossing")]
+#: simulated walks with the disturbances the adaptive method is for
+HARD = [("interference 0.3 G", {"interference": 0.3}),
+        ("gyro bias 2 °/s (settings −5.2)", {"gyro_bias": 2.0}),
+        ("gyro bias 8 °/s (settings −5.2)", {"gyro_bias": 8.0}),
+        ("gyro bias 0 °/s and interference 0.3 G", {"gyro_bias": 0.0, "interference": 0.3})]
+THRESHOLDS = np.arange(20.0, 241.0, 10.0)
+
+
+def loop_table(seeds, laps, tmp, extra=None, thresholds=False):
+    """{stride mode: {method: [per walk]}}, step counts and the threshold curve."""
+    from sims_core.analysis.sweep import threshold_counts
+    loop = {mode: {m: [] for m in METHODS} for mode in ("unit", "swing")}
+    steps = {d: [] for d in DETECTORS}
+    curve = []
+    for seed in seeds:
+        out = os.path.join(tmp, f"walk{seed}-{abs(hash(json.dumps(extra or {}))) % 10**6}")
+        sim.simulate(out, sim.SimOptions(seed=seed, laps=laps, photos=False, **(extra or {})))
+        truth = json.load(open(os.path.join(out, "truth.json")))
+        n_true = len(truth["steps"])
+        walk = Walk.load(out)
+        for mode in ("unit", "swing"):
+            base = Settings(stride_mode=mode)
+            found = detect_steps(walk, base)
+            for m in METHODS:
+                loop[mode][m].append(process(walk, base, m, steps=found).route.loop_closure_percent)
+        if thresholds:
+            base = Settings()
+            for sensor, method in DETECTORS:
+                st = detect_steps(walk, base.replace(step_sensor=sensor, step_method=method))
+                steps[(sensor, method)].append(100.0 * (len(st) - n_true) / n_true)
+            per = [base.replace(leg_threshold=float(v)) for v in THRESHOLDS]
+            curve.append(np.abs(threshold_counts(walk, per) - n_true) / n_true * 100)
+        print(f"walk seed {seed} {extra or ''}", file=sys.stderr, flush=True)
+    return loop, steps, np.array(curve)
+
+
+def ms(v):
+    v = np.asarray(v)
+    return f"{v.mean():.1f} ± {v.std(ddof=1):.1f}"
+
+
+def adaptive_check(loop):
+    """(walks where adaptive <= min(compass, gyro), walks, worst excess pp, max adaptive %)."""
+    a = np.array(loop["adaptive"])
+    best = np.minimum(loop["compass"], loop["gyro"])
+    return int(np.sum(a <= best + 1e-9)), len(a), float(np.max(a - best)), float(a.max())
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--walks", type=int, default=20)
     ap.add_argument("--laps", type=int, default=10)
+    ap.add_argument("--hard-walks", type=int, default=10)
     ap.add_argument("--first-seed", type=int, default=100)
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "accuracy.md"))
     a = ap.parse_args()
     seeds = list(range(a.first_seed, a.first_seed + a.walks))
-    loop = {m: [] for m in METHODS}
-    steps = {d: [] for d in DETECTORS}
+    from sims_core import _jit
+    _jit.activate()                      # many walks: the compiled kernels pay at once
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
-        for i, seed in enumerate(seeds):
-            out = os.path.join(tmp, f"walk{seed}")
-            sim.simulate(out, sim.SimOptions(seed=seed, laps=a.laps, photos=False))
-            truth = json.load(open(os.path.join(out, "truth.json")))
-            n_true = len(truth["steps"])
-            walk = Walk.load(out)
-            base = Settings()
-            found = detect_steps(walk, base)
-            for m in METHODS:
-                p = process(walk, base, m, steps=found)
-                loop[m].append(p.route.loop_closure_percent)
-            for sensor, method in DETECTORS:
-                st = detect_steps(walk, base.replace(step_sensor=sensor, step_method=method))
-                steps[(sensor, method)].append(100.0 * (len(st) - n_true) / n_true)
-            print(f"walk {i + 1}/{len(seeds)} (seed {seed})", file=sys.stderr, flush=True)
+        loop, steps, curve = loop_table(seeds, a.laps, tmp, thresholds=True)
+        hard = [(name, loop_table(seeds[:a.hard_walks], a.laps, tmp, extra)[0])
+                for name, extra in HARD]
     took = time.perf_counter() - t0
-
-    def ms(v):
-        v = np.asarray(v)
-        return f"{v.mean():.1f} ± {v.std(ddof=1):.1f}"
-
+    cmd = (f"python scripts/accuracy.py --walks {a.walks} --laps {a.laps} "
+           f"--hard-walks {a.hard_walks}")
     lines = [
         "# Accuracy on simulated walks",
         "",
-        f"Produced by `python scripts/accuracy.py --walks {a.walks} --laps {a.laps}` "
-        f"(seeds {seeds[0]}–{seeds[-1]}, {a.laps} counter-clockwise laps around the table "
-        "each, the thesis's default settings); it took "
-        f"{took:.0f} s on {platform.machine()} with Python {platform.python_version()}.",
-        "Figures are mean ± one standard deviation over the walks.",
+        f"Produced by `{cmd}` (seeds {seeds[0]}–{seeds[-1]}, {a.laps} counter-clockwise laps "
+        "around the table each, the default settings; each seed is a different walker: "
+        "cadence, pace at the photo spots, leg swing, the rig's iron, the gyro's switch-on "
+        f"bias); it took {took:.0f} s on {platform.machine()} with Python "
+        f"{platform.python_version()}. Figures are mean ± one standard deviation over the "
+        "walks.",
         "",
         "## Loop closure by heading method (SPEC §2.3, thesis §7.6)",
         "",
         "Distance from the start to the final viewpoint (the photo spot at the start) as a "
-        "percentage of the path length; steps from the leg gyroscopes at 110 counts, one "
-        "unit per step.",
+        "percentage of the path length; steps from the leg gyroscopes at 110 counts. Unit: one "
+        "unit per step (the thesis's); swing: Eq. 6.38, the stride from the leg gyroscope's "
+        "swing lobe (the percentage does not depend on `leg_length_m`).",
         "",
-        "| method | SIMS on simulated walks (%) | thesis, 80 real walks (%) |",
-        "|---|---|---|",
+        "| method | unit strides (%) | swing strides (%) | − compass, unit (pp) | "
+        "− compass, swing (pp) | thesis (%) | thesis − compass (pp, Šidák p) |",
+        "|---|---|---|---|---|---|---|",
     ]
-    lines += [f"| {m} | {ms(loop[m])} | {THESIS[m]} |" for m in METHODS]
+    for m in METHODS:
+        du = np.mean(np.subtract(loop["unit"][m], loop["unit"]["compass"]))
+        dsw = np.mean(np.subtract(loop["swing"][m], loop["swing"]["compass"]))
+        th = THESIS_DIFF.get(m)
+        thd = f"{th[0]} (p {th[1]})" if th else ("0" if m == "compass" else "—")
+        lines.append(f"| {m} | {ms(loop['unit'][m])} | {ms(loop['swing'][m])} | "
+                     f"{du:+.2f} | {dsw:+.2f} | {THESIS[m]} | {thd} |")
+    means = {mode: {m: float(np.mean(loop[mode][m])) for m in METHODS} for mode in loop}
     lines += [
         "",
-        "The thesis reports 91 % accuracy (9 % error) for the tilt-compensated compass and the "
-        "fusion methods, ~2 % more for the bias-corrected gyroscope, and 29 % error (71 % "
-        "accuracy) for the 2-D compass (Figure 78).",
+        "The thesis's differences are Figure 77's mean differences (I − J) with I = the "
+        "tilt-compensated compass, sign turned so that a positive figure is worse than the "
+        "compass. The toggle filter here compares the trapezoid-mean gyro rate in °/s with "
+        "t = 3 (`toggle_reading=rate`, the reading §7.5.3 tunes over 0–30 °/s); with "
+        "`toggle_reading=change`, Eq. 6.32–6.33 read literally (per-sample change in degrees), "
+        "it hardly ever takes the compass and follows the gyro.",
         "",
+        "## The adaptive method walk by walk",
+        "",
+        "Goal (issue 13): on every walk, loop closure no worse than the better of the compass "
+        "and the gyro on that walk, and under 3 % of the path on 10-lap walks.",
+        "",
+        "| walks | strides | adaptive ≤ min(compass, gyro) | worst excess (pp) | "
+        "adaptive mean (%) | adaptive worst (%) | compass mean | gyro mean |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    sets = [(f"accuracy set ({a.walks})", loop)] + [(f"{name} ({a.hard_walks})", lp)
+                                                     for name, lp in hard]
+    for name, lp in sets:
+        for mode in ("unit", "swing"):
+            k, n, excess, worst = adaptive_check(lp[mode])
+            lines.append(f"| {name} | {mode} | {k}/{n} | {excess:+.2f} | "
+                         f"{np.mean(lp[mode]['adaptive']):.2f} | {worst:.2f} | "
+                         f"{np.mean(lp[mode]['compass']):.2f} | "
+                         f"{np.mean(lp[mode]['gyro']):.2f} |")
+    lines += [
+        "",
+        "## Step-error curve of the leg threshold (SPEC §2.1, thesis §4.8.1.1, Figure 8)",
+        "",
+        "|detected − true| / true steps (%) by threshold (ADC counts above rest), over the "
+        "accuracy set.",
+        "",
+        "| threshold | " + " | ".join(f"{v:.0f}" for v in THRESHOLDS) + " |",
+        "|---|" + "---|" * len(THRESHOLDS),
+        "| error (%) | " + " | ".join(f"{v:.2f}" for v in curve.mean(axis=0)) + " |",
+        "",
+    ]
+    flat = THRESHOLDS[curve.mean(axis=0) <= curve.mean(axis=0).min() + 0.05]
+    lines += [f"Within 0.05 pp of the lowest error: {flat.min():.0f}–{flat.max():.0f} counts "
+              f"(110 {'inside' if flat.min() <= 110 <= flat.max() else 'outside'}).", ""]
+    lines += [
         "## Step count error by detector (SPEC §2.1, thesis §4.8.2)",
         "",
         "(detected − true) / true steps, in %; thresholds at the thesis's calibrated values.",
@@ -97,31 +184,31 @@ def main():
         "|---|---|---|",
     ]
     lines += [f"| {s} | {m} | {ms(steps[(s, m)])} |" for s, m in DETECTORS]
-    means = {m: float(np.mean(loop[m])) for m in METHODS}
-    order = sorted(METHODS, key=means.get)
-    best_det = min(DETECTORS, key=lambda d: abs(np.mean(steps[d])))
+    order = sorted(METHODS, key=means["swing"].get)
     lines += [
         "",
         "## Reading these figures",
         "",
-        f"- Ranking by mean loop-closure error, best first: {', '.join(order)}.",
-        f"- The 2-D compass is {'worse' if means['compass2d'] > means['compass'] else 'not worse'} "
-        f"than the tilt-compensated compass ({means['compass2d']:.1f} % against "
-        f"{means['compass']:.1f} %), as in the thesis; the thesis's 2-D compass was worse still "
-        "(29 %).",
-        f"- The most accurate step detector here is {best_det[0]} {best_det[1]}; zero crossing "
-        "over-counts on every sensor because sensor noise crosses the moving mean while the "
-        "walker stands at the photo spots.",
-        "- The toggle filter switches to the compass whenever the gyro changes by more than "
-        "3° in one sample, which happens in the middle of fast turns, where the compass "
-        "(updated at 10 Hz, like the HMC6343) lags; the thesis's toggle filter did better.",
-        "- Unit strides put every step at the same length, while the walker shortens steps "
-        "leaving and reaching each photo spot at the same places every lap, so even a "
-        "perfect heading leaves a loop-closure error of several percent.",
+        f"- Ranking by mean loop closure with swing strides, best first: {', '.join(order)}.",
+        f"- The 2-D compass is the worst method ({means['unit']['compass2d']:.1f} % with unit "
+        f"strides against {means['unit']['compass']:.1f} % for the compass); the thesis "
+        "measured 29 %. Its error here comes from the rig's hard and soft iron, which the "
+        "raw magnetometer keeps, and from the torso's 5° lean, which Eq. 4.2 does not "
+        "compensate.",
+        f"- Toggle and compass: {means['unit']['toggle']:.1f} % and "
+        f"{means['unit']['compass']:.1f} % (unit strides), as §7.6 found them equal.",
+        "- Unit strides put every step at the same length, while the walker shortens the "
+        "steps leaving and reaching each photo spot at the same places every lap, so even a "
+        "perfect heading leaves a loop-closure error of several percent; swing strides follow "
+        "those shorter steps.",
+        "- On lap walks the loop closure hardly sees a slow heading drift (each lap still "
+        "closes), which is why the gyro does well here even with a wrong bias; what it does "
+        "see is heading error tied to the place on the lap (the compass's iron, lag and "
+        "interference).",
         "",
-        "The simulator's noise and gait are models, not the thesis's participants: the "
-        "figures are a regression check of SIMS's processing on known ground truth, not a "
-        "replication of the thesis's study.",
+        "The simulator's noise and gait are models (see `sims_core/sim/`), not the thesis's "
+        "participants: the figures are a regression check of SIMS's processing on known "
+        "ground truth, not a replication of the thesis's study.",
         "",
     ]
     os.makedirs(os.path.dirname(a.out), exist_ok=True)
