@@ -11,6 +11,7 @@ panels, the method chooser, the automation surface and undo/redo all drive the o
 from __future__ import annotations
 
 import dataclasses
+import functools
 import os
 from dataclasses import dataclass, field
 
@@ -37,6 +38,7 @@ HEADING_PREFIXES = ("method", "gyro_bias", "still_", "declination", "mag_", "com
 STEP_PREFIXES = ("step_", "leg_", "accnorm_", "accz_", "zc_", "min_step_", "stride_")
 
 
+@functools.lru_cache(maxsize=None)
 def setting_kind(name: str) -> str:
     """"photos", "heading", "steps" or "all": what a change of the setting `name`
     recomputes. A setting of no known group recomputes everything."""

@@ -56,7 +56,7 @@ def emulator(log_path, q):
     os.close(master)
 
 
-def window(log, n, seconds):
+def window(log, n, seconds, lab=False):
     """The same stream into the window (offscreen): the largest event-loop stall."""
     os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
     from PySide6.QtCore import QTimer
@@ -66,7 +66,15 @@ def window(log, n, seconds):
     p = mp.Process(target=emulator, args=(log, q))
     p.start()
     port = q.get(timeout=30)
+    os.environ["SIMS_PREFS"] = os.path.join(os.path.dirname(log), "prefs.ini")  # default layout
     w = open_window(None, show=True)
+    if lab:      # the lab's plots in view as well: the step signal beside the heading plots
+        from PySide6.QtCore import Qt
+        mw = w.window
+        mw.splitDockWidget(mw.docks["signals"], mw.docks["headings"], Qt.Orientation.Horizontal)
+        for key in ("signals", "headings"):
+            mw.docks[key].show()
+            mw.docks[key].raise_()
     w.doc.warm_up()
     cap = os.path.join(os.path.dirname(log), "win-cap.dat")
     gaps, last = [], [time.perf_counter()]
@@ -93,7 +101,8 @@ def window(log, n, seconds):
     p.join(30)
     w.close()
     g = np.array(gaps) * 1e3
-    print(f"window while streaming: {st['records']} records shown live, {steps} steps; "
+    print(f"window{' with the step signal and heading plots' if lab else ''} while streaming: "
+          f"{st['records']} records shown live, {steps} steps; "
           f"event-loop gaps median {np.median(g):.1f} ms, p99 {np.percentile(g, 99):.1f} ms, "
           f"largest {g.max():.1f} ms ({int((g > 50).sum())} over 50 ms of {len(g)})")
 
@@ -104,6 +113,8 @@ def main():
     ap.add_argument("--seconds", type=float, default=60)
     ap.add_argument("--window", action="store_true",
                     help="stream into the window instead and measure its event loop")
+    ap.add_argument("--lab", action="store_true",
+                    help="with --window: the step signal and heading plots shown too")
     a = ap.parse_args()
     n = int(a.rate * a.seconds)
     recs = random_records(n, seed=1, jitter=0.0)
@@ -121,7 +132,7 @@ def main():
         with open(log, "wb") as f:
             f.write(encode_records(recs))
         if a.window:
-            return window(log, n, a.seconds)
+            return window(log, n, a.seconds, a.lab)
         q = mp.Queue()
         p = mp.Process(target=emulator, args=(log, q))
         p.start()

@@ -9,6 +9,10 @@ from PySide6.QtGui import QColor
 from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 
 
+#: the guide's window, degrees of yaw and pitch (a spot's photos fit in it)
+SPAN_YAW, SPAN_PITCH = 240.0, 150.0
+
+
 class CompassAxis(pg.AxisItem):
     """Yaw ticks as compass bearings: 370 reads 10 (a set around north stays together)."""
 
@@ -31,6 +35,12 @@ class CoverageView(QWidget):
         self.plot.setLabel("left", "pitch (°)")
         self.plot.showGrid(x=True, y=True, alpha=0.25)
         self.plot.setMinimumHeight(160)
+        # a fixed window around the spot, moved only when the photos or the camera leave it:
+        # the frames change ten times a second, the axes need not
+        self.plot.disableAutoRange()
+        self.plot.setRange(xRange=(-SPAN_YAW / 2, SPAN_YAW / 2),
+                           yRange=(-SPAN_PITCH / 2, SPAN_PITCH / 2), padding=0.0)
+        self._centre = None
         lay.addWidget(self.plot, 1)
         self._shots: list = []
         self.now = pg.PlotCurveItem(pen=pg.mkPen("#111111", width=3))
@@ -65,6 +75,26 @@ class CoverageView(QWidget):
         if cov.now is not None:
             c = np.vstack((cov.now.corners, cov.now.corners[:1]))
             self.now.setData(c[:, 0], c[:, 1])
+        self._keep_in_view(cov)
         self.caption.setText(f"{len(cov.shots)} photo(s) at this spot, around "
                              f"{cov.centre_yaw:.0f}°; the bold frame is the camera now. "
                              f"A step starts the next spot.")
+
+    def _keep_in_view(self, cov) -> None:
+        """Recentre on the spot's photos (or the camera) when they leave the window."""
+        corners = [f.corners for f in cov.shots]
+        if cov.now is not None:
+            corners.append(cov.now.corners)
+        if not corners:
+            return
+        pts = np.vstack(corners)
+        (x0, x1), (y0, y1) = self.plot.getPlotItem().vb.viewRange()
+        if pts[:, 0].min() >= x0 and pts[:, 0].max() <= x1 and pts[:, 1].min() >= y0 \
+                and pts[:, 1].max() <= y1:
+            return
+        cx = float(cov.centre_yaw) if cov.centre_yaw is not None else float(pts[:, 0].mean())
+        w = max(SPAN_YAW, float(np.ptp(pts[:, 0])) * 1.2)
+        h = max(SPAN_PITCH, float(np.ptp(pts[:, 1])) * 1.2)
+        cy = float(pts[:, 1].mean())
+        self.plot.setRange(xRange=(cx - w / 2, cx + w / 2), yRange=(cy - h / 2, cy + h / 2),
+                           padding=0.0)

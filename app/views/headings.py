@@ -10,6 +10,8 @@ time is a line on both.
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtGui import QColor, QPalette
@@ -67,6 +69,7 @@ def _owned_by(name: str) -> str | None:
     return None
 
 
+@functools.lru_cache(maxsize=256)
 def _heading_key(settings, method: str) -> tuple:
     """The settings `method`'s series depends on: every heading setting except the
     constants of the other methods (a step threshold changes none of them)."""
@@ -162,7 +165,11 @@ class HeadingView(QWidget):
         self._stale = True
         self.computed = 0             # series computed (tests: a step change computes none)
         doc.loaded.connect(self._changed)
-        doc.routeChanged.connect(self._changed)
+        # while streaming, every method's whole series is recomputed at most LIVE_PLOT_HZ a
+        # second (the route follows the records ten times a second)
+        from .throttle import Throttle
+        self._live_changed = Throttle(self, self._changed, lambda: doc.live is not None)
+        doc.routeChanged.connect(self._live_changed)
         doc.cursorChanged.connect(self._cursor)
         doc.replayChanged.connect(self._replay)
 

@@ -577,7 +577,12 @@ class RouteView(QWidget):
         r = self.vb.viewRect()
         if xs.min() < r.left() or xs.max() > r.right() or ys.min() < r.top() \
                 or ys.max() > r.bottom():
-            self.fit()
+            # room to grow into: a new range (which redraws the axes and the whole path)
+            # only every so often, not with every step
+            x0, x1, y0, y1 = float(xs.min()), float(xs.max()), float(ys.min()), float(ys.max())
+            grow = max(x1 - x0, y1 - y0, 10.0) * 0.4
+            self.vb.setRange(xRange=(x0 - grow, x1 + grow), yRange=(y0 - grow, y1 + grow),
+                             padding=0.0)
 
     def _categories(self):
         doc = self.doc

@@ -20,6 +20,8 @@ from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 
 from sims_core.errors import SimsError
 
+from .throttle import Throttle
+
 #: the setting the threshold line drives, per step sensor
 THRESHOLD_SETTING = {"legs": "leg_threshold", "accnorm": "accnorm_threshold",
                      "accz": "accz_threshold"}
@@ -132,7 +134,10 @@ class SignalsView(QWidget):
         self._stale = False
         doc.loaded.connect(self._when_shown(self.refresh))
         doc.settingsChanged.connect(self._when_shown(self._settings_changed))
-        doc.routeChanged.connect(self._when_shown(self._steps))
+        # while streaming, the whole signal is redrawn at most LIVE_PLOT_HZ a second
+        self._live_steps = Throttle(self, self._when_shown(self._steps),
+                                    lambda: doc.live is not None)
+        doc.routeChanged.connect(self._live_steps)
         doc.referenceChanged.connect(self._when_shown(self._reference))
         doc.cursorChanged.connect(lambda t: self._vline(self.cursor_line, t))
         doc.replayChanged.connect(lambda: self._vline(self.replay_line, doc.replay_t))
@@ -229,7 +234,15 @@ class SignalsView(QWidget):
                     c.hide()
             what, unit = SIGNAL_LABEL[s.step_sensor]
             self.plot.setLabel("left", what, units=unit)
-            if len(t):
+            if len(t) and self.doc.live is not None:
+                # a growing walk: the time axis extends a minute at a time, not every redraw
+                # (each new range redraws the axes and every curve)
+                lo, hi = self.plot.getPlotItem().vb.viewRange()[0]
+                if float(t[-1]) > hi or getattr(self, "_live_t0", None) != float(t[0]):
+                    self._live_t0 = float(t[0])
+                    self.plot.setXRange(float(t[0]), float(t[0]) + 60.0 * (
+                        (float(t[-1]) - float(t[0])) // 60.0 + 1), padding=0.0)
+            elif len(t):
                 self.plot.setXRange(float(t[0]), float(t[-1]), padding=0.01)
             self.plot.enableAutoRange(axis="y")
 
