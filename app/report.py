@@ -142,14 +142,16 @@ def gather(doc) -> dict:
         vps.append({"index": i, "x": vp.x, "y": vp.y, "t_s": vp.t_s, "rows": rows,
                     "matched": any(ph is not None for _, ph in doc.viewpoint_photos(i))})
     m = doc.match
+    matching = None
     if m is None:
         offset = "no photo folder"
     elif m.offset_s is None:
         offset = "not found (no photo matches a snapshot)"
     else:
-        offset = (f"{m.offset_s:.3f} s (camera − rig), {m.method}; {m.matched} photo(s) "
-                  f"matched" + ("" if m.residual_s is None else
-                                f", median residual {m.residual_s:.3f} s"))
+        from .document import offset_words
+        offset = f"camera − rig = {offset_words(m.offset_s)} ({m.offset_s:.3f} s)"
+        matching = (f"offset {m.method}; {m.matched} photo(s) matched" + (
+            "" if m.residual_s is None else f", median residual {m.residual_s:.3f} s"))
     defaults = type(doc.settings)().to_dict()
     settings = [[k, str(v), "" if defaults.get(k) == v else "changed"]
                 for k, v in doc.settings.to_dict().items()]
@@ -164,6 +166,7 @@ def gather(doc) -> dict:
             ("Loop closure", f"{r.loop_closure_error:.2f} {unit} ({r.loop_closure_percent:.1f} % "
                              f"of the path)"),
             ("Clock offset", offset),
+            *((("Photo matching", matching),) if matching else ()),
             ("Floor plan", "none" if doc.plan is None else
              f"{os.path.basename(doc.plan.path)} ({doc.plan.scale():.4g} {unit}/px, turned "
              f"{doc.plan.rotation_deg():.1f}°)"),
