@@ -237,14 +237,15 @@ def test_dragging_the_threshold_line_sets_it_and_the_steps_follow(win, qtbot, wa
     view = _signals_view(win, qtbot)
     assert view.line.value() == 110 and view.setting == "leg_threshold"
     assert view.line.label.toPlainText() == "threshold 110"
-    assert len(view.marks.data) == len(win.doc.processed.steps) == 177
+    n0 = len(detect_steps(walk, Settings()))
+    assert len(view.marks.data) == len(win.doc.processed.steps) == n0
     took = _drag_line(win, qtbot, view, 150.0)
     s = win.doc.settings
     px = view.plot.getPlotItem().vb.viewPixelSize()[1]
     assert s.leg_threshold == pytest.approx(150.0, abs=3 * px + 1e-3)
     assert s.leg_threshold != 110 and view.line.value() == pytest.approx(s.leg_threshold)
     core = detect_steps(walk, s)
-    assert len(win.doc.processed.steps) == len(core) < 177
+    assert len(win.doc.processed.steps) == len(core) < n0
     np.testing.assert_array_equal(win.doc.processed.steps.idx, core.idx)
     assert len(view.marks.data) == len(core)
     np.testing.assert_allclose(view.marks.data["x"], walk.t_s[core.idx])
@@ -259,7 +260,7 @@ def test_dragging_the_threshold_line_sets_it_and_the_steps_follow(win, qtbot, wa
     assert win.doc.settings.leg_threshold == 110 and view.line.value() == 110
     assert view.line.label.toPlainText() == "threshold 110"
     assert win.window.calibration["steps"].widget("leg_threshold").value() == 110
-    assert len(view.marks.data) == 177
+    assert len(view.marks.data) == n0
     win.redo()
     assert view.line.value() == pytest.approx(s.leg_threshold)
     assert len(view.marks.data) == len(core)

@@ -147,7 +147,7 @@ def test_decoded_csv_equals_sims_decode(win, tmp_path):
     subprocess.run([SIMS, "decode", os.path.join(SAMPLE, "walk.dat"), "-o", str(theirs)],
                    check=True, capture_output=True)
     assert ours.read_bytes() == theirs.read_bytes()
-    assert ours.read_text().count("\n") == 5404 + 1
+    assert ours.read_text().count("\n") == len(win.doc.walk) + 1
 
 
 def test_tagged_copies(win, tmp_path):

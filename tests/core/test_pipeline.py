@@ -52,8 +52,11 @@ def test_a_prefix_of_the_live_walk_equals_the_batch_of_that_prefix(walk):
 
 def test_the_sample_walk_closes_its_loop_like_the_thesis(walk):
     res = {m: process(walk, Settings(), m).route.loop_closure_percent for m in METHODS}
-    assert all(r < 25 for r in res.values())
-    assert res["compass2d"] > res["compass"] and res["compass2d"] > res["kalman"]
+    # the thesis: about 9 % for the compass and the fusion methods, 29 % for the 2-D compass
+    # (§7.6), which is the worst
+    assert all(r < 25 for m, r in res.items() if m != "compass2d")
+    assert res["compass2d"] < 50
+    assert res["compass2d"] == max(res.values())
     assert len(process(walk).route.viewpoints) == 20   # 10 laps x 2 spots
 
 

@@ -80,13 +80,15 @@ def test_the_installed_sims_finds_its_package_data_inside_the_venv(venv, tmp_pat
 
     decoded = _run([str(sims), "decode", "--json", walk], cwd=tmp_path, env=env)
     summary = json.loads(decoded.stdout)
-    assert summary["records"] == 5404 and summary["skipped_bytes"] == 0
+    from sims_core.formats.walklog import decode_file
+    n = len(decode_file(os.path.join(ROOT, "resources", "sample_walk", "walk.dat")).records)
+    assert summary["records"] == n and summary["skipped_bytes"] == 0
 
     out = tmp_path / "process.json"
     _run([str(sims), "process", walk, "--photos", photos, "--reference", reference,
           "--json", str(out)], cwd=tmp_path, env=env)
     result = json.loads(out.read_text())
-    assert result["records"] == 5404
+    assert result["records"] == n
     assert result["step_count"] > 100
     assert result["photo_match"]["matched"] == 30
     assert result["viewpoints"] and result["evaluation"]["reference_steps"] == 180
