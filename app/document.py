@@ -185,6 +185,27 @@ def offset_words(seconds: float) -> str:
     return f"{sign}{s:.1f} s"
 
 
+def marker_categories(processed) -> list:
+    """The categories present at each viewpoint, as tuples: computed once per route (in
+    the worker that made it, when it can) and kept with it."""
+    cached = getattr(processed, "_sims_marker_cats", None)
+    if cached is not None:
+        return cached
+    vps = processed.route.viewpoints
+    if not vps:
+        out = []
+    else:   # vectorised: a long walk has thousands of viewpoints
+        cat = processed.walk.records["category"]
+        lengths = np.array([len(vp.records) for vp in vps])
+        recs = np.concatenate([vp.records for vp in vps])
+        owner = np.repeat(np.arange(len(vps)), lengths)
+        pairs = np.unique(owner.astype(np.int64) * 256 + cat[recs].astype(np.int64))
+        by_vp = np.split(pairs % 256, np.searchsorted(pairs // 256, np.arange(1, len(vps))))
+        out = [tuple(a.tolist()) for a in by_vp]
+    processed._sims_marker_cats = out
+    return out
+
+
 def _load_job(job, log, photos, settings):
     from sims_core.processing.pipeline import process
     from sims_core.processing.walk import Walk
@@ -199,6 +220,7 @@ def _load_job(job, log, photos, settings):
         job.progress(2, 3, f"Reading the photos in {os.path.basename(photos.rstrip(os.sep))}")
         from sims_core.photos import photowalk
         match = photowalk.match_folder(walk, photos, settings)
+    marker_categories(processed)
     job.progress(3, 3, "Drawing")
     return walk, processed, match
 
@@ -226,6 +248,7 @@ def _recompute_job(job, walk, photos, settings, rematch, old=None, changed=()):
                                         notes=notes)
     else:
         processed = process(walk, settings)
+    marker_categories(processed)
     match = None
     if rematch and photos:
         job.check()
@@ -506,18 +529,7 @@ class Document(QObject):
             self.categoriesChanged.emit()
 
     def _marker_cats(self):
-        # vectorised: a long walk has thousands of viewpoints, and this runs on the GUI thread
-        vps = self.processed.route.viewpoints
-        if not vps:
-            self.marker_cats = []
-            return
-        cat = self.processed.walk.records["category"]
-        lengths = np.array([len(vp.records) for vp in vps])
-        recs = np.concatenate([vp.records for vp in vps])
-        owner = np.repeat(np.arange(len(vps)), lengths)
-        pairs = np.unique(owner.astype(np.int64) * 256 + cat[recs].astype(np.int64))
-        by_vp = np.split(pairs % 256, np.searchsorted(pairs // 256, np.arange(1, len(vps))))
-        self.marker_cats = [tuple(a.tolist()) for a in by_vp]
+        self.marker_cats = marker_categories(self.processed)
 
     def _problems(self):
         out = []

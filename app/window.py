@@ -122,6 +122,9 @@ class MainWindow(QMainWindow):
         self.tabifyDockWidget(self.docks["composite"], self.docks["steps"])
         self.tabifyDockWidget(self.docks["steps"], self.docks["heading"])
         self.docks["composite"].raise_()
+        for d in self.docks.values():     # a tab brought up: its view draws what it skipped
+            d.visibilityChanged.connect(lambda on, d=d: on and QTimer.singleShot(
+                0, lambda: getattr(d.widget(), "catch_up", lambda: None)()))
         self.tabifyDockWidget(self.docks["heading"], self.docks["reference"])
         self.tabifyDockWidget(self.docks["reference"], self.docks["sweeps"])
         self.tabifyDockWidget(self.docks["problems"], self.docks["signals"])

@@ -19,6 +19,8 @@ from PySide6.QtWidgets import QCheckBox, QHBoxLayout, QLabel, QVBoxLayout, QWidg
 
 from sims_core.settings import METHODS
 
+from .throttle import on_screen
+
 #: a colour per method (Okabe & Ito, then greys), the same in both plots
 METHOD_COLOURS = {"compass": "#000000", "gyro": "#E69F00", "compass2d": "#56B4E9",
                   "complementary": "#009E73", "kalman": "#0072B2", "toggle": "#D55E00",
@@ -43,18 +45,24 @@ def wrapped_with_breaks(h: np.ndarray) -> np.ndarray:
     return out
 
 
-def _series_job(job, walk, settings, methods):
+def _series_job(job, walk, settings, methods, given=None):
+    """The heading series of `methods` (and those `given` already), each with its drawn
+    form: wrapping a long walk's series takes longer than the window may stall."""
     from sims_core.errors import SimsError
     from sims_core.processing import heading
     bias = heading.effective_gyro_bias(walk, settings).value
-    out, errors = {}, {}
+    out, errors = dict(given or {}), {}
     for m in methods:
         job.check()
         try:
             out[m] = heading.heading_series(walk, settings, m, bias=bias)
         except SimsError as e:
             errors[m] = str(e)
-    return out, errors
+    drawn = {}
+    for m, h in out.items():
+        job.check()
+        drawn[m] = wrapped_with_breaks(h)
+    return out, errors, drawn
 
 
 #: constants that belong to one method alone: changing them recomputes no other method
@@ -160,6 +168,7 @@ class HeadingView(QWidget):
 
         self._series: dict = {}       # method → unwrapped heading drawn (or about to be)
         self._keys: dict = {}         # method → (walk, settings) its series was computed at
+        self._wrapped: dict = {}      # method → its series as drawn (wrapped, breaks as NaN)
         self._drawn: dict = {}        # (curve set, method) → the series it was last given
         self._task = None
         self._stale = True
@@ -192,14 +201,18 @@ class HeadingView(QWidget):
     # --- the document → the plots ---------------------------------------------------------
     def showEvent(self, ev):
         super().showEvent(ev)
-        if self._stale:
+        self.catch_up()
+
+    def catch_up(self) -> None:
+        """On screen again (shown, or its tab brought up): draw what was skipped."""
+        if self._stale and on_screen(self):
             self._changed()
 
     def _changed(self) -> None:
         doc = self.doc
         if doc.walk is None or doc.processed is None:
             return
-        if not self.isVisible():         # a hidden plot does no work; it catches up on show
+        if not on_screen(self):          # a hidden plot does no work; it catches up on show
             self._stale = True
             return
         self._stale = False
@@ -210,29 +223,32 @@ class HeadingView(QWidget):
                 and self._keys.get(m) != key_for(m)]
         # the document already has the current method's series
         m = doc.processed.method
+        given = {}
         if m in want and key_for(m, doc.processed.settings) == key_for(m):
-            self._series[m] = doc.processed.heading
-            self._keys[m] = key_for(m)
+            given[m] = doc.processed.heading
             want.remove(m)
-        if want:
+        if want or given:
             if self._task is not None and self._task.running:
                 self._task.cancel()
-            asked = {m: key_for(m) for m in want}
+            asked = {m: key_for(m) for m in (*want, *given)}
 
-            def done(result, asked=asked):
-                series, errors = result
-                now = {m: h for m, h in series.items() if asked[m] == key_for(m)}
-                self.computed += len(now)
-                self._series.update(now)
-                self._keys.update({m: asked[m] for m in now})
+            def done(result, asked=asked, computed=len(want)):
+                series, errors, drawn = result
+                now = [m for m in series if asked[m] == key_for(m)]
+                self.computed += len([m for m in now if m not in given])
+                for m in now:
+                    self._series[m] = series[m]
+                    self._wrapped[m] = drawn[m]
+                    self._keys[m] = asked[m]
                 self._draw(errors)
-            self._task = doc.run(_series_job, doc.walk, doc.settings, want, done=done,
+            self._task = doc.run(_series_job, doc.walk, doc.settings, want, given, done=done,
                                  name="computing the heading series")
         self._draw({})
 
     def _draw(self, errors: dict) -> None:
         t = self.doc.walk.t_s
         ds = max(1, len(t) // LONG_SAMPLES)
+        self._time_range(t)
         for curves, shown in ((self.curves, self.chosen), (self.raw, set(dict(RAW)))):
             for m, c in curves.items():
                 on = m in shown and m in self._series
@@ -242,11 +258,27 @@ class HeadingView(QWidget):
                 # replay, a hover leave them as they are)
                 if on and self._drawn.get((id(curves), m)) is not h:
                     c.setDownsampling(ds=ds, auto=ds == 1, method="subsample")
-                    c.setData(t, wrapped_with_breaks(h))
+                    c.setData(t, self._wrapped[m])
                     self._drawn[(id(curves), m)] = h
         self._legend()
         msg = "; ".join(f"{m}: {e}" for m, e in errors.items())
         self.info.setText(msg or f"{len(t):,} records · {self.doc.walk.duration_s:.0f} s")
+
+    def _time_range(self, t) -> None:
+        """The whole walk on a new walk (the step signal, linked, may not have drawn yet);
+        a growing one extends a minute at a time."""
+        if not len(t):
+            return
+        t0, t1 = float(t[0]), float(t[-1])
+        lo, hi = self.upper.vb.viewRange()[0]
+        if self.doc.live is not None:
+            if t1 > hi or getattr(self, "_ranged_t0", None) != t0:
+                self._ranged_t0 = t0
+                self.upper.setXRange(t0, t0 + 60.0 * ((t1 - t0) // 60.0 + 1), padding=0.0)
+        elif getattr(self, "_ranged_for", None) is not self.doc.walk:
+            self._ranged_for = self.doc.walk
+            if hi <= t0 or lo >= t1 or (lo, hi) == (0.0, 1.0):
+                self.upper.setXRange(t0, t1, padding=0.01)
 
     def _legend(self) -> None:
         legend = self.upper.legend

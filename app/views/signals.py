@@ -20,7 +20,7 @@ from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 
 from sims_core.errors import SimsError
 
-from .throttle import Throttle
+from .throttle import Throttle, on_screen
 
 #: the setting the threshold line drives, per step sensor
 THRESHOLD_SETTING = {"legs": "leg_threshold", "accnorm": "accnorm_threshold",
@@ -148,7 +148,7 @@ class SignalsView(QWidget):
         """A hidden plot does no work (a long walk's signal is a million samples): it
         catches up when it is shown."""
         def run():
-            if self.isVisible():
+            if on_screen(self):
                 fn()
             else:
                 self._stale = True
@@ -156,7 +156,11 @@ class SignalsView(QWidget):
 
     def showEvent(self, ev):
         super().showEvent(ev)
-        if self._stale:
+        self.catch_up()
+
+    def catch_up(self) -> None:
+        """On screen again (shown, or its tab brought up): redraw what was skipped."""
+        if self._stale and on_screen(self):
             self._stale = False
             self.refresh()
 

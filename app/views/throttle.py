@@ -38,3 +38,9 @@ class Throttle:
     def _run(self) -> None:
         self.last = time.monotonic()
         self.fn()
+
+
+def on_screen(widget) -> bool:
+    """Shown and not covered: a dock behind another tab counts as hidden (`isVisible` alone
+    says True for it). Docks call `catch_up()` of their widget when their tab comes up."""
+    return widget.isVisible() and not widget.visibleRegion().isEmpty()

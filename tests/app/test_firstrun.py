@@ -104,7 +104,8 @@ def test_a_window_opened_on_a_walk_never_shows_the_page(qtbot):
     mw.show()
     mw.open_path(SAMPLE)
     QApplication.processEvents()             # the page's first look at the window
-    assert mw.doc.busy and not mw.welcome.isVisible()
+    # still opening, or (a small walk on a quick machine) already open: never the page
+    assert (mw.doc.busy or mw.doc.walk is not None) and not mw.welcome.isVisible()
     qtbot.waitUntil(lambda: mw.doc.walk is not None and not mw.doc.busy, timeout=60000)
     assert not mw.welcome.isVisible()
 
