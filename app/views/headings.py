@@ -120,7 +120,24 @@ class HeadingView(QWidget):
         self.lower = self.glw.addPlot(row=1, col=0)
         self.lower.setXLink(self.upper)
         if link_to is not None:
-            self.upper.setXLink(link_to)
+            # the same time range as the step signal, value for value (pyqtgraph's own link
+            # lines views up on screen, which is wrong for plots in different docks)
+            self._syncing = False
+            other = link_to.getViewBox()
+
+            def follow(src, dst):
+                def run(_vb, rng):
+                    if self._syncing:
+                        return
+                    self._syncing = True
+                    try:
+                        if tuple(dst.viewRange()[0]) != tuple(rng):
+                            dst.setXRange(*rng, padding=0.0)
+                    finally:
+                        self._syncing = False
+                return run
+            other.sigXRangeChanged.connect(follow(other, self.upper.vb))
+            self.upper.vb.sigXRangeChanged.connect(follow(self.upper.vb, other))
         for p, title in ((self.upper, "methods"), (self.lower, "sensors")):
             p.showGrid(x=True, y=True, alpha=0.2)
             p.setMouseEnabled(x=True, y=False)
@@ -205,14 +222,15 @@ class HeadingView(QWidget):
 
     def catch_up(self) -> None:
         """On screen again (shown, or its tab brought up): draw what was skipped."""
-        if self._stale and on_screen(self):
-            self._changed()
+        # (the dock said its tab came up: its region may not be laid out yet)
+        if self._stale and self.isVisible():
+            self._changed(force=True)
 
-    def _changed(self) -> None:
+    def _changed(self, force: bool = False) -> None:
         doc = self.doc
         if doc.walk is None or doc.processed is None:
             return
-        if not on_screen(self):          # a hidden plot does no work; it catches up on show
+        if not force and not on_screen(self):          # a hidden plot does no work; it catches up on show
             self._stale = True
             return
         self._stale = False
@@ -277,8 +295,7 @@ class HeadingView(QWidget):
                 self.upper.setXRange(t0, t0 + 60.0 * ((t1 - t0) // 60.0 + 1), padding=0.0)
         elif getattr(self, "_ranged_for", None) is not self.doc.walk:
             self._ranged_for = self.doc.walk
-            if hi <= t0 or lo >= t1 or (lo, hi) == (0.0, 1.0):
-                self.upper.setXRange(t0, t1, padding=0.01)
+            self.upper.setXRange(t0, t1, padding=0.01)
 
     def _legend(self) -> None:
         legend = self.upper.legend

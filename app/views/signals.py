@@ -160,7 +160,8 @@ class SignalsView(QWidget):
 
     def catch_up(self) -> None:
         """On screen again (shown, or its tab brought up): redraw what was skipped."""
-        if self._stale and on_screen(self):
+        # (the dock said its tab came up: its region may not be laid out yet)
+        if self._stale and self.isVisible():
             self._stale = False
             self.refresh()
 

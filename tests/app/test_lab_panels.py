@@ -408,3 +408,35 @@ def test_the_automation_reaches_the_replay_and_the_sweep_docks(win):
     assert "headings" in win.window.docks
     win.replay_to(-100)
     assert win.replay_position()["t_s"] == pytest.approx(win.doc.walk.t_s[0])
+
+
+def test_a_plot_behind_another_tab_waits_and_draws_when_its_tab_comes_up(win, qtbot, walk):
+    mw = win.window
+    mw.docks["problems"].raise_()
+    win.wait()
+    v, sig = mw.headings, mw.signals
+    n = v.computed
+    win.set_setting("declination", 7.0)       # a heading setting: compass2d would change
+    assert v.computed == n and v._stale       # nobody sees the heading plots: no work
+    win.set_setting("leg_threshold", 125.0)
+    assert sig._stale
+    mw.docks["headings"].raise_()
+    win.wait()
+    assert v.computed > n and not v._stale
+    np.testing.assert_allclose(v.series("compass2d"), core_heading.heading_series(
+        walk, win.doc.settings, "compass2d"))
+    _, y = v.raw["compass2d"].getData()
+    assert len(y) == len(walk.t_s)
+    mw.docks["signals"].raise_()
+    win.wait()
+    assert not sig._stale and len(sig.marks.data) == len(win.doc.processed.steps)
+
+
+def test_the_heading_plots_share_the_step_signals_time_range(win, qtbot):
+    v = _headings(win, qtbot)
+    sig = win.window.signals
+    sig.plot.setXRange(10.0, 50.0, padding=0.0)
+    assert v.upper.vb.viewRange()[0] == pytest.approx([10.0, 50.0])
+    assert v.lower.vb.viewRange()[0] == pytest.approx([10.0, 50.0])
+    v.upper.setXRange(100.0, 120.0, padding=0.0)
+    assert sig.plot.getPlotItem().vb.viewRange()[0] == pytest.approx([100.0, 120.0])
