@@ -19,10 +19,8 @@ Estimation (`estimate_offset`). Every (photo, snapshot) pair proposes the interv
 intervals overlap. The deepest few distinct places are each tried: pair at that offset,
 re-estimate the offset from the pairs, pair again (twice); the offset that pairs the most
 photos, then with the least summed misfit, wins. It is accepted only when it pairs at least
-two photos and at least half of the smaller of the two sets (MIN_MATCHED_FRACTION), half of
-the larger as well when it pairs fewer than FEW_PAIRS, and when no distant offset pairs as
-many: photos from another walk or day line up with a few snapshots by chance, never with
-most, and never at one offset only.
+two photos and at least half of the smaller of the two sets (MIN_MATCHED_FRACTION):
+photos from another walk or day line up with a few snapshots by chance, never with most.
 
 Pairing (`align`). A photo and a snapshot may pair when the snapshot, moved onto the camera
 clock, falls within `tolerance_s` of the photo's interval [P, P + r). Among those, the
@@ -49,8 +47,6 @@ from .exif import EPOCH, PhotoInfo, PhotoOptions, scan_folder, sort_key
 
 #: an estimated offset must pair at least this share of the smaller of photos and snapshots
 MIN_MATCHED_FRACTION = 0.5
-#: below this many pairs, an estimate must also pair MIN_MATCHED_FRACTION of the larger set
-FEW_PAIRS = 3
 #: distinct candidate offsets tried
 CANDIDATES = 8
 #: above this many (photo, snapshot) pairs, candidates come from an even subset of photos
@@ -395,10 +391,6 @@ def match_photos(walk, photos, options: PhotoOptions | None = None) -> PhotoMatc
         return result(off, pairs)
 
     need = max(2, math.ceil(MIN_MATCHED_FRACTION * min(len(dated), len(snap_idx))))
-    if est is not None and len(est.pairs) < FEW_PAIRS:
-        # two pairs line up by chance easily: then they must cover half of the larger set
-        # too (three photos against a walk of twelve snapshots is not evidence)
-        need = max(need, math.ceil(MIN_MATCHED_FRACTION * max(len(dated), len(snap_idx))))
     if est is None or len(est.pairs) < need:
         best = 0 if est is None else len(est.pairs)
         notes.append(
@@ -406,16 +398,6 @@ def match_photos(walk, photos, options: PhotoOptions | None = None) -> PhotoMatc
             f"{len(dated)} photos and {len(snap_idx)} snapshots; at least {need} needed): "
             f"the photos are probably from another walk or day; nothing matched. "
             f"If they are this walk's, give the offset (offset_s)")
-        return result(None, [])
-    if est.runner_up is not None and est.runner_up[1] >= len(est.pairs):
-        # two offsets far apart pair as many photos: the times line up by chance (few
-        # photos, a regular rhythm, another walk of the same route); nothing is trusted
-        notes.append(
-            f"the photo times line up equally well at two clock offsets "
-            f"(offset_s = {est.offset_ticks / TICKS_PER_SECOND:.3f} and "
-            f"{est.runner_up[0] / TICKS_PER_SECOND:.3f}, {len(est.pairs)} matches each): the "
-            f"photos are probably from another walk or day; nothing matched. If they are "
-            f"this walk's, give the offset (offset_s)")
         return result(None, [])
     off_s = est.offset_ticks / TICKS_PER_SECOND
     where = "" if est.range_ticks is None else (
