@@ -55,6 +55,11 @@ def apply_palette(app: QApplication, dark: bool) -> None:
     app.setPalette(p)
 
 
+#: bumped when the default arrangement of the docks changes, so a layout saved with the
+#: old one is not restored over it (2: the right-hand panels run the full height)
+LAYOUT_REVISION = "2"
+
+
 def default_size() -> tuple:
     """Most of the screen, up to 1600 × 1000 (a saved geometry replaces it)."""
     screen = QApplication.primaryScreen()
@@ -654,7 +659,8 @@ class MainWindow(QMainWindow):
 
     def _layout_version(self) -> int:
         import zlib
-        return zlib.crc32(",".join(sorted(self.docks)).encode()) & 0x7FFFFFFF
+        return zlib.crc32(",".join([LAYOUT_REVISION, *sorted(self.docks)]).encode()) \
+            & 0x7FFFFFFF
 
     def save_layout(self):
         prefs.put("window/geometry", self.saveGeometry())
