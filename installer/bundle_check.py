@@ -51,11 +51,13 @@ def main() -> int:
     sample = os.path.join(bundle, "_internal", "sims_core", "_resources", "sample_walk")
     if not os.path.isfile(os.path.join(sample, "walk.dat")):
         sys.exit(f"bundle-check: the sample walk is not in the bundle ({sample})")
+    with open(os.path.join(sample, "truth.json"), encoding="utf-8") as f:
+        records = json.load(f)["records"]       # what the simulator wrote
     before = _listing(bundle)
     for label, extra in (("plain", {}), ("compiled", {"SIMS_JIT_MIN_ITEMS": "0"})):
         out = json.loads(_run([sims, "decode", "--json", os.path.join(sample, "walk.dat")],
                               dict(env, **extra), cwd=work).stdout)
-        if out["records"] != 5404 or out["skipped_bytes"] != 0:
+        if out["records"] != records or out["skipped_bytes"] != 0:
             sys.exit(f"bundle-check: decode ({label}) gave {out}")
         print(f"bundle-check: sims decode ({label}): {out['records']} records")
     # numba's user-wide cache of a frozen app (see installer/rthook_numba.py), not the bundle
@@ -71,7 +73,7 @@ def main() -> int:
     out = json.loads(_run([sims, "decode", "--json", os.path.join(sample, "walk.dat")],
                           dict(env, SIMS_JIT_MIN_ITEMS="0", XDG_CACHE_HOME=unwritable),
                           cwd=work).stdout)
-    if out["records"] != 5404:
+    if out["records"] != records:
         sys.exit(f"bundle-check: decode without a writable cache gave {out}")
     print("bundle-check: sims decode without a writable cache folder: plain Python, "
           f"{out['records']} records")
