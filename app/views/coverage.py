@@ -5,10 +5,13 @@ from __future__ import annotations
 
 import numpy as np
 import pyqtgraph as pg
+from PySide6.QtCore import QTimer
 from PySide6.QtGui import QColor
 from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 
 
+#: how long after the route the guide redraws while streaming (half of a 10 Hz batch)
+OFFSET_MS = 50
 #: the guide's window, degrees of yaw and pitch (a spot's photos fit in it)
 SPAN_YAW, SPAN_PITCH = 240.0, 150.0
 
@@ -47,8 +50,20 @@ class CoverageView(QWidget):
         self.now.setZValue(10)
         self.plot.addItem(self.now)
         self.coverage = None
-        doc.routeChanged.connect(self.refresh)
+        # while streaming, the guide redraws half a batch after the route: its paint and the
+        # route's fall in different turns of the event loop, so neither waits for the other
+        self._later = QTimer(self)
+        self._later.setSingleShot(True)
+        self._later.setInterval(OFFSET_MS)
+        self._later.timeout.connect(self.refresh)
+        doc.routeChanged.connect(self._route_changed)
         doc.loaded.connect(self.refresh)
+
+    def _route_changed(self) -> None:
+        if self.doc.live is None:
+            self.refresh()
+        elif not self._later.isActive():
+            self._later.start()
 
     def refresh(self) -> None:
         doc = self.doc

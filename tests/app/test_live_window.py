@@ -46,11 +46,14 @@ def test_the_route_grows_while_streaming_and_equals_sims_process_at_the_end(qtbo
             time.sleep(0.05)
         assert st["connected"] and st["records"] > 0 and st["skipped_bytes"] == 0
         # the coverage guide shows the snapshots since the last step, and the camera now
+        def guide_is_current():     # the guide redraws half a batch after the route
+            cov = win.window.coverage.coverage
+            rec = win.doc.walk.records
+            start = int(win.doc.processed.route.steps.idx[-1]) + 1
+            return cov is not None and [f.record for f in cov.shots] == [
+                int(i) + start for i in np.flatnonzero(rec["snapshot"][start:].any(axis=1))]
+        qtbot.waitUntil(guide_is_current, timeout=2000)
         cov = win.window.coverage.coverage
-        rec = win.doc.walk.records
-        start = int(win.doc.processed.route.steps.idx[-1]) + 1
-        assert [f.record for f in cov.shots] == [
-            int(i) + start for i in np.flatnonzero(rec["snapshot"][start:].any(axis=1))]
         assert cov.now is not None and win.window.docks["coverage"].isVisibleTo(win.window)
         # the route grew: several distinct sizes were shown, and markers appeared on the way
         assert len({s for _, s, _ in seen}) >= 4
