@@ -33,19 +33,12 @@ os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
 
 def long_log(folder: str, repeats: int) -> str:
-    import numpy as np
-    from sims_core.formats.walklog import decode_file, encode_records
-    from sims_core.resources import resource
-    rec = decode_file(resource("sample_walk", "walk.dat")).records
-    span = int(rec["timestamp"][-1] - rec["timestamp"][0]) + 333_333
-    parts = []
-    for k in range(repeats):
-        r = rec.copy()
-        r["timestamp"] += k * span
-        parts.append(r)
+    from sims_core.formats.walklog import encode_records
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    from window import repeated_sample
     path = os.path.join(folder, "walk.dat")
     with open(path, "wb") as f:
-        f.write(encode_records(np.concatenate(parts)))
+        f.write(encode_records(repeated_sample(repeats)))
     return path
 
 

@@ -131,11 +131,11 @@ def click_to_composite(runs: int) -> tuple:
     return times, canvas
 
 
-def long_walk(repeats: int, settle_s: float = 0.0) -> dict:
+def repeated_sample(repeats: int):
+    """The sample walk's records `repeats` times over, one copy after another in time (a
+    long walk with the sample's rhythm; `benchmarks/lab.py` uses it too)."""
     import numpy as np
-    from PySide6.QtCore import QTimer
-    from app.automation import open_window
-    from sims_core.formats.walklog import decode_file, encode_records
+    from sims_core.formats.walklog import decode_file
     from sims_core.resources import resource
     rec = decode_file(resource("sample_walk", "walk.dat")).records
     span = int(rec["timestamp"][-1] - rec["timestamp"][0]) + 333_333
@@ -144,7 +144,14 @@ def long_walk(repeats: int, settle_s: float = 0.0) -> dict:
         r = rec.copy()
         r["timestamp"] += k * span
         parts.append(r)
-    big = np.concatenate(parts)
+    return np.concatenate(parts)
+
+
+def long_walk(repeats: int, settle_s: float = 0.0) -> dict:
+    from PySide6.QtCore import QTimer
+    from app.automation import open_window
+    from sims_core.formats.walklog import encode_records
+    big = repeated_sample(repeats)
     with tempfile.TemporaryDirectory() as tmp:
         os.environ["SIMS_PREFS"] = os.path.join(tmp, "p.ini")
         log = os.path.join(tmp, "eight-hours.dat")

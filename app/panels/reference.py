@@ -21,6 +21,7 @@ from PySide6.QtWidgets import (QComboBox, QFileDialog, QFormLayout, QHBoxLayout,
 from sims_core.errors import SimsError
 
 from .. import prefs
+from .running import RunControls
 from .walks import WalkList
 
 ROWS = (("steps", "Steps detected / reference"), ("step_error", "Step error"),
@@ -87,10 +88,9 @@ class ReferencePanel(QWidget):
         self.compare_btn.setObjectName("compareRun")
         self.compare_btn.clicked.connect(self.compare)
         self.cancel_btn = QPushButton("Cancel")
-        self.cancel_btn.setEnabled(False)
         self.cancel_btn.clicked.connect(self.cancel)
         self.progress = QProgressBar()
-        self.progress.setVisible(False)
+        self.controls = RunControls(self.compare_btn, self.cancel_btn, self.progress)
         self.summary_table = QTableWidget(0, 3)
         self.summary_table.setObjectName("compareSummary")
         self.summary_table.setHorizontalHeaderLabels(["n", "mean", "sd"])
@@ -184,11 +184,7 @@ class ReferencePanel(QWidget):
         if not walks:
             self.window().show_error("Add walk folders to compare first (Add folders…).")
             return
-        self.compare_btn.setEnabled(False)
-        self.cancel_btn.setEnabled(True)
-        self.progress.setVisible(True)
-        self.progress.setRange(0, len(walks))
-        self.progress.setValue(0)
+        self.controls.started(len(walks))
         self.task = self.doc.run(compare_job, walks, self.doc.settings,
                                  self.metric_box.currentText(), done=self._compared,
                                  name="comparing the methods", progress=self._progress,
@@ -199,15 +195,11 @@ class ReferencePanel(QWidget):
             self.task.cancel()
 
     def _progress(self, i, n, text) -> None:
-        self.progress.setRange(0, max(n, 1))
-        self.progress.setValue(i)
-        self.progress.setFormat(text)
+        self.controls.progress(i, n, text)
 
     def _finish(self) -> None:
         self.task = None
-        self.compare_btn.setEnabled(True)
-        self.cancel_btn.setEnabled(False)
-        self.progress.setVisible(False)
+        self.controls.finished()
 
     def _failed(self, message: str) -> None:
         self._finish()

@@ -28,6 +28,7 @@ from sims_core.errors import SimsError
 from sims_core.settings import METHODS, Settings, numeric_names
 
 from .. import prefs
+from .running import RunControls
 from .walks import WalkList
 
 BIG = 1e9
@@ -96,10 +97,9 @@ class SweepsPanel(QWidget):
         self.run_btn.setObjectName("sweepRun")
         self.run_btn.clicked.connect(self.run)
         self.cancel_btn = QPushButton("Cancel")
-        self.cancel_btn.setEnabled(False)
         self.cancel_btn.clicked.connect(self.cancel)
         self.progress = QProgressBar()
-        self.progress.setVisible(False)
+        self.controls = RunControls(self.run_btn, self.cancel_btn, self.progress)
         self.apply_btn = QPushButton("Apply best")
         self.apply_btn.setObjectName("sweepApplyBest")
         self.apply_btn.setToolTip("Set the setting to the best value (undoable)")
@@ -232,11 +232,7 @@ class SweepsPanel(QWidget):
             return
         prefs.put("sweep/setting", self.setting.currentText())
         self.last_error = None
-        self.run_btn.setEnabled(False)
-        self.cancel_btn.setEnabled(True)
-        self.progress.setVisible(True)
-        self.progress.setRange(0, len(walks))
-        self.progress.setValue(0)
+        self.controls.started(len(walks))
         self.summary.setText(f"Sweeping {self.setting.currentText()} over {len(values)} "
                              f"values on {len(walks)} walk(s)…")
         self._swept = walks
@@ -252,15 +248,11 @@ class SweepsPanel(QWidget):
             self.summary.setText("Cancelling after the walk in hand…")
 
     def _progress(self, i, n, text) -> None:
-        self.progress.setRange(0, max(n, 1))
-        self.progress.setValue(i)
-        self.progress.setFormat(text)
+        self.controls.progress(i, n, text)
 
     def _finish(self) -> None:
         self.task = None
-        self.run_btn.setEnabled(True)
-        self.cancel_btn.setEnabled(False)
-        self.progress.setVisible(False)
+        self.controls.finished()
 
     def _cancelled(self) -> None:
         self._finish()

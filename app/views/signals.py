@@ -141,7 +141,6 @@ class SignalsView(QWidget):
         doc.referenceChanged.connect(self._when_shown(self._reference))
         doc.cursorChanged.connect(lambda t: self._vline(self.cursor_line, t))
         doc.replayChanged.connect(lambda: self._vline(self.replay_line, doc.replay_t))
-        self._drag_setting = None
         self.refresh()
 
     def _when_shown(self, fn):
