@@ -55,6 +55,7 @@ def setting_kind(name: str) -> str:
 
 #: the composite's width on screen, px (photos are decoded at this scale)
 SCREEN_COMPOSITE_WIDTH = 1600
+THUMB_SIZE = (120, 90)              # the photo strip's thumbnails
 
 
 def default_colour(cat: int) -> str:
@@ -100,6 +101,7 @@ class Shown:
     drawn: list                 # Placements that made it onto the canvas
     items: list                 # CompositeItems of the viewpoint
     notes: list = field(default_factory=list)
+    thumbs: dict = field(default_factory=dict)   # photo path → QImage for the strip
 
     def placements_json(self) -> dict:
         from sims_core.photos.composite import centre_yaw
@@ -257,21 +259,38 @@ def _recompute_job(job, walk, photos, settings, rematch, old=None, changed=()):
     return processed, match, rematch
 
 
-def _composite_job(job, processed, match, n, options):
+def _thumbnail(img, size, aspect=None) -> QImage:
+    """img fitted into `size`, at the photo's own `aspect` (w/h; default img's)."""
+    from PIL import Image
+    aspect = aspect or img.width / img.height
+    w, h = (size[0], size[0] / aspect) if aspect >= size[0] / size[1] else \
+        (size[1] * aspect, size[1])
+    small = img.resize((max(1, round(w)), max(1, round(h))), Image.Resampling.BILINEAR,
+                       reducing_gap=2.0)
+    return _pil_to_qimage(small)
+
+
+def _composite_job(job, processed, match, n, options, thumb_size):
     from sims_core.photos import photowalk
     from sims_core.photos.composite import layout, render_report
     items = photowalk.viewpoint_items(processed, match, n)
     lay = layout(items, options)
     job.check()
+    thumbs = {}
+    aspect = {ph.path: ph.width / ph.height for _, ph in match.pairs if ph.height}
+
+    def decoded(p, img):   # the strip's thumbnails from the composite's own decode
+        if img.width >= thumb_size[0] or img.height >= thumb_size[1]:
+            thumbs[p.item.path] = _thumbnail(img, thumb_size, aspect.get(p.item.path))
     img, drawn, notes = render_report(lay, options, progress=job.progress,
-                                      cancel=job.cancelled)
+                                      cancel=job.cancelled, decoded=decoded)
     if not drawn:
         raise SimsError(f"viewpoint {n}: none of its photos could be read ({notes[0]})")
-    return n, lay, _pil_to_qimage(img), drawn, items, lay.notes + notes
+    return n, lay, _pil_to_qimage(img), drawn, items, lay.notes + notes, thumbs
 
 
 def _thumbnails_job(job, paths, size):
-    from sims_core.photos.composite import decode_scaled
+    from PIL import Image
     out = []
     for k, path in enumerate(paths):
         job.check()
@@ -279,9 +298,11 @@ def _thumbnails_job(job, paths, size):
             out.append(None)
             continue
         try:
-            img, _ = decode_scaled(path, size)
-            img.thumbnail(size)
-            out.append(_pil_to_qimage(img))
+            with Image.open(path) as im:
+                aspect = im.width / im.height
+                im.draft("RGB", size)
+                out.append(_thumbnail(im if im.mode == "RGB" else im.convert("RGB"), size,
+                                      aspect))
         except (OSError, ValueError, SyntaxError, EOFError) as e:
             out.append(str(e)[:120])
     return out
@@ -817,13 +838,13 @@ class Document(QObject):
             self.arrowChanged.emit()
             return
         task = Task(_composite_job, self.processed, self.match, n, self.composite_options(),
-                    name=f"composite of viewpoint {n}")
+                    THUMB_SIZE, name=f"composite of viewpoint {n}")
         self._composite_task = task
 
         def done(result, gen=gen):
             if gen != self._composite_gen:
                 return
-            self.shown = Shown(*result[:5], notes=result[5])
+            self.shown = Shown(*result[:5], notes=result[5], thumbs=result[6])
             self.composite_error = None
             self.hover_yaw = None
             self.compositeChanged.emit()

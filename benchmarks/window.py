@@ -101,8 +101,9 @@ def nine_photo_walk(folder: str, size=(3872, 2592)) -> tuple:
 
 
 def click_to_composite(runs: int) -> tuple:
-    from PySide6.QtCore import Qt
+    from PySide6.QtCore import QEventLoop, Qt
     from PySide6.QtTest import QTest
+    from PySide6.QtWidgets import QApplication
     from app.automation import open_window
     with tempfile.TemporaryDirectory() as tmp:
         os.environ["SIMS_PREFS"] = os.path.join(tmp, "p.ini")
@@ -114,21 +115,28 @@ def click_to_composite(runs: int) -> tuple:
             target = [x for x in m if len(w.doc.viewpoint_photos(x["viewpoint"])) == 9][0]
             pos = w.window.route.data_to_widget(target["x"], target["y"]).toPoint()
             vp = w.window.route.plot.viewport()
-            times = []
+            times, strip = [], []
             for k in range(runs + 1):
                 w.select_viewpoint(-1)
                 t0 = time.perf_counter()
                 QTest.mouseClick(vp, Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier,
                                  pos)
-                w.wait()                       # the composite is in the panel, drawn
+                app = QApplication.instance()
+                while w.doc.shown is None:     # until the composite is in the panel…
+                    app.processEvents(QEventLoop.ProcessEventsFlag.AllEvents, 5)
+                    if time.perf_counter() - t0 > 30:
+                        raise TimeoutError("no composite after 30 s")
+                w.window.composite.view.viewport().repaint()   # …and drawn
                 dt = time.perf_counter() - t0
+                w.wait()                       # the photo strip's thumbnails follow it
                 assert w.doc.shown is not None and len(w.doc.shown.drawn) == 9
                 if k:
                     times.append(dt)
+                    strip.append(time.perf_counter() - t0)
             canvas = w.composite_placements()["canvas"]
         finally:
             w.close()
-    return times, canvas
+    return times, strip, canvas
 
 
 def repeated_sample(repeats: int):
@@ -224,12 +232,12 @@ def main(argv=None) -> int:
     med = statistics.median(s)
     print(f"sims demo to first painted window: median {med:.3f} s over {len(s)} warm runs "
           f"(min {min(s):.3f}, max {max(s):.3f}); goal 2 s, ratio {med / 2:.2f}")
-    t, canvas = click_to_composite(args.runs)
+    t, strip, canvas = click_to_composite(args.runs)
     med = statistics.median(t)
     print(f"marker click to composite, 9 × 10 MP photos ({canvas['width']} × "
           f"{canvas['height']} px canvas): median {med * 1000:.0f} ms over {len(t)} runs "
           f"(min {min(t) * 1000:.0f}, max {max(t) * 1000:.0f}); goal 300 ms, ratio "
-          f"{med / 0.3:.2f}")
+          f"{med / 0.3:.2f}; the photo strip filled after {statistics.median(strip) * 1000:.0f} ms")
     for settle, when in ((0.0, "at once"), (3.0, "3 s after the window appeared")):
         rs = [long_walk(args.repeats, settle) for _ in range(max(1, args.runs // 2))]
         r = rs[-1]

@@ -18,7 +18,9 @@ from PySide6.QtWidgets import (QCheckBox, QComboBox, QDialog, QDialogButtonBox,
                                QTableWidget, QTableWidgetItem, QToolButton, QVBoxLayout,
                                QWidget, QHeaderView)
 
-THUMB = QSize(120, 90)
+from app.document import THUMB_SIZE
+
+THUMB = QSize(*THUMB_SIZE)
 
 
 class CompositeView(QGraphicsView):
@@ -269,6 +271,7 @@ class CompositePanel(QWidget):
         self.message = QLabel("")
         self.message.setObjectName("compositeMessage")
         self.message.setWordWrap(True)
+        self._thumbs_wanted = None       # the viewpoint whose strip waits for its composite
         self.strip = QListWidget()
         self.strip.setObjectName("photoStrip")
         self.strip.setViewMode(QListWidget.ViewMode.IconMode)
@@ -335,9 +338,9 @@ class CompositePanel(QWidget):
             it.setData(Qt.ItemDataRole.UserRole, r)
             it.setSizeHint(QSize(THUMB.width() + 16, THUMB.height() + 36))
             self.strip.addItem(it)
-        if self.doc.match is not None:
-            self.doc.thumbnails(i, (THUMB.width(), THUMB.height()),
-                                lambda imgs, i=i: self._thumbs(i, imgs))
+        # the strip's photos are decoded once the composite is in: on two cores, decoding
+        # them beside the composite's own decode made the composite a third slower
+        self._thumbs_wanted = i if self.doc.match is not None else None
 
     def _thumbs(self, i, imgs):
         if i != self.doc.selected or len(imgs) != self.strip.count():
@@ -346,8 +349,22 @@ class CompositePanel(QWidget):
             if img is not None and not isinstance(img, str):
                 self.strip.item(k).setIcon(QIcon(QPixmap.fromImage(img)))
 
+    def _request_thumbs(self):
+        i, self._thumbs_wanted = self._thumbs_wanted, None
+        if i is None or i != self.doc.selected or self.doc.match is None:
+            return
+        # the composite decoded its photos already: their thumbnails came with it
+        have = self.doc.shown.thumbs if self.doc.shown is not None else {}
+        photos = self.doc.viewpoint_photos(i)
+        imgs = [have.get(ph.path) if ph is not None else None for _, ph in photos]
+        self._thumbs(i, imgs)
+        if any(ph is not None and img is None for (_, ph), img in zip(photos, imgs)):
+            self.doc.thumbnails(i, (THUMB.width(), THUMB.height()),
+                                lambda imgs, i=i: self._thumbs(i, imgs))
+
     def _composite(self):
         doc = self.doc
+        self._request_thumbs()
         s = doc.shown
         if s is None:
             self.view.clear()

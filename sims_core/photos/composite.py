@@ -510,12 +510,14 @@ def _slack(p: Placement, o: CompositeOptions) -> float:
 
 
 def render_report(lay: Layout, options: CompositeOptions | None = None, progress=None,
-                  cancel=None):
+                  cancel=None, decoded=None):
     """(image, drawn placements, notes about photos that could not be drawn).
 
     Same as `render`, for callers that need to know what made it onto the canvas. Photos
     are decoded first (by `options.workers` threads), then the borders of those that could
-    be read are drawn, then the photos in drawing order.
+    be read are drawn, then the photos in drawing order. `decoded(placement, image)`, if
+    given, is called on the decoding thread with each photo as decoded at its canvas size
+    (a caller's thumbnails come from it without a second decode); it must not change it.
     """
     o = (options or CompositeOptions()).validate()
     todo = list(lay.placements)
@@ -531,6 +533,8 @@ def render_report(lay: Layout, options: CompositeOptions | None = None, progress
         try:
             img, _ = decode_scaled(p.item.path, (p.image_width, p.image_height),
                                    o.full_resolution, _slack(p, o))
+            if decoded is not None:
+                decoded(p, img)
             return p, img, None
         except _READ_ERRORS as e:
             return p, None, e

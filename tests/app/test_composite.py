@@ -1,5 +1,6 @@
 """The composite viewer: the direction arrow under the mouse, borders, highlight, photos."""
 import math
+import os
 
 import pytest
 from PySide6.QtCore import QEvent, QPointF, Qt
@@ -111,3 +112,50 @@ def test_double_clicking_the_composite_opens_the_photo_on_top(win, qtbot):
     dialog = win.window.composite.dialogs[-1]
     assert dialog.readings["Record"] == str(top.item.record)
     dialog.close()
+
+
+
+def _vp_with_photos(doc, n=2):
+    return [i for i in range(len(doc.processed.route.viewpoints))
+            if sum(ph is not None for _, ph in doc.viewpoint_photos(i)) >= n][0]
+
+
+def test_the_strip_takes_its_thumbnails_from_the_composites_own_decode(win, monkeypatch):
+    from app import document
+    jobs = []
+    real = document.Document.thumbnails
+    monkeypatch.setattr(document.Document, "thumbnails",
+                        lambda self, *a: jobs.append(a) or real(self, *a))
+    i = _vp_with_photos(win.doc)
+    win.select_viewpoint(i)
+    strip = win.window.composite.strip
+    assert strip.count() == len(win.doc.viewpoint_photos(i))
+    for k, (_, ph) in enumerate(win.doc.viewpoint_photos(i)):
+        size = strip.item(k).icon().availableSizes()[0]
+        fit = min(120 / ph.width, 90 / ph.height)              # the photo's own shape
+        assert (size.width(), size.height()) == (round(ph.width * fit), round(ph.height * fit))
+    assert jobs == []                                            # no second decode
+
+
+def test_a_photo_the_composite_cannot_read_leaves_its_strip_slot_empty(tmp_path, qtbot):
+    import shutil
+    from app.automation import open_window
+    from tests.conftest import SAMPLE
+    walk = tmp_path / "walk"
+    shutil.copytree(SAMPLE, walk)
+    w = open_window(str(walk), photos=str(walk / "photos"), show=True)
+    try:
+        i = _vp_with_photos(w.doc)
+        photos = w.doc.viewpoint_photos(i)
+        broken = photos[0][1].path
+        data = open(broken, "rb").read()
+        with open(broken, "wb") as f:
+            f.write(data[: len(data) // 3])                      # cut short after opening
+        w.select_viewpoint(i)
+        strip = w.window.composite.strip
+        icons = [not strip.item(k).icon().isNull() for k in range(strip.count())]
+        assert icons == [False] + [ph is not None for _, ph in photos[1:]]
+        notes = w.composite_placements()["notes"]
+        assert any(os.path.basename(broken) in n and "cannot read" in n for n in notes)
+    finally:
+        w.close()
