@@ -223,6 +223,9 @@ def _load_job(job, log, photos, settings):
         from sims_core.photos import photowalk
         match = photowalk.match_folder(walk, photos, settings)
     marker_categories(processed)
+    # the reference's reader is imported here, so the window never pays for it when the
+    # walk arrives (the folder's reference.txt is looked for then)
+    import sims_core.analysis.evaluation  # noqa: F401
     job.progress(3, 3, "Drawing")
     return walk, processed, match
 
@@ -435,6 +438,25 @@ class Document(QObject):
         self._pending.discard(task)
         if not self.busy:
             self.busyChanged.emit(False)
+
+    def later(self, fn, delay_ms: int = 1) -> None:
+        """Run fn on the GUI thread a turn of the event loop later (the document counts as
+        busy until it has run). For views whose update and first paint together would
+        hold the window longer than one turn should: the route of a long walk is drawn
+        after the panels have had their turn, not in the same one."""
+        from PySide6.QtCore import QTimer
+        token = object()
+        was = self.busy
+        self._pending.add(token)
+
+        def run():
+            try:
+                fn()
+            finally:
+                self._finished(token)
+        QTimer.singleShot(delay_ms, self, run)
+        if not was:
+            self.busyChanged.emit(True)
 
     def _fail(self, message: str):
         self.last_error = message
@@ -763,6 +785,19 @@ class Document(QObject):
     def marker_visible(self, i: int) -> bool:
         return self.reached(i) and any(self.categories[c].visible for c in self.marker_cats[i]
                                        if c in self.categories)
+
+    def markers_visible(self) -> np.ndarray:
+        """marker_visible of every viewpoint at once (a long walk has thousands)."""
+        on = {c for c, k in self.categories.items() if k.visible}
+        memo: dict = {}
+        for cats in set(self.marker_cats):
+            memo[cats] = any(c in on for c in cats)
+        vis = np.fromiter((memo[c] for c in self.marker_cats), bool, len(self.marker_cats))
+        if self.replay_t is not None and self.processed is not None and len(vis):
+            t = np.fromiter((vp.t_s for vp in self.processed.route.viewpoints), float,
+                            len(vis))
+            vis &= t <= self.replay_t
+        return vis
 
     def markers(self) -> list:
         vps = self.processed.route.viewpoints if self.processed else []

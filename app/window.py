@@ -340,11 +340,10 @@ class MainWindow(QMainWindow):
         self._summary()
         self._settings()
         self._actions_state()
-        if self.doc.session_path:
-            prefs.add_recent(self.doc.session_path)
-        elif self.doc.log_path:
-            prefs.add_recent(getattr(self, "_opened_path", None) or self.doc.log_path)
-        self._recent()
+        path = self.doc.session_path or (self.doc.log_path and (
+            getattr(self, "_opened_path", None) or self.doc.log_path))
+        if path:            # written to disk a turn later, out of the walk's first paint
+            self.doc.later(lambda: (prefs.add_recent(path), self._recent()), 50)
 
     def _title(self):
         self.setWindowTitle(f"SIMS — {self.doc.name}" if self.doc.name else "SIMS")

@@ -15,7 +15,8 @@ import math
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QPointF, QRectF, Qt, Signal
-from PySide6.QtGui import QBrush, QColor, QPainterPath, QPen, QPolygonF, QTransform
+from PySide6.QtGui import (QBrush, QColor, QFontMetrics, QPainterPath, QPen, QPolygonF,
+                           QTransform)
 from PySide6.QtWidgets import QLabel, QToolTip, QVBoxLayout, QWidget
 
 MARKER_RADIUS = 9          # px
@@ -60,6 +61,18 @@ class RoutePath(pg.PlotCurveItem):
     print) draw every point."""
 
     LONG = 2000
+
+    def setData(self, *args, **kargs):
+        super().setData(*args, **kargs)
+        x, y = self.xData, self.yData      # bounds once, not on every change of the view
+        self._range = ((float(np.min(x)), float(np.max(x)), float(np.min(y)),
+                        float(np.max(y))) if x is not None and len(x) else None)
+
+    def dataBounds(self, ax, frac=1.0, orthoRange=None):
+        r = getattr(self, "_range", None)
+        if r is None or frac != 1.0 or orthoRange is not None:
+            return super().dataBounds(ax, frac, orthoRange)
+        return (r[0], r[1]) if ax == 0 else (r[2], r[3])
 
     def paint(self, p, opt, widget):
         x, y = self.xData, self.yData
@@ -187,6 +200,9 @@ class Markers(_PixelSized):
 
     def set_markers(self, x, y, cats, visible, brushes):
         self.cats, self.visible, self.brushes = list(cats), np.asarray(visible, bool), brushes
+        kinds: dict = {}
+        self._kind = np.fromiter((kinds.setdefault(c, len(kinds)) for c in self.cats),
+                                 np.int64, len(self.cats))
         self._per_marker = None
         self.set_points(x, y)
 
@@ -272,7 +288,17 @@ class Markers(_PixelSized):
         dev = p.device()
         w, h = (dev.width(), dev.height()) if dev is not None else (1e9, 1e9)
         inside = self.visible & (X > -2 * r) & (Y > -2 * r) & (X < w + 2 * r) & (Y < h + 2 * r)
-        order = [i for i in np.flatnonzero(inside) if i != self.selected]
+        if 0 <= self.selected < len(X):
+            inside[self.selected] = False
+        idx = np.flatnonzero(inside)
+        if not exporting and len(idx) > LONG_DOTS:
+            # markers of one kind on the same pixel are drawn once, the last of them (it
+            # is the one on top): a walk that comes back to its spots has many such
+            key = ((np.round(X[idx]).astype(np.int64) + 2 ** 20) * 2 ** 21
+                   + np.round(Y[idx]).astype(np.int64) + 2 ** 20) * 64 + self._kind[idx] % 64
+            last = len(idx) - 1 - np.unique(key[::-1], return_index=True)[1]
+            idx = idx[np.sort(last)]
+        order = idx.tolist()
         if 0 <= self.selected < len(X) and self.visible[self.selected]:
             order.append(self.selected)       # the selected one on top
         if exporting:                          # vectors for SVG and print
@@ -411,6 +437,13 @@ class RouteView(QWidget):
         self.plot.showGrid(x=True, y=True, alpha=0.15)
         self.plot.setLabel("bottom", "east (steps)")
         self.plot.setLabel("left", "north (steps)")
+        self._unit = "steps"
+        # the left axis keeps one width: sized to its tick labels, it grew and shrank with
+        # the range, and every change laid the plot out again and moved the locked aspect's
+        # range, which repainted a long walk's route three more times after it arrived
+        left = self.plot.getAxis("left")
+        fm = QFontMetrics(left.style["tickFont"] or left.font())
+        left.setWidth(fm.horizontalAdvance("-8888") + fm.height() + 12)
         lay = QVBoxLayout(self)
         lay.setContentsMargins(0, 0, 0, 0)
         lay.addWidget(self.plot)
@@ -455,6 +488,7 @@ class RouteView(QWidget):
         self._brushes: dict[str, QBrush] = {}
         self._mx = np.zeros(0)
         self._my = np.zeros(0)
+        self._load_pending = False
         self._align = None          # None | "start" | "drag"
         self._drag_pixel = None
         self.vb.click_handler = self._clicked
@@ -506,6 +540,8 @@ class RouteView(QWidget):
     # --- document → view ------------------------------------------------------------------
     def _route(self):
         doc = self.doc
+        if self._load_pending:      # the walk's first drawing, on its way, draws it all
+            return
         xs, ys = doc.route_xy()
         # a long walk's path is drawn without antialiasing: tens of thousands of smoothed
         # segments cost a paint more than the 50 ms the window may stall
@@ -518,12 +554,14 @@ class RouteView(QWidget):
         self.gap.setData([end[0], 0.0], [end[1], 0.0])
         self._ends()
         self.markers.set_markers(self._mx, self._my, doc.marker_cats,
-                                 [doc.marker_visible(i) for i in range(len(vps))],
+                                 doc.markers_visible(),
                                  self._category_brushes())
         self.markers.set_selected(doc.selected)
         unit = "m" if doc.settings.stride_mode != "unit" else "steps"
-        self.plot.setLabel("bottom", f"east ({unit})")
-        self.plot.setLabel("left", f"north ({unit})")
+        if unit != self._unit:       # a new label lays the axes out again
+            self._unit = unit
+            self.plot.setLabel("bottom", f"east ({unit})")
+            self.plot.setLabel("left", f"north ({unit})")
         self._arrow()
 
     def _replay(self):
@@ -563,6 +601,16 @@ class RouteView(QWidget):
         self.end_label.setPos(float(xs[-1]), float(ys[-1]))
 
     def _loaded(self):
+        # a turn later: the panels' update and the route's first paint of a long walk
+        # (tens of thousands of steps, thousands of markers) do not add up in one turn
+        if not self._load_pending:
+            self._load_pending = True
+            self.doc.later(self._load_now)
+
+    def _load_now(self):
+        self._load_pending = False
+        if self.doc.processed is None:
+            return
         self._route()
         self._plan()
         self.fit()
@@ -586,10 +634,13 @@ class RouteView(QWidget):
 
     def _categories(self):
         doc = self.doc
-        self.markers.set_visible_mask([doc.marker_visible(i) for i in range(len(self._mx))],
-                                      self._category_brushes())
+        if self._load_pending:
+            return
+        self.markers.set_visible_mask(doc.markers_visible(), self._category_brushes())
 
     def _selection(self, i):
+        if self._load_pending:
+            return
         self.markers.set_selected(i)
         self._arrow()
 

@@ -78,7 +78,10 @@ class StreamDecoder:
                                   bytes(self._buf[off: off + RECORD_SIZE])))
         del buf
         if self._pos:  # drop what no later decision needs
-            del self._buf[: self._pos]
+            try:
+                del self._buf[: self._pos]
+            except BufferError:   # a profiler or debugger still holds a frame with a view
+                self._buf = self._buf[self._pos:]
             self._base += self._pos
             self._pos = 0
         return self._decide(final)

@@ -259,3 +259,37 @@ def test_a_layout_saved_with_other_docks_is_not_restored(qtbot):
     w3 = MainWindow(quiet=True)
     qtbot.addWidget(w3)
     assert w3.docks["problems"].isHidden()
+
+
+@pytest.mark.parametrize("top", [1, 2])
+def test_crowded_markers_on_one_pixel_show_the_last_drawn_on_top(win, top):
+    """Thousands of markers on the same pixels are drawn once per kind, the last of each:
+    what is on top is what drawing them all in order would leave there."""
+    from PySide6.QtGui import QBrush
+    from app.views.route import LONG_DOTS
+    route = win.window.route
+    n = LONG_DOTS + 50
+    m = win.markers()[0]
+    x, y = np.full(n, m["x"]), np.full(n, m["y"])
+    other = 3 - top
+    cats = [(other,)] * n
+    cats[0] = (top,)                      # first of its kind: under all the others
+    cats[-1] = (top,)                     # and the last one drawn: on top of them
+    brushes = {1: QBrush(QColor("#ff0000")), 2: QBrush(QColor("#0000ff"))}
+    route.markers.set_selected(-1)
+    route.markers.set_markers(x, y, cats, np.ones(n, bool), brushes)
+    c = _pixel(win, _marker_pos(win, 0))
+    red, blue = (c.red(), c.blue()) if top == 1 else (c.blue(), c.red())
+    assert red > 200 and blue < 40, c.name()
+
+
+def test_all_markers_visibility_equals_each_markers(win):
+    doc = win.doc
+    each = lambda: [doc.marker_visible(i) for i in range(len(doc.marker_cats))]  # noqa: E731
+    assert doc.markers_visible().tolist() == each()
+    win.set_category_visible(sorted(doc.categories)[0], False)
+    assert doc.markers_visible().tolist() == each() and not all(each())
+    t = doc.processed.route.viewpoints[len(doc.marker_cats) // 2].t_s
+    doc.set_replay(t)
+    assert doc.markers_visible().tolist() == each()
+    doc.set_replay(None)
