@@ -27,8 +27,11 @@ class LiveSession(QObject):
         from sims_core.live.reader import LiveReader
         self.doc = doc
         self.capture = capture
+        from .document import marker_categories
+        # the viewpoints' categories are worked out on the reader's thread with each route,
+        # not on the window's at every redraw
         self.reader = LiveReader(port, capture, baud, settings=doc.settings,
-                                 outputs=doc_outputs(doc, capture))
+                                 outputs=doc_outputs(doc, capture), prepare=marker_categories)
         self._timer = QTimer(self)
         self._timer.setInterval(int(1000 / REDRAW_HZ))
         self._timer.timeout.connect(self._tick)

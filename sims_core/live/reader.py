@@ -36,8 +36,11 @@ class LiveReader:
     def __init__(self, port: str, capture, baud: int = 115200, settings=None,
                  outputs: Outputs | None = None, reconnect: bool = True,
                  fsync_s: float = 0.5, read_timeout_s: float = 0.02,
-                 route_hz: float = 10.0):
+                 route_hz: float = 10.0, prepare=None):
         self.port = os.fspath(port)
+        # prepare(processed): called here, on the reader's thread, with each route it
+        # rebuilds, before a view takes it (a window works out what it will draw)
+        self.prepare = prepare
         self.baud = baud
         self.capture = os.fspath(capture)
         self.reconnect = reconnect
@@ -218,7 +221,14 @@ class LiveReader:
                 self._silent_noted = True
             if self.route_hz and self._records != self._latest_records \
                     and now - last_route >= 1.0 / self.route_hz:
-                self._latest = self.processed()
+                latest = self.processed()
+                if self.prepare is not None:
+                    try:
+                        self.prepare(latest)
+                    except Exception as e:   # a view's preparation never stops the capture
+                        self._note(f"preparing the route for the window failed: {e}")
+                        self.prepare = None
+                self._latest = latest
                 self._latest_records = self._records
                 last_route = now
             if now - last_sync >= self.fsync_s:

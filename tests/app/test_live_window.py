@@ -4,6 +4,7 @@ from __future__ import annotations
 import json
 import os
 import subprocess
+import threading
 import time
 
 import numpy as np
@@ -27,9 +28,19 @@ def rig():
 
 
 def test_the_route_grows_while_streaming_and_equals_sims_process_at_the_end(qtbot, rig,
-                                                                          tmp_path):
+                                                                          tmp_path,
+                                                                          monkeypatch):
+    from app import document
     from app.automation import open_window
     from PySide6.QtWidgets import QApplication
+    computed = set()            # the threads that worked out viewpoint categories
+    real = document.marker_categories
+
+    def spy(processed):
+        if getattr(processed, "_sims_marker_cats", None) is None:
+            computed.add(threading.get_ident())
+        return real(processed)
+    monkeypatch.setattr(document, "marker_categories", spy)
     win = open_window(None)
     try:
         cap = tmp_path / "live.dat"
@@ -58,6 +69,8 @@ def test_the_route_grows_while_streaming_and_equals_sims_process_at_the_end(qtbo
         # the route grew: several distinct sizes were shown, and markers appeared on the way
         assert len({s for _, s, _ in seen}) >= 4
         assert any(m > 0 for _, _, m in seen[: len(seen) // 2 + 1])
+        # the viewpoints' categories came with each route from the reader's thread
+        assert computed and threading.get_ident() not in computed
         win.stop_live()
         assert win.doc.live is None and win.doc.log_path == str(cap)
         assert cap.read_bytes() == open(LOG, "rb").read()
