@@ -483,6 +483,12 @@ class Document(QObject):
             if task is not self._load_task:
                 return
             self._load_task = None
+            # the walk just made joins what the window froze at start-up, out of the
+            # collector's full passes: with a 10-hour walk open (90,000 objects) a full
+            # pass paused every thread for 150 ms, 0.5 ms once frozen (what it holds is
+            # still freed when the walk closes; only a cycle among it would stay)
+            import gc
+            gc.freeze()
             self._loaded(log, photos, settings, *result)
             if after is not None:
                 after(self)

@@ -293,3 +293,12 @@ def test_all_markers_visibility_equals_each_markers(win):
     doc.set_replay(t)
     assert doc.markers_visible().tolist() == each()
     doc.set_replay(None)
+
+
+def test_an_opened_walk_is_out_of_the_collectors_full_passes(win):
+    """A full pass over a 10-hour walk's objects paused every thread for 150 ms: a walk
+    that has arrived is frozen with what the window froze at start-up."""
+    import gc
+    processed = win.doc.processed
+    assert gc.is_tracked(processed)
+    assert not any(o is processed for o in gc.get_objects())
