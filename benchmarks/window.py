@@ -8,7 +8,7 @@
    with nine snapshots at its first stop and nine 3872 × 2592 JPEGs with matching EXIF.
 3. Opening an 8-hour walk (~900,000 records: the sample's records repeated) while a 10 ms
    QTimer records the gaps between its ticks: the largest gap is the longest the window
-   stopped responding (goal: none over 50 ms).
+   stopped responding (goal: none over 50 ms). A fresh process per run.
 
 Prints medians and the ratio to each goal.
 """
@@ -220,7 +220,21 @@ def long_walk(repeats: int, settle_s: float = 0.0) -> dict:
             w.close()
 
 
+def long_walk_fresh(repeats: int, settle_s: float) -> dict:
+    """`long_walk` in a process of its own, as a user opens a walk in the app they started
+    (windows closed earlier in this process stay in memory, which the app never has)."""
+    import json
+    out = subprocess.run([sys.executable, os.path.abspath(__file__), "--long-walk-child",
+                          str(repeats), str(settle_s)], capture_output=True, text=True,
+                         check=True, cwd=ROOT)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
 def main(argv=None) -> int:
+    if argv is None and len(sys.argv) == 4 and sys.argv[1] == "--long-walk-child":
+        import json
+        print(json.dumps(long_walk(int(sys.argv[2]), float(sys.argv[3]))))
+        return 0
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--runs", type=int, default=5)
     ap.add_argument("--repeats", type=int, default=166,
@@ -239,7 +253,7 @@ def main(argv=None) -> int:
           f"(min {min(t) * 1000:.0f}, max {max(t) * 1000:.0f}); goal 300 ms, ratio "
           f"{med / 0.3:.2f}; the photo strip filled after {statistics.median(strip) * 1000:.0f} ms")
     for settle, when in ((0.0, "at once"), (3.0, "3 s after the window appeared")):
-        rs = [long_walk(args.repeats, settle) for _ in range(max(1, args.runs // 2))]
+        rs = [long_walk_fresh(args.repeats, settle) for _ in range(max(1, args.runs))]
         r = rs[-1]
         stalls = [x["max_stall_s"] for x in rs]
         print(f"opening an {r['hours']:.1f}-hour walk ({r['records']:,} records, "
