@@ -19,7 +19,7 @@ from PySide6.QtWidgets import QCheckBox, QHBoxLayout, QLabel, QVBoxLayout, QWidg
 
 from sims_core.settings import METHODS
 
-from .throttle import on_screen
+from .throttle import ZoomDownsampling, on_screen
 
 #: a colour per method (Okabe & Ito, then greys), the same in both plots
 METHOD_COLOURS = {"compass": "#000000", "gyro": "#E69F00", "compass2d": "#56B4E9",
@@ -30,8 +30,6 @@ RAW = (("compass", "compass (tilt-compensated)"), ("compass2d", "2-D compass (Eq
        ("gyro", "integrated gyro"))
 CURSOR_PEN = pg.mkPen("#CC79A7", width=1.5)
 REPLAY_PEN = pg.mkPen("#0072B2", width=2)
-#: samples a curve keeps before it is subsampled at a fixed factor (as the step signal)
-LONG_SAMPLES = 20_000
 
 
 def wrapped_with_breaks(h: np.ndarray) -> np.ndarray:
@@ -155,7 +153,6 @@ class HeadingView(QWidget):
             c = pg.PlotDataItem(pen=pg.mkPen(METHOD_COLOURS.get(m, "#404040"), width=1.2),
                                 name=m, connect="finite")
             c.setClipToView(True)
-            c.setDownsampling(auto=True, method="subsample")
             c.setVisible(False)
             self.upper.addItem(c)
             self.curves[m] = c
@@ -164,9 +161,13 @@ class HeadingView(QWidget):
             c = pg.PlotDataItem(pen=pg.mkPen(METHOD_COLOURS[m], width=1), name=label,
                                 connect="finite")
             c.setClipToView(True)
-            c.setDownsampling(auto=True, method="subsample")
             self.lower.addItem(c)
             self.raw[m] = c
+        walk_t = lambda: self.doc.walk.t_s if self.doc.walk is not None else np.zeros(0)  # noqa: E731
+        self._zoom_ds = [ZoomDownsampling(self.upper.vb, lambda: self.curves.values(), walk_t,
+                                          "subsample"),
+                         ZoomDownsampling(self.lower.vb, lambda: self.raw.values(), walk_t,
+                                          "subsample")]
         self.cursor_lines, self.replay_lines = [], []
         for p in (self.upper, self.lower):
             cl = pg.InfiniteLine(angle=90, movable=False, pen=CURSOR_PEN)
@@ -265,8 +266,8 @@ class HeadingView(QWidget):
 
     def _draw(self, errors: dict) -> None:
         t = self.doc.walk.t_s
-        ds = max(1, len(t) // LONG_SAMPLES)
         self._time_range(t)
+        ds = self._zoom_ds[0].step()                # of the range shown
         for curves, shown in ((self.curves, self.chosen), (self.raw, set(dict(RAW)))):
             for m, c in curves.items():
                 on = m in shown and m in self._series
@@ -275,9 +276,11 @@ class HeadingView(QWidget):
                 # a curve is given data only when its series is new (a step change, a
                 # replay, a hover leave them as they are)
                 if on and self._drawn.get((id(curves), m)) is not h:
-                    c.setDownsampling(ds=ds, auto=ds == 1, method="subsample")
+                    c.setDownsampling(ds=ds, auto=False, method="subsample")
                     c.setData(t, self._wrapped[m])
                     self._drawn[(id(curves), m)] = h
+        for z in self._zoom_ds:             # to what the view shows now
+            z.apply()
         self._legend()
         msg = "; ".join(f"{m}: {e}" for m, e in errors.items())
         self.info.setText(msg or f"{len(t):,} records · {self.doc.walk.duration_s:.0f} s")

@@ -20,7 +20,7 @@ from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 
 from sims_core.errors import SimsError
 
-from .throttle import Throttle, on_screen
+from .throttle import VISIBLE_SAMPLES, Throttle, ZoomDownsampling, on_screen
 
 #: the setting the threshold line drives, per step sensor
 THRESHOLD_SETTING = {"legs": "leg_threshold", "accnorm": "accnorm_threshold",
@@ -38,8 +38,6 @@ REARM_SETTING = {"legs": "leg_rearm", "accnorm": "accnorm_rearm", "accz": "accz_
 
 
 
-#: samples a curve keeps on screen before it is peak-downsampled at a fixed factor
-LONG_SAMPLES = 20_000
 #: steps above which the marks share one brush
 MANY_MARKS = 1_000
 
@@ -61,9 +59,11 @@ class SignalsView(QWidget):
         for name, colour in (("left leg", LEG_COLOURS[0]), ("right leg", LEG_COLOURS[1])):
             c = pg.PlotDataItem(pen=self.pens[colour], name=name)
             c.setClipToView(True)
-            c.setDownsampling(auto=True, method="peak")
             self.plot.addItem(c)
             self.curves.append(c)
+        self._zoom_ds = ZoomDownsampling(
+            self.plot.getPlotItem().vb, lambda: self.curves,
+            lambda: self.doc.walk.t_s if self.doc.walk is not None else np.zeros(0), "peak")
         self.mark_brushes = [pg.mkBrush(LEG_COLOURS[0]), pg.mkBrush(LEG_COLOURS[1]),
                              pg.mkBrush(TORSO_COLOUR)]
         self.mark_pen = pg.mkPen("#202020", width=0.8)
@@ -223,10 +223,10 @@ class SignalsView(QWidget):
             # a long walk: a fixed peak downsampling from the start (the automatic one waits
             # for a view range, so the first paint would draw every sample)
             n = len(t)
-            ds = max(1, n // LONG_SAMPLES)
+            ds = max(1, n // VISIBLE_SAMPLES)    # the whole walk; a zoom refines it
             for j, c in enumerate(self.curves):
                 if j < len(self._signals):
-                    c.setDownsampling(ds=ds, auto=ds == 1, method="peak")
+                    c.setDownsampling(ds=ds, auto=False, method="peak")
                     c.setData(t, self._signals[j][1])
                     c.setPen(self.pens[LEG_COLOURS[j] if legs else TORSO_COLOUR])
                     c.show()
@@ -248,6 +248,7 @@ class SignalsView(QWidget):
                         (float(t[-1]) - float(t[0])) // 60.0 + 1), padding=0.0)
             elif len(t):
                 self.plot.setXRange(float(t[0]), float(t[-1]), padding=0.01)
+            self._zoom_ds.apply()     # to what the view shows now
             self.plot.enableAutoRange(axis="y")
 
     def _steps(self) -> None:

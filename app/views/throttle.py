@@ -4,11 +4,15 @@ A live walk grows ten times a second; the route follows every time, but a plot o
 signal (tens of thousands of samples, re-ranged axes) need not: `Throttle(fn, hz)` calls
 `fn` at once when it last ran long enough ago, otherwise once when that time has come —
 never more often, and never loses the last call. Outside live mode it calls through.
+
+`ZoomDownsampling` keeps a whole-walk plot's curves at a few thousand samples across what
+is visible: the whole walk cheap to draw, a zoom into seconds of it at every sample.
 """
 from __future__ import annotations
 
 import time
 
+import numpy as np
 from PySide6.QtCore import QTimer
 
 #: redraws a second of a whole-walk plot while streaming
@@ -44,3 +48,49 @@ def on_screen(widget) -> bool:
     """Shown and not covered: a dock behind another tab counts as hidden (`isVisible` alone
     says True for it). Docks call `catch_up()` of their widget when their tab comes up."""
     return widget.isVisible() and not widget.visibleRegion().isEmpty()
+
+
+#: at most this many samples of a curve drawn across the visible time (a plot is at most a
+#: few thousand pixels wide; peak downsampling keeps each bin's highest and lowest) …
+VISIBLE_SAMPLES = 4_000
+#: … and at most this many per pixel of the plot's width: a noisy heading zigzagging over
+#: the whole height cost 60-80 ms a paint at 4,000 samples across a 600 px dock
+SAMPLES_PER_PX = 3
+
+
+def visible_step(t, lo: float, hi: float, cap: int | None = None) -> int:
+    """The downsampling factor that leaves about `cap` of the samples at times `t` (sorted)
+    inside [lo, hi]: a whole long walk is drawn from a few thousand, a zoom into seconds of
+    it from every sample."""
+    if not len(t):
+        return 1
+    n = int(np.searchsorted(t, hi, "right") - np.searchsorted(t, lo, "left"))
+    return max(1, n // (cap or VISIBLE_SAMPLES))
+
+
+class ZoomDownsampling:
+    """Keeps the curves of a plot downsampled to what its visible time range shows: set
+    again when the range changes, so a zoom brings back the detail the whole walk left
+    out (pyqtgraph's automatic mode does the same but only once the view has a range,
+    which made a long walk's first paint draw every sample)."""
+
+    def __init__(self, viewbox, curves, times, method: str):
+        self.vb, self.curves, self.times, self.method = viewbox, curves, times, method
+        viewbox.sigXRangeChanged.connect(lambda *_: self.apply())
+
+    def step(self) -> int:
+        lo, hi = self.vb.viewRange()[0]
+        width = self.vb.width()
+        cap = min(VISIBLE_SAMPLES, max(300, int(SAMPLES_PER_PX * width))) if width > 0 \
+            else VISIBLE_SAMPLES
+        return visible_step(self.times(), lo, hi, cap)
+
+    def apply(self) -> int:
+        """Each curve to the factor of the visible range (only those it changes)."""
+        ds = self.step()
+        for c in self.curves():
+            o = c.opts
+            if o["downsample"] != ds or o["autoDownsample"] or o["downsampleMethod"] != \
+                    self.method:
+                c.setDownsampling(ds=ds, auto=False, method=self.method)
+        return ds

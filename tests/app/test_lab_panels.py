@@ -213,7 +213,7 @@ def test_the_heading_plots_show_the_chosen_methods_and_the_raw_sensors(win, qtbo
     assert v.shown_methods() == ["compass", "kalman"]
     for m in ("compass", "kalman", "compass2d", "gyro"):
         np.testing.assert_allclose(v.series(m), core_heading.heading_series(walk, s, m))
-    _, y = v.curves["kalman"].getData()
+    _, y = v.curves["kalman"].getOriginalDataset()      # given to it; drawn downsampled
     h = np.mod(core_heading.heading_series(walk, s, "kalman"), 360)
     ok = np.isfinite(y)
     np.testing.assert_allclose(y[ok], h[ok])
@@ -425,7 +425,7 @@ def test_a_plot_behind_another_tab_waits_and_draws_when_its_tab_comes_up(win, qt
     assert v.computed > n and not v._stale
     np.testing.assert_allclose(v.series("compass2d"), core_heading.heading_series(
         walk, win.doc.settings, "compass2d"))
-    _, y = v.raw["compass2d"].getData()
+    _, y = v.raw["compass2d"].getOriginalDataset()
     assert len(y) == len(walk.t_s)
     mw.docks["signals"].raise_()
     win.wait()
@@ -440,3 +440,28 @@ def test_the_heading_plots_share_the_step_signals_time_range(win, qtbot):
     assert v.lower.vb.viewRange()[0] == pytest.approx([10.0, 50.0])
     v.upper.setXRange(100.0, 120.0, padding=0.0)
     assert sig.plot.getPlotItem().vb.viewRange()[0] == pytest.approx([100.0, 120.0])
+
+
+@pytest.mark.parametrize("which", ["signals", "headings"])
+def test_a_zoom_brings_back_every_sample_the_whole_walk_left_out(win, qtbot, monkeypatch,
+                                                                  which):
+    """A whole long walk is drawn from a few thousand samples per curve; zoomed into a few
+    seconds, every sample is there."""
+    import app.views.throttle as throttle
+    monkeypatch.setattr(throttle, "VISIBLE_SAMPLES", 500)
+    view = _signals(win, qtbot) if which == "signals" else _headings(win, qtbot)
+    t = win.doc.walk.t_s
+    if which == "signals":
+        vb, curve = view.plot.getPlotItem().vb, view.curves[0]
+    else:
+        vb, curve = view.lower.vb, view.raw["compass"]
+    vb.setXRange(float(t[0]), float(t[-1]), padding=0.0)
+    win.wait()
+    x, _ = curve.getData()
+    assert 0 < len(x) <= 4 * 500 < len(t)          # the whole walk: a few per bin
+    mid = float(t[len(t) // 2])
+    vb.setXRange(mid - 2.0, mid + 2.0, padding=0.0)
+    win.wait()
+    x, _ = curve.getData()
+    inside = t[(t >= mid - 2.0) & (t <= mid + 2.0)]
+    assert set(inside.tolist()) <= set(np.asarray(x).tolist())   # every sample in view
