@@ -1,6 +1,7 @@
 """The route view and the categories panel, driven with the mouse and the keyboard."""
 import json
 import math
+import os
 import subprocess
 
 import numpy as np
@@ -10,7 +11,7 @@ from PySide6.QtGui import QColor
 from PySide6.QtWidgets import QColorDialog
 
 from tests.app.conftest import PHOTOS
-from tests.conftest import SAMPLE, SIMS
+from tests.conftest import ROOT, SAMPLE, SIMS
 
 
 def _expected_cats():
@@ -302,3 +303,44 @@ def test_an_opened_walk_is_out_of_the_collectors_full_passes(win):
     processed = win.doc.processed
     assert gc.is_tracked(processed)
     assert not any(o is processed for o in gc.get_objects())
+
+
+_HIGH_DPI = r"""
+import json, os, sys
+from app.automation import open_window
+from app.views.route import MARKER_RADIUS
+from PySide6.QtGui import QColor
+w = open_window(sys.argv[1], photos=sys.argv[2], show=True)
+w.wait()
+img = w.window.route.plot.viewport().grab().toImage()
+dpr = img.devicePixelRatio()
+sprites = w.window.route.markers._per_marker
+out = {"dpr": dpr, "sprite_dpr": [p.devicePixelRatio() for p in sprites[1][:3]], "markers": []}
+for m in w.markers():
+    if len(m["colours"]) != 1:
+        continue
+    p = w.window.route.data_to_widget(m["x"], m["y"])
+    at = lambda dx: QColor(img.pixel(int(round((p.x() + dx) * dpr)),
+                                     int(round(p.y() * dpr)))).name()
+    out["markers"].append({"colour": m["colours"][0], "centre": at(0),
+                           "inner": [at(-(MARKER_RADIUS - 3)), at(MARKER_RADIUS - 3)]})
+print(json.dumps(out))
+w.close()
+"""
+
+
+def test_markers_are_drawn_at_their_size_and_place_on_a_high_dpi_screen():
+    """At a device pixel ratio of 2 the sprites are made at 2× (sharp, not a 1× image
+    scaled up) and land where the markers are: each single-category marker's colour fills
+    it to near its rim."""
+    import sys
+    env = dict(os.environ, QT_QPA_PLATFORM="offscreen", QT_SCALE_FACTOR="2")
+    out = subprocess.run([sys.executable, "-c", _HIGH_DPI, SAMPLE, PHOTOS], env=env,
+                         capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert out.returncode == 0, out.stderr
+    d = json.loads(out.stdout.strip().splitlines()[-1])
+    assert d["dpr"] == 2.0 and d["sprite_dpr"] == [2.0] * 3    # drawn sharp, not scaled up
+    good = [m for m in d["markers"] if _close(QColor(m["centre"]), m["colour"])
+            and all(_close(QColor(c), m["colour"]) for c in m["inner"])]
+    # a marker may sit under another one or the path's dots: most show plainly
+    assert len(good) >= 0.7 * len(d["markers"]) > 0
