@@ -920,7 +920,10 @@ class Document(QObject):
     def viewpoint_photos(self, i: int) -> list:
         """[(record, PhotoInfo or None)] of viewpoint i, in shutter order."""
         vp = self.processed.route.viewpoints[i]
-        by = {int(r): p for r, p in self.match.pairs} if self.match else {}
+        m = self.match
+        if getattr(self, "_by_record", (None,))[0] is not m:   # once per match, not per call
+            self._by_record = (m, {int(r): p for r, p in m.pairs} if m else {})
+        by = self._by_record[1]
         return [(int(r), by.get(int(r))) for r in vp.records.tolist()]
 
     def reading(self, record: int) -> dict:
