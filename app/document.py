@@ -262,14 +262,25 @@ def _recompute_job(job, walk, photos, settings, rematch, old=None, changed=()):
     return processed, match, rematch
 
 
-def _thumbnail(img, size, aspect=None) -> QImage:
-    """img fitted into `size`, at the photo's own `aspect` (w/h; default img's)."""
+#: EXIF Orientation → the turn that shows the stored pixels upright (as exif_transpose)
+_UPRIGHT = {2: "FLIP_LEFT_RIGHT", 3: "ROTATE_180", 4: "FLIP_TOP_BOTTOM", 5: "TRANSPOSE",
+            6: "ROTATE_270", 7: "TRANSVERSE", 8: "ROTATE_90"}
+
+
+def _thumbnail(img, size, aspect=None, orientation: int = 1) -> QImage:
+    """A thumbnail fitted into `size`, upright as the camera's EXIF `orientation` says.
+    `img` holds the photo's stored pixels, perhaps resized out of their shape (the
+    composite's decode is at its angles of view): `aspect` (w/h of the stored pixels,
+    default img's) gives them their shape back."""
     from PIL import Image
     aspect = aspect or img.width / img.height
-    w, h = (size[0], size[0] / aspect) if aspect >= size[0] / size[1] else \
-        (size[1] * aspect, size[1])
+    turned = orientation in (5, 6, 7, 8)
+    bw, bh = (size[1], size[0]) if turned else size      # the box, in stored pixels
+    w, h = (bw, bw / aspect) if aspect >= bw / bh else (bh * aspect, bh)
     small = img.resize((max(1, round(w)), max(1, round(h))), Image.Resampling.BILINEAR,
                        reducing_gap=2.0)
+    if orientation in _UPRIGHT:
+        small = small.transpose(getattr(Image.Transpose, _UPRIGHT[orientation]))
     return _pil_to_qimage(small)
 
 
@@ -280,11 +291,18 @@ def _composite_job(job, processed, match, n, options, thumb_size):
     lay = layout(items, options)
     job.check()
     thumbs = {}
-    aspect = {ph.path: ph.width / ph.height for _, ph in match.pairs if ph.height}
+    # PhotoInfo's sizes are as displayed: the stored pixels' shape is theirs turned back
+    shape = {ph.path: ((ph.height / ph.width) if ph.orientation in (5, 6, 7, 8)
+                       else (ph.width / ph.height), ph.orientation)
+             for _, ph in match.pairs if ph.height and ph.width}
 
     def decoded(p, img):   # the strip's thumbnails from the composite's own decode
         if img.width >= thumb_size[0] or img.height >= thumb_size[1]:
-            thumbs[p.item.path] = _thumbnail(img, thumb_size, aspect.get(p.item.path))
+            aspect, orientation = shape.get(p.item.path, (None, 1))
+            try:
+                thumbs[p.item.path] = _thumbnail(img, thumb_size, aspect, orientation)
+            except (OSError, ValueError):   # the strip then decodes that photo itself
+                pass
     img, drawn, notes = render_report(lay, options, progress=job.progress,
                                       cancel=job.cancelled, decoded=decoded)
     if not drawn:
@@ -303,9 +321,10 @@ def _thumbnails_job(job, paths, size):
         try:
             with Image.open(path) as im:
                 aspect = im.width / im.height
+                orientation = int(im.getexif().get(0x0112, 1) or 1)
                 im.draft("RGB", size)
                 out.append(_thumbnail(im if im.mode == "RGB" else im.convert("RGB"), size,
-                                      aspect))
+                                      aspect, orientation))
         except (OSError, ValueError, SyntaxError, EOFError) as e:
             out.append(str(e)[:120])
     return out

@@ -443,7 +443,7 @@ class RouteView(QWidget):
         # range, which repainted a long walk's route three more times after it arrived
         left = self.plot.getAxis("left")
         fm = QFontMetrics(left.style["tickFont"] or left.font())
-        left.setWidth(fm.horizontalAdvance("-8888") + fm.height() + 12)
+        left.setWidth(fm.horizontalAdvance("-8888.8") + fm.height() + 12)
         lay = QVBoxLayout(self)
         lay.setContentsMargins(0, 0, 0, 0)
         lay.addWidget(self.plot)
@@ -682,8 +682,10 @@ class RouteView(QWidget):
         return QPointF(self.plot.mapFromScene(scene))
 
     def marker_at(self, view_pt, radius_px: float = MARKER_RADIUS + 2) -> int:
-        """The visible marker under a view (route) point, the nearest; -1 for none."""
-        if not len(self._mx):
+        """The visible marker under a view (route) point, the nearest; -1 for none (also
+        while a walk just opened waits for its first drawing: the markers shown are the
+        last walk's)."""
+        if not len(self._mx) or self._load_pending:
             return -1
         px = self.vb.viewPixelSize()
         dx = (self._mx - view_pt.x()) / px[0]
@@ -709,7 +711,7 @@ class RouteView(QWidget):
                 f"<th>heading</th><th>pitch</th><th>category</th></tr>{''.join(rows)}</table>")
 
     def _moved(self, scene_pos):
-        if self.doc.processed is None:
+        if self.doc.processed is None or self._load_pending:
             return
         if self._align == "start":
             return

@@ -20,7 +20,7 @@ from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 
 from sims_core.errors import SimsError
 
-from .throttle import VISIBLE_SAMPLES, Throttle, ZoomDownsampling, on_screen
+from .throttle import Throttle, ZoomDownsampling, on_screen
 
 #: the setting the threshold line drives, per step sensor
 THRESHOLD_SETTING = {"legs": "leg_threshold", "accnorm": "accnorm_threshold",
@@ -220,10 +220,26 @@ class SignalsView(QWidget):
             if relabel:
                 legend.clear()
                 self._legend_for = (s.step_sensor, len(self._signals))
-            # a long walk: a fixed peak downsampling from the start (the automatic one waits
-            # for a view range, so the first paint would draw every sample)
-            n = len(t)
-            ds = max(1, n // VISIBLE_SAMPLES)    # the whole walk; a zoom refines it
+            # the range the walk will be shown at, first: the curves are downsampled once,
+            # for it (the automatic mode waits for a view range, so a long walk's first
+            # paint would draw every sample)
+            rng = None
+            if len(t) and self.doc.live is not None:
+                # a growing walk: the time axis extends a minute at a time, not every redraw
+                # (each new range redraws the axes and every curve)
+                lo, hi = self.plot.getPlotItem().vb.viewRange()[0]
+                if float(t[-1]) > hi or getattr(self, "_live_t0", None) != float(t[0]):
+                    self._live_t0 = float(t[0])
+                    rng = (float(t[0]), float(t[0]) + 60.0 * (
+                        (float(t[-1]) - float(t[0])) // 60.0 + 1), 0.0)
+            elif len(t):
+                rng = (float(t[0]), float(t[-1]), 0.01)
+            if rng is None:
+                lo, hi = self.plot.getPlotItem().vb.viewRange()[0]
+            else:                               # pyqtgraph pads each side by a share
+                pad = rng[2] * (rng[1] - rng[0])
+                lo, hi = rng[0] - pad, rng[1] + pad
+            ds = self._zoom_ds.step(lo, hi)
             for j, c in enumerate(self.curves):
                 if j < len(self._signals):
                     c.setDownsampling(ds=ds, auto=False, method="peak")
@@ -238,16 +254,8 @@ class SignalsView(QWidget):
                     c.hide()
             what, unit = SIGNAL_LABEL[s.step_sensor]
             self.plot.setLabel("left", what, units=unit)
-            if len(t) and self.doc.live is not None:
-                # a growing walk: the time axis extends a minute at a time, not every redraw
-                # (each new range redraws the axes and every curve)
-                lo, hi = self.plot.getPlotItem().vb.viewRange()[0]
-                if float(t[-1]) > hi or getattr(self, "_live_t0", None) != float(t[0]):
-                    self._live_t0 = float(t[0])
-                    self.plot.setXRange(float(t[0]), float(t[0]) + 60.0 * (
-                        (float(t[-1]) - float(t[0])) // 60.0 + 1), padding=0.0)
-            elif len(t):
-                self.plot.setXRange(float(t[0]), float(t[-1]), padding=0.01)
+            if rng is not None:
+                self.plot.setXRange(rng[0], rng[1], padding=rng[2])
             self._zoom_ds.apply()     # to what the view shows now
             self.plot.enableAutoRange(axis="y")
 

@@ -78,8 +78,11 @@ class ZoomDownsampling:
         self.vb, self.curves, self.times, self.method = viewbox, curves, times, method
         viewbox.sigXRangeChanged.connect(lambda *_: self.apply())
 
-    def step(self) -> int:
-        lo, hi = self.vb.viewRange()[0]
+    def step(self, lo: float | None = None, hi: float | None = None) -> int:
+        """The factor for the visible time range (or for [lo, hi], a range about to be
+        shown)."""
+        if lo is None or hi is None:
+            lo, hi = self.vb.viewRange()[0]
         width = self.vb.width()
         cap = min(VISIBLE_SAMPLES, max(300, int(SAMPLES_PER_PX * width))) if width > 0 \
             else VISIBLE_SAMPLES

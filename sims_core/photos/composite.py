@@ -533,11 +533,11 @@ def render_report(lay: Layout, options: CompositeOptions | None = None, progress
         try:
             img, _ = decode_scaled(p.item.path, (p.image_width, p.image_height),
                                    o.full_resolution, _slack(p, o))
-            if decoded is not None:
-                decoded(p, img)
-            return p, img, None
         except _READ_ERRORS as e:
             return p, None, e
+        if decoded is not None:     # outside the read's errors: a caller's fault is no
+            decoded(p, img)         # unreadable photo
+        return p, img, None
 
     pool = ThreadPoolExecutor(max_workers=o.workers) if o.workers > 1 and n > 1 else None
     try:

@@ -159,3 +159,57 @@ def test_a_photo_the_composite_cannot_read_leaves_its_strip_slot_empty(tmp_path,
         assert any(os.path.basename(broken) in n and "cannot read" in n for n in notes)
     finally:
         w.close()
+
+
+def _qimage_rgb(q):
+    import numpy as np
+    from PySide6.QtGui import QImage
+    q = q.convertToFormat(QImage.Format.Format_RGB888)
+    b = np.frombuffer(q.constBits(), np.uint8, q.sizeInBytes())
+    return b.reshape(q.height(), q.bytesPerLine())[:, :3 * q.width()].reshape(
+        q.height(), q.width(), 3).astype(float)
+
+
+def test_a_turned_photos_thumbnail_is_upright_in_its_own_shape_by_either_route(tmp_path, qtbot):
+    """A camera held upright writes landscape pixels with EXIF Orientation 6: its strip
+    thumbnail is the photo as shown (portrait), whether it came from the composite's
+    decode or from the strip's own."""
+    import shutil
+    import numpy as np
+    import piexif
+    from PIL import Image, ImageOps
+    from app import document
+    from app.automation import open_window
+    from tests.conftest import SAMPLE
+    walk = tmp_path / "walk"
+    shutil.copytree(SAMPLE, walk)
+    w = open_window(str(walk), photos=str(walk / "photos"), show=True)
+    i = _vp_with_photos(w.doc)
+    path = w.doc.viewpoint_photos(i)[0][1].path
+    w.close()
+    exif = piexif.load(path)
+    exif["0th"][piexif.ImageIFD.Orientation] = 6
+    piexif.insert(piexif.dump(exif), path)
+    with Image.open(path) as im:
+        want = ImageOps.exif_transpose(im).convert("RGB")
+    assert want.height > want.width
+    w = open_window(str(walk), photos=str(walk / "photos"), show=True)
+    try:
+        w.select_viewpoint(i)
+        icon = w.window.composite.strip.item(0).icon()
+        size = icon.availableSizes()[0]
+        fit = min(120 / want.width, 90 / want.height)
+        assert (size.width(), size.height()) == (round(want.width * fit),
+                                                 round(want.height * fit))
+        got = _qimage_rgb(icon.pixmap(size).toImage())
+        ref = np.asarray(want.resize((size.width(), size.height())), float)
+        assert np.abs(got - ref).mean() < 12             # the same picture, upright
+
+        class Job:
+            def check(self):
+                pass
+        own = document._thumbnails_job(Job(), [path], (120, 90))[0]
+        assert (own.width(), own.height()) == (size.width(), size.height())
+        assert np.abs(_qimage_rgb(own) - ref).mean() < 12
+    finally:
+        w.close()

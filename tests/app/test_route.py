@@ -6,7 +6,7 @@ import subprocess
 
 import numpy as np
 import pytest
-from PySide6.QtCore import QPoint, Qt
+from PySide6.QtCore import QPoint, QPointF, Qt
 from PySide6.QtGui import QColor
 from PySide6.QtWidgets import QColorDialog
 
@@ -344,3 +344,24 @@ def test_markers_are_drawn_at_their_size_and_place_on_a_high_dpi_screen():
             and all(_close(QColor(c), m["colour"]) for c in m["inner"])]
     # a marker may sit under another one or the path's dots: most show plainly
     assert len(good) >= 0.7 * len(d["markers"]) > 0
+
+
+def test_a_click_while_a_new_walk_waits_for_its_first_drawing_selects_nothing(win,
+                                                                             tmp_path):
+    """The route of a walk just opened draws a turn later; until then the markers on
+    screen are the last walk's, and a click on one must not select a viewpoint of the
+    new walk (or one it does not have)."""
+    from sims_core.formats.walklog import decode_file, encode_records
+    rec = decode_file(os.path.join(SAMPLE, "walk.dat")).records
+    short = tmp_path / "short.dat"
+    short.write_bytes(encode_records(rec[: len(rec) // 3]))
+    route = win.window.route
+    old = win.markers()[-1]
+    pt = QPointF(old["x"], old["y"])
+    assert route.marker_at(pt) == len(win.markers()) - 1
+    seen = []
+    win.doc.loaded.connect(lambda: seen.append((route._load_pending, route.marker_at(pt),
+                                                route._clicked(pt))))
+    win.open(str(short))
+    assert seen and seen[0][0] and seen[0][1] == -1 and win.doc.selected == -1
+    assert len(win.markers()) < old["viewpoint"] + 1          # the new walk is shorter
