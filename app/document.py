@@ -310,6 +310,22 @@ def _composite_job(job, processed, match, n, options, thumb_size):
     return n, lay, _pil_to_qimage(img), drawn, items, lay.notes + notes, thumbs
 
 
+def _warm_job(job, warm_up):
+    """The kernels loaded with the collector paused, then numba's modules (some 80,000
+    objects, imported after the window froze its own) frozen too: full passes over them
+    during the import, and later while a walk streamed in, cost 17-35 ms each, in the
+    same turn as a batch's update."""
+    import gc
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        return warm_up()
+    finally:
+        gc.freeze()
+        if was:
+            gc.enable()
+
+
 def _thumbnails_job(job, paths, size):
     from PIL import Image
     out = []
@@ -1043,7 +1059,7 @@ class Document(QObject):
         from sims_core.processing.pipeline import warm_up
         # not a task the window waits for (it is not busy meanwhile); a walk opened now
         # simply shares the load
-        self._warm_task = Task(lambda job: warm_up(), name="loading the kernels")
+        self._warm_task = Task(_warm_job, warm_up, name="loading the kernels")
         return self._warm_task.start()
 
     def run(self, fn, *args, done, name="", progress=None, failed=None,

@@ -365,3 +365,20 @@ def test_a_click_while_a_new_walk_waits_for_its_first_drawing_selects_nothing(wi
     win.open(str(short))
     assert seen and seen[0][0] and seen[0][1] == -1 and win.doc.selected == -1
     assert len(win.markers()) < old["viewpoint"] + 1          # the new walk is shorter
+
+
+def test_the_kernels_load_with_the_collector_paused_and_numba_is_frozen_after(qtbot):
+    """numba's modules are imported after the window froze its own objects; full passes
+    over them while a walk streamed in cost up to 35 ms each."""
+    import gc
+    from app.document import _warm_job
+    seen = []
+
+    def warm_up():                      # what the job runs, watched
+        import numba
+        seen.append(gc.isenabled())
+        return numba.njit
+    assert gc.isenabled()
+    njit = _warm_job(None, warm_up)
+    assert seen == [False] and gc.isenabled()
+    assert gc.is_tracked(njit) and not any(o is njit for o in gc.get_objects())
