@@ -443,13 +443,14 @@ class RouteView(QWidget):
         # range, which repainted a long walk's route three more times after it arrived
         left = self.plot.getAxis("left")
         fm = QFontMetrics(left.style["tickFont"] or left.font())
-        left.setWidth(fm.horizontalAdvance("-8888.8") + fm.height() + 12)
+        axis_px = fm.horizontalAdvance("-8888.8") + fm.height() + 12
+        left.setWidth(axis_px)
         lay = QVBoxLayout(self)
         lay.setContentsMargins(0, 0, 0, 0)
         lay.addWidget(self.plot)
         self.north = QLabel("N ▲", self.plot)
+        self.north.move(axis_px + 12, 10)          # inside the plot, beside its axis
         self.north.setObjectName("northIndicator")
-        self.north.move(70, 10)
         self.north.setStyleSheet("font-weight: bold; background: transparent;")
 
         self.plan_item = pg.ImageItem(axisOrder="row-major")
