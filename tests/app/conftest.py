@@ -37,8 +37,9 @@ def win(qtbot):
 
 
 def pytest_collection_modifyitems(items):
-    """The offscreen platform warns that it cannot propagate size hints (it has no window
-    manager); that says nothing about SIMS."""
+    """The offscreen platform warns that it cannot propagate size hints or raise a window
+    (a tooltip's; it has no window manager); that says nothing about SIMS."""
     for item in items:
         if "tests/app/" in item.nodeid.replace("\\", "/"):
-            item.add_marker(pytest.mark.qt_log_ignore("propagateSizeHints"))
+            item.add_marker(pytest.mark.qt_log_ignore("propagateSizeHints",
+                                                      "does not support raise"))

@@ -382,3 +382,29 @@ def test_the_kernels_load_with_the_collector_paused_and_numba_is_frozen_after(qt
     njit = _warm_job(None, warm_up)
     assert seen == [False] and gc.isenabled()
     assert gc.is_tracked(njit) and not any(o is njit for o in gc.get_objects())
+
+
+def test_the_mouse_over_a_marker_shows_its_tooltip_and_leaving_hides_it(win, qtbot):
+    """A real mouse move over a marker (through the scene's own hover handling), not a
+    call of the tooltip function."""
+    from PySide6.QtWidgets import QToolTip
+    route = win.window.route
+    i = 2
+    pos = _marker_pos(win, i)
+    vp = route.plot.viewport()
+    qtbot.mouseMove(vp, pos + QPoint(1, 1))
+    qtbot.mouseMove(vp, pos)
+    qtbot.waitUntil(QToolTip.isVisible, timeout=2000)
+    text = QToolTip.text()
+    assert text == route.tooltip(i)
+    for _, ph in win.doc.viewpoint_photos(i):
+        assert ph.name in text
+    assert vp.cursor().shape() == Qt.CursorShape.PointingHandCursor
+    empty = QPoint(vp.width() - 6, vp.height() - 6)       # inside the plot, no marker there
+    assert route.marker_at(route.vb.mapSceneToView(route.plot.mapToScene(empty))) == -1
+    qtbot.mouseMove(vp, empty)
+    qtbot.waitUntil(lambda: not QToolTip.isVisible(), timeout=2000)
+    # offscreen, the first move may land on the tooltip's own window (it closes then)
+    qtbot.mouseMove(vp, empty - QPoint(2, 2))
+    qtbot.waitUntil(lambda: not vp.testAttribute(Qt.WidgetAttribute.WA_SetCursor),
+                    timeout=2000)                        # the pointing hand is gone
