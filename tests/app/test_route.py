@@ -384,27 +384,50 @@ def test_the_kernels_load_with_the_collector_paused_and_numba_is_frozen_after(qt
     assert gc.is_tracked(njit) and not any(o is njit for o in gc.get_objects())
 
 
-def test_the_mouse_over_a_marker_shows_its_tooltip_and_leaving_hides_it(win, qtbot):
+def test_the_mouse_over_a_marker_shows_its_tooltip_and_leaving_hides_it(win, qtbot,
+                                                                         monkeypatch):
     """A real mouse move over a marker (through the scene's own hover handling), not a
-    call of the tooltip function."""
-    from PySide6.QtWidgets import QToolTip
+    call of the tooltip function. The tooltip calls are recorded: whether the offscreen
+    platform then shows a tooltip window depends on which window it thinks is active."""
+    import app.views.route as route_module
+    shown = []
+
+    class Tip:
+        @staticmethod
+        def showText(pos, text, widget=None):
+            shown.append(text)
+
+        @staticmethod
+        def hideText():
+            shown.append(None)
+    monkeypatch.setattr(route_module, "QToolTip", Tip)
     route = win.window.route
     i = 2
     pos = _marker_pos(win, i)
     vp = route.plot.viewport()
-    qtbot.mouseMove(vp, pos + QPoint(1, 1))
-    qtbot.mouseMove(vp, pos)
-    qtbot.waitUntil(QToolTip.isVisible, timeout=2000)
-    text = QToolTip.text()
+    # mouse moves sent to the viewport itself: through the platform, offscreen, they go
+    # to whichever top-level window an earlier test left at that place
+
+    def move(to):
+        from PySide6.QtCore import QEvent, QPointF
+        from PySide6.QtGui import QMouseEvent
+        from PySide6.QtWidgets import QApplication
+        ev = QMouseEvent(QEvent.Type.MouseMove, QPointF(to), QPointF(vp.mapToGlobal(to)),
+                         Qt.MouseButton.NoButton, Qt.MouseButton.NoButton,
+                         Qt.KeyboardModifier.NoModifier)
+        QApplication.sendEvent(vp, ev)
+        qtbot.wait(10)
+    move(pos + QPoint(2, 2))
+    move(pos)
+    assert shown and shown[-1] is not None
+    text = shown[-1]
     assert text == route.tooltip(i)
     for _, ph in win.doc.viewpoint_photos(i):
         assert ph.name in text
+    assert vp.testAttribute(Qt.WidgetAttribute.WA_SetCursor)     # the pointing hand
     assert vp.cursor().shape() == Qt.CursorShape.PointingHandCursor
     empty = QPoint(vp.width() - 6, vp.height() - 6)       # inside the plot, no marker there
     assert route.marker_at(route.vb.mapSceneToView(route.plot.mapToScene(empty))) == -1
-    qtbot.mouseMove(vp, empty)
-    qtbot.waitUntil(lambda: not QToolTip.isVisible(), timeout=2000)
-    # offscreen, the first move may land on the tooltip's own window (it closes then)
-    qtbot.mouseMove(vp, empty - QPoint(2, 2))
-    qtbot.waitUntil(lambda: not vp.testAttribute(Qt.WidgetAttribute.WA_SetCursor),
-                    timeout=2000)                        # the pointing hand is gone
+    move(empty)
+    assert shown[-1] is None
+    assert not vp.testAttribute(Qt.WidgetAttribute.WA_SetCursor)  # the hand is gone
