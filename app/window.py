@@ -340,10 +340,15 @@ class MainWindow(QMainWindow):
         self._summary()
         self._settings()
         self._actions_state()
-        path = self.doc.session_path or (self.doc.log_path and (
-            getattr(self, "_opened_path", None) or self.doc.log_path))
+        path = self.doc.session_path
+        if not path and self.doc.log_path:
+            path = getattr(self, "_opened_path", None) or self.doc.log_path
         if path:            # written to disk a turn later, out of the walk's first paint
-            self.doc.later(lambda: (prefs.add_recent(path), self._recent()), 50)
+            self.doc.later(lambda: self._remember(path), 50)
+
+    def _remember(self, path):
+        prefs.add_recent(path)
+        self._recent()
 
     def _title(self):
         self.setWindowTitle(f"SIMS — {self.doc.name}" if self.doc.name else "SIMS")

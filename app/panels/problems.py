@@ -3,7 +3,7 @@ damaged bytes skipped, photos that are not JPEGs or lack EXIF, unmatched photos 
 snapshots, the clock offset between camera and rig."""
 from __future__ import annotations
 
-from PySide6.QtCore import Qt, Signal
+from PySide6.QtCore import Signal
 from PySide6.QtWidgets import (QHBoxLayout, QLabel, QPushButton, QTreeWidget,
                                QTreeWidgetItem, QVBoxLayout, QWidget)
 

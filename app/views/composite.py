@@ -7,8 +7,6 @@ leaves, the arrow goes back to the composite's horizontal middle.
 """
 from __future__ import annotations
 
-import os
-
 from PySide6.QtCore import QPointF, QRectF, QSize, Qt, Signal
 from PySide6.QtGui import QColor, QIcon, QPainter, QPen, QPixmap
 from PySide6.QtWidgets import (QCheckBox, QComboBox, QDialog, QDialogButtonBox,

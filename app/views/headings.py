@@ -163,10 +163,9 @@ class HeadingView(QWidget):
             c.setClipToView(True)
             self.lower.addItem(c)
             self.raw[m] = c
-        walk_t = lambda: self.doc.walk.t_s if self.doc.walk is not None else np.zeros(0)  # noqa: E731
-        self._zoom_ds = [ZoomDownsampling(self.upper.vb, lambda: self.curves.values(), walk_t,
+        self._zoom_ds = [ZoomDownsampling(self.upper.vb, lambda: self.curves.values(), doc,
                                           "subsample"),
-                         ZoomDownsampling(self.lower.vb, lambda: self.raw.values(), walk_t,
+                         ZoomDownsampling(self.lower.vb, lambda: self.raw.values(), doc,
                                           "subsample")]
         self.cursor_lines, self.replay_lines = [], []
         for p in (self.upper, self.lower):

@@ -61,9 +61,8 @@ class SignalsView(QWidget):
             c.setClipToView(True)
             self.plot.addItem(c)
             self.curves.append(c)
-        self._zoom_ds = ZoomDownsampling(
-            self.plot.getPlotItem().vb, lambda: self.curves,
-            lambda: self.doc.walk.t_s if self.doc.walk is not None else np.zeros(0), "peak")
+        self._zoom_ds = ZoomDownsampling(self.plot.getPlotItem().vb, lambda: self.curves, doc,
+                                         "peak")
         self.mark_brushes = [pg.mkBrush(LEG_COLOURS[0]), pg.mkBrush(LEG_COLOURS[1]),
                              pg.mkBrush(TORSO_COLOUR)]
         self.mark_pen = pg.mkPen("#202020", width=0.8)
@@ -212,7 +211,7 @@ class SignalsView(QWidget):
             self._key = (walk, *key)
             self._signals = self.doc.step_signals()
             self._height_for = None
-            t = self.doc.walk.t_s if self.doc.walk is not None else np.zeros(0)
+            t = self._zoom_ds.times()
             legs = s.step_sensor == "legs"
             legend = self.plot.getPlotItem().legend
             # the legend only when the sensor changes: a live walk grows ten times a second

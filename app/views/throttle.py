@@ -74,9 +74,13 @@ class ZoomDownsampling:
     out (pyqtgraph's automatic mode does the same but only once the view has a range,
     which made a long walk's first paint draw every sample)."""
 
-    def __init__(self, viewbox, curves, times, method: str):
-        self.vb, self.curves, self.times, self.method = viewbox, curves, times, method
+    def __init__(self, viewbox, curves, doc, method: str):
+        """curves() gives the curves, drawn over the open walk's times (`doc.walk.t_s`)."""
+        self.vb, self.curves, self.doc, self.method = viewbox, curves, doc, method
         viewbox.sigXRangeChanged.connect(lambda *_: self.apply())
+
+    def times(self):
+        return self.doc.walk.t_s if self.doc.walk is not None else np.zeros(0)
 
     def step(self, lo: float | None = None, hi: float | None = None) -> int:
         """The factor for the visible time range (or for [lo, hi], a range about to be

@@ -43,7 +43,7 @@ import numpy as np
 
 from ..._jit import kernel
 from .compass import nearest_branch, wrap180_scalar
-from .filters import CARRY, EST, INIT, PREV_RATE, _begin, _interval, _ok, _skip
+from .filters import EST, INIT, PREV_RATE, _begin, _interval, _ok, _skip
 
 # state layout (INIT, CARRY, EST, PREV_RATE as in `filters`)
 A_BIAS = 4        # online bias correction added to the rate, °/s
