@@ -956,9 +956,10 @@ class Document(QObject):
         """[(record, PhotoInfo or None)] of viewpoint i, in shutter order."""
         vp = self.processed.route.viewpoints[i]
         m = self.match
-        if getattr(self, "_by_record", (None,))[0] is not m:   # once per match, not per call
-            self._by_record = (m, {int(r): p for r, p in m.pairs} if m else {})
-        by = self._by_record[1]
+        cached = getattr(self, "_by_record", None)
+        if cached is None or cached[0] is not m:   # once per match (None too), not per call
+            cached = self._by_record = (m, {int(r): p for r, p in m.pairs} if m else {})
+        by = cached[1]
         return [(int(r), by.get(int(r))) for r in vp.records.tolist()]
 
     def reading(self, record: int) -> dict:

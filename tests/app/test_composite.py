@@ -213,3 +213,22 @@ def test_a_turned_photos_thumbnail_is_upright_in_its_own_shape_by_either_route(t
         assert np.abs(_qimage_rgb(own) - ref).mean() < 12
     finally:
         w.close()
+
+
+def test_a_viewpoint_of_a_walk_opened_without_photos_lists_its_snapshots(tmp_path, qtbot):
+    """With no photo folder there is no match: selecting a viewpoint lists its snapshots
+    as photo-less entries, with nothing raised in the panels' slots."""
+    import shutil
+    from app.automation import open_window
+    from tests.conftest import SAMPLE
+    log = tmp_path / "walk.dat"
+    shutil.copy(os.path.join(SAMPLE, "walk.dat"), log)
+    w = open_window(str(log), show=True)
+    try:
+        assert w.doc.match is None
+        w.select_viewpoint(1)
+        photos = w.doc.viewpoint_photos(1)
+        assert photos and all(ph is None for _, ph in photos)
+        assert w.window.composite.strip.count() == len(photos)
+    finally:
+        w.close()
