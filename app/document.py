@@ -10,9 +10,11 @@ panels, the method chooser, the automation surface and undo/redo all drive the o
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import os
+import threading
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -208,7 +210,40 @@ def marker_categories(processed) -> list:
     return out
 
 
+_gc_lock = threading.Lock()
+_gc_pauses = [0, False]      # jobs holding the collector paused; whether it was enabled
+
+
+@contextlib.contextmanager
+def _collector_paused():
+    """The cyclic collector paused while a job imports modules and loads kernels (shared by
+    jobs that overlap), what they made frozen out of its full passes after. Imports make
+    tens of thousands of objects: a full pass they set off while a walk loaded held every
+    thread, the window's too, for 60-80 ms; numba's modules (some 80,000 objects) cost
+    17-35 ms a pass later, in the same turn as a streamed batch's update."""
+    import gc
+    with _gc_lock:
+        if _gc_pauses[0] == 0:
+            _gc_pauses[1] = gc.isenabled()
+            gc.disable()
+        _gc_pauses[0] += 1
+    try:
+        yield
+    finally:
+        with _gc_lock:
+            _gc_pauses[0] -= 1
+            if _gc_pauses[0] == 0:
+                gc.freeze()
+                if _gc_pauses[1]:
+                    gc.enable()
+
+
 def _load_job(job, log, photos, settings):
+    with _collector_paused():
+        return _load(job, log, photos, settings)
+
+
+def _load(job, log, photos, settings):
     from sims_core.processing.pipeline import process
     from sims_core.processing.walk import Walk
     job.progress(0, 3, f"Reading {os.path.basename(log) or log}")
@@ -311,19 +346,9 @@ def _composite_job(job, processed, match, n, options, thumb_size):
 
 
 def _warm_job(job, warm_up):
-    """The kernels loaded with the collector paused, then numba's modules (some 80,000
-    objects, imported after the window froze its own) frozen too: full passes over them
-    during the import, and later while a walk streamed in, cost 17-35 ms each, in the
-    same turn as a batch's update."""
-    import gc
-    was = gc.isenabled()
-    gc.disable()
-    try:
+    """The kernels loaded with the collector paused (see `_collector_paused`)."""
+    with _collector_paused():
         return warm_up()
-    finally:
-        gc.freeze()
-        if was:
-            gc.enable()
 
 
 def _thumbnails_job(job, paths, size):

@@ -8,7 +8,9 @@
    with nine snapshots at its first stop and nine 3872 × 2592 JPEGs with matching EXIF.
 3. Opening an 8-hour walk (~900,000 records: the sample's records repeated) while a 10 ms
    QTimer records the gaps between its ticks: the largest gap is the longest the window
-   stopped responding (goal: none over 50 ms). A fresh process per run.
+   stopped responding (goal: none over 50 ms). A fresh process per run; twice: given at
+   start-up (`sims gui LOG`: the window shown, then `app.main.start`, its first paint
+   included), and opened from the menu 3 s after the window appeared.
 
 Prints medians and the ratio to each goal.
 """
@@ -165,9 +167,11 @@ def long_walk(repeats: int, settle_s: float = 0.0) -> dict:
         log = os.path.join(tmp, "eight-hours.dat")
         with open(log, "wb") as f:
             f.write(encode_records(big))
-        w = open_window(None, show=True)
-        w.doc.warm_up()      # as `sims gui` does once its window is up (app.main.run)
         from PySide6.QtWidgets import QApplication
+        from app.main import start
+        w = open_window(None, show=settle_s > 0)
+        if settle_s > 0:
+            w.doc.warm_up()      # as `sims gui` does once its window is up (app.main.start)
         t_settle = time.perf_counter()
         while time.perf_counter() - t_settle < settle_s:   # the window idle, as a user reads
             QApplication.processEvents()
@@ -188,9 +192,16 @@ def long_walk(repeats: int, settle_s: float = 0.0) -> dict:
             timer.start()
             t0 = time.perf_counter()
             last[0] = t0
-            # opened as from the menu, with the event loop left to paint as it would: the
-            # automation calls force extra synchronous repaints, which a user never has
-            w.window.open_path(log, None)
+            if settle_s > 0:
+                # opened as from the menu, with the event loop left to paint as it would:
+                # the automation calls force extra synchronous repaints, which a user never has
+                w.window.open_path(log, None)
+            else:       # as `sims gui LOG` opens it: the window shown, then app.main.start
+                w.window.show()
+                start(w.window, log)
+                while w.doc.processed is None and not w.doc.busy:   # it waits for a paint
+                    QApplication.processEvents()
+                    time.sleep(0.001)
             while w.doc.busy or w.doc.processed is None:
                 QApplication.processEvents()
                 time.sleep(0.001)
@@ -252,7 +263,8 @@ def main(argv=None) -> int:
           f"{canvas['height']} px canvas): median {med * 1000:.0f} ms over {len(t)} runs "
           f"(min {min(t) * 1000:.0f}, max {max(t) * 1000:.0f}); goal 300 ms, ratio "
           f"{med / 0.3:.2f}; the photo strip filled after {statistics.median(strip) * 1000:.0f} ms")
-    for settle, when in ((0.0, "at once"), (3.0, "3 s after the window appeared")):
+    for settle, when in ((0.0, "at start-up (sims gui LOG)"),
+                         (3.0, "3 s after the window appeared")):
         rs = [long_walk_fresh(args.repeats, settle) for _ in range(max(1, args.runs))]
         r = rs[-1]
         stalls = [x["max_stall_s"] for x in rs]
