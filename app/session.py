@@ -62,7 +62,8 @@ def save(doc, path: str) -> str:
 
 
 class Session:
-    """A session file read and checked (nothing opened yet)."""
+    """A session file read and checked (nothing opened yet). An estimated clock offset it
+    was saved with is pinned in its settings."""
 
     def __init__(self, path, log, photos, settings, clock_offset_s, categories, plan, view):
         self.path, self.log, self.photos, self.settings = path, log, photos, settings
@@ -140,8 +141,16 @@ def read(path: str) -> Session:
         plan = dict(plan)
         plan["image"] = _find(plan.get("image"), here, "floor plan", name)
     offset = data.get("clock_offset_s")
-    if offset is not None and not isinstance(offset, (int, float)):
+    if offset is not None and (not isinstance(offset, (int, float)) or isinstance(offset, bool)):
         raise SimsError(f"{name}: damaged session file (clock_offset_s)")
+    if offset is not None and settings.photo_offset_s == "auto":
+        # reopened as saved: the offset estimated then, not a new estimate (more photos in
+        # the folder, or a better estimator, would move photos between snapshots); the
+        # clock-offset setting shows it, and "auto" estimates again
+        try:
+            settings = settings.replace(photo_offset_s=float(offset))
+        except SimsError as e:
+            raise SimsError(f"{name}: damaged session file (clock_offset_s: {e})") from None
     view = data.get("view") if isinstance(data.get("view"), dict) else {}
     return Session(name, log, photos, settings, offset, cats, plan, view)
 
@@ -149,7 +158,7 @@ def read(path: str) -> Session:
 def restore(doc, s: Session) -> None:
     """Apply what the walk itself does not carry, once the walk is loaded (doc.open's
     `after`)."""
-    from .document import Problem, valid_colour
+    from .document import valid_colour
     for c in s.categories:
         cat = doc.categories.get(c["number"])
         if cat is None:
@@ -164,10 +173,5 @@ def restore(doc, s: Session) -> None:
     h = s.view.get("highlight")
     doc.highlight = h if h in (1, 2, 3, 4) else None
     doc.session_path = s.path
-    if s.clock_offset_s is not None and doc.match is not None and doc.match.offset_s is not None \
-            and abs(doc.match.offset_s - s.clock_offset_s) > 1e-3:
-        doc.problems.append(Problem("clock offset", os.path.basename(s.path),
-                                    f"the session was saved with offset {s.clock_offset_s:.3f} s; "
-                                    f"the photos now give {doc.match.offset_s:.3f} s"))
     if s.plan is not None and s.plan.get("image"):
         doc.load_plan(s.plan["image"], s.plan)

@@ -56,7 +56,20 @@ def test_a_session_restores_everything(win, tmp_path, qtbot):
     again = open_window(path)
     try:
         assert again.settings()["method"] == "compass"
-        assert again.process_json() == expect_json
+        got = again.process_json()
+        # the same walk and photos, with the estimated offset pinned (see the next test)
+        assert got["settings"].pop("photo_offset_s") == offset
+        assert expect_json["settings"].pop("photo_offset_s") == "auto"
+        gm, em = got["photo_match"], expect_json["photo_match"]
+        assert (gm.pop("method"), em.pop("method")) == ("manual", "estimated")
+        assert any("clock offset given" in n for n in gm.pop("notes"))
+        em.pop("notes")
+        assert gm.pop("offset_range_s") is None and em.pop("offset_range_s")
+        gp, ep = gm.pop("pairs"), em.pop("pairs")   # the same pairs; residuals to the 0.1 ms
+        assert [(p["record"], p["file"]) for p in gp] == [(p["record"], p["file"]) for p in ep]
+        assert [p["residual_s"] for p in gp] == pytest.approx([p["residual_s"] for p in ep],
+                                                              abs=1.5e-4)
+        assert got == expect_json
         assert again.markers() == expect_markers
         cats = again.doc.categories
         assert cats[1].colour == "#aa0011" and cats[3].visible is False
@@ -67,6 +80,36 @@ def test_a_session_restores_everything(win, tmp_path, qtbot):
         assert again.doc.selected == 5 and again.composite_placements() is not None
         assert again.doc.border and again.window.composite.border.isChecked()
         assert again.window.windowTitle() == "SIMS — sample_walk"
+    finally:
+        again.close()
+
+
+def test_a_session_reopens_with_the_clock_offset_it_was_saved_with(tmp_path, qtbot,
+                                                                    monkeypatch):
+    """The offset estimated when the session was saved is pinned: photos added to the
+    folder since, or a changed estimator, do not move photos between snapshots."""
+    import shutil
+    from app.automation import open_window
+    from sims_core.photos import matching
+    walk = tmp_path / "walk"
+    shutil.copytree(SAMPLE, walk)
+    w = open_window(str(walk), photos=str(walk / "photos"))
+    assert w.settings()["photo_offset_s"] == "auto"
+    offset, pairs = w.doc.match.offset_s, w.doc.match.pairs
+    path = tmp_path / "s.sims.json"
+    w.save_session(path)
+    w.close()
+
+    monkeypatch.setattr(matching, "estimate_offset", lambda *a, **k: None)   # finds none now
+    again = open_window(path)
+    try:
+        assert again.doc.match.offset_s == offset
+        assert [(int(r), p.path) for r, p in again.doc.match.pairs] == \
+            [(int(r), p.path) for r, p in pairs]
+        assert again.settings()["photo_offset_s"] == offset
+        monkeypatch.undo()
+        again.set_setting("photo_offset_s", "auto")           # and estimated again on asking
+        assert again.doc.match.offset_s == pytest.approx(offset, abs=1e-3)
     finally:
         again.close()
 
@@ -90,6 +133,10 @@ def test_a_session_written_again_keeps_the_previous_file_whole(win, tmp_path):
     (b'{"sims_session": 1, "walk": {"log": {"path": "/nowhere/walk.dat"}}}', "missing"),
     (b'{"sims_session": 1, "walk": {"log": {"path": "%s"}}, "settings": {"leg_treshold": 1}}'
      % os.path.join(SAMPLE, "walk.dat").encode(), "unknown setting"),
+    (b'{"sims_session": 1, "walk": {"log": {"path": "%s"}}, "clock_offset_s": NaN}'
+     % os.path.join(SAMPLE, "walk.dat").encode(), "clock_offset_s"),
+    (b'{"sims_session": 1, "walk": {"log": {"path": "%s"}}, "clock_offset_s": true}'
+     % os.path.join(SAMPLE, "walk.dat").encode(), "clock_offset_s"),
 ])
 def test_a_bad_session_file_gives_one_line_naming_it(tmp_path, content, message, qtbot):
     from app.automation import open_window
