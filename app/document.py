@@ -372,13 +372,22 @@ def _thumbnails_job(job, paths, size):
 
 
 def _photo_job(job, path, max_side):
+    """One photo, upright as its EXIF orientation says, decoded to fit `max_side` px (0: at
+    full resolution): (path, its upright full size, QImage)."""
     from PIL import Image
     from sims_core.photos.composite import decode_scaled
     try:
         with Image.open(path) as im:
             w, h = im.size
-        k = min(1.0, max_side / max(w, h))
-        img, _ = decode_scaled(path, (max(1, round(w * k)), max(1, round(h * k))))
+            orientation = int(im.getexif().get(0x0112, 1) or 1)
+        k = 1.0 if max_side <= 0 else min(1.0, max_side / max(w, h))
+        img, _ = decode_scaled(path, (max(1, round(w * k)), max(1, round(h * k))),
+                               full_resolution=max_side <= 0)
+        job.check()
+        if orientation in _UPRIGHT:
+            img = img.transpose(getattr(Image.Transpose, _UPRIGHT[orientation]))
+            if orientation in (5, 6, 7, 8):
+                w, h = h, w
     except (OSError, ValueError, SyntaxError, EOFError, Image.DecompressionBombError) as e:
         raise SimsError(f"{path}: cannot show it ({str(e)[:120]})") from None
     return path, (w, h), _pil_to_qimage(img)
@@ -1005,7 +1014,8 @@ class Document(QObject):
         return self._start(Task(_thumbnails_job, paths, tuple(size), name="thumbnails"), done)
 
     def photo_image(self, path: str, max_side: int, done) -> Task:
-        """One photo decoded to fit max_side px: done((path, (w, h), QImage))."""
+        """One photo upright, decoded to fit max_side px (0: full resolution):
+        done((path, its upright (w, h), QImage))."""
         return self._start(Task(_photo_job, path, int(max_side), name=f"showing {path}"), done)
 
     # --- the step detector's signal (the signal plot) -------------------------------------

@@ -1,5 +1,5 @@
-"""The composite viewer (thesis §6.4.2.2, §6.4.2.4): the selected viewpoint's composite,
-its photo strip, and the photo dialog.
+"""The composite viewer (thesis §6.4.2.2, §6.4.2.4): the selected viewpoint's composite
+and its photo strip (the photo dialog they open is in `app.views.photo`).
 
 While the mouse moves over the composite, the canvas x under it is sent to the document,
 which turns it into the yaw there (wrapping at north) for the route's arrow; when the mouse
@@ -9,14 +9,13 @@ from __future__ import annotations
 
 from PySide6.QtCore import QPointF, QRectF, QSize, Qt, Signal
 from PySide6.QtGui import QColor, QIcon, QPainter, QPen, QPixmap
-from PySide6.QtWidgets import (QCheckBox, QComboBox, QDialog, QDialogButtonBox,
-                               QGraphicsLineItem, QGraphicsPixmapItem, QGraphicsScene,
-                               QGraphicsSimpleTextItem, QGraphicsView, QHBoxLayout, QLabel,
-                               QListWidget, QListWidgetItem, QScrollArea, QSplitter,
-                               QTableWidget, QTableWidgetItem, QToolButton, QVBoxLayout,
-                               QWidget, QHeaderView)
+from PySide6.QtWidgets import (QCheckBox, QComboBox, QGraphicsLineItem, QGraphicsPixmapItem,
+                               QGraphicsScene, QGraphicsSimpleTextItem, QGraphicsView,
+                               QHBoxLayout, QLabel, QListWidget, QListWidgetItem, QToolButton,
+                               QVBoxLayout, QWidget)
 
 from app.document import THUMB_SIZE
+from app.views.photo import PhotoDialog
 
 THUMB = QSize(*THUMB_SIZE)
 
@@ -160,77 +159,6 @@ class CompositeView(QGraphicsView):
         hit = self.placement_at(p.x(), p.y())
         if hit is not None:
             self.photoActivated.emit(int(hit.item.record))
-
-
-class PhotoDialog(QDialog):
-    """One photo at full size (fitted to the screen) with its readings."""
-
-    def __init__(self, doc, record: int, parent=None):
-        super().__init__(parent)
-        self.doc = doc
-        self.setObjectName("photoDialog")
-        ph = None
-        if doc.match is not None:
-            ph = doc.match.photo_for(record)
-        self.photo = ph
-        rd = doc.reading(record)
-        self.setWindowTitle(f"SIMS — {ph.name if ph else 'record ' + str(record)}")
-        self.image = QLabel("Loading…")
-        self.image.setAlignment(Qt.AlignmentFlag.AlignCenter)
-        self.image.setMinimumSize(320, 240)
-        scroll = QScrollArea()
-        scroll.setWidget(self.image)
-        scroll.setWidgetResizable(True)
-        cat = doc.categories.get(rd["category"])
-        rows = [("File", ph.path if ph else "(no photo)"),
-                ("Record", str(rd["record"])),
-                ("Time (rig)", rd["rig_time"]),
-                ("Time into walk", f"{rd['t_s']:.2f} s"),
-                ("Camera time", "" if ph is None or ph.camera_time is None
-                 else ph.camera_time.isoformat(sep=" ")),
-                ("Yaw (heading)", f"{rd['yaw']:.1f}° (magnetic)"),
-                ("Pitch", f"{rd['pitch']:+.1f}°"),
-                ("Roll", f"{rd['roll']:+.1f}°"),
-                ("Range", f"{rd['range_in']} in ({rd['range_in'] * 0.0254:.2f} m)"),
-                ("Category", f"{rd['category']} — {cat.name}" if cat else str(rd["category"])),
-                ("Focal length", "unknown" if ph is None or ph.focal_mm is None
-                 else f"{ph.focal_mm:g} mm"),
-                ("Angle of view", "unknown" if ph is None or ph.hfov is None
-                 else f"{ph.hfov:.2f}° × {ph.vfov:.2f}°"),
-                ("Size", "" if ph is None else f"{ph.width} × {ph.height} px")]
-        self.table = QTableWidget(len(rows), 2)
-        self.table.setObjectName("readings")
-        self.table.horizontalHeader().setVisible(False)
-        self.table.verticalHeader().setVisible(False)
-        self.table.horizontalHeader().setSectionResizeMode(1, QHeaderView.ResizeMode.Stretch)
-        self.table.setEditTriggers(QTableWidget.EditTrigger.NoEditTriggers)
-        for i, (k, v) in enumerate(rows):
-            self.table.setItem(i, 0, QTableWidgetItem(k))
-            self.table.setItem(i, 1, QTableWidgetItem(v))
-        self.table.resizeColumnToContents(0)
-        self.table.setMaximumWidth(420)
-        self.readings = dict(rows)
-        buttons = QDialogButtonBox(QDialogButtonBox.StandardButton.Close)
-        buttons.rejected.connect(self.reject)
-        split = QSplitter()
-        split.addWidget(scroll)
-        split.addWidget(self.table)
-        split.setStretchFactor(0, 3)
-        lay = QVBoxLayout(self)
-        lay.addWidget(split)
-        lay.addWidget(buttons)
-        self.resize(1100, 700)
-        if ph is not None:
-            screen = self.screen().availableGeometry() if self.screen() else None
-            side = max(screen.width(), screen.height()) if screen else 1600
-            doc.photo_image(ph.path, side, self._shown)
-        else:
-            self.image.setText("No photo matched this snapshot")
-
-    def _shown(self, result):
-        _, (w, h), img = result
-        self.full_size = (w, h)
-        self.image.setPixmap(QPixmap.fromImage(img))
 
 
 class CompositePanel(QWidget):

@@ -97,7 +97,7 @@ def test_the_photo_strip_and_the_full_size_photo(win, qtbot):
     assert dialog.readings["Record"] == str(record)
     assert dialog.readings["File"].endswith(strip.item(1).text())
     assert "mm" in dialog.readings["Focal length"]
-    pm = dialog.image.pixmap()
+    pm = dialog.view.pixmap()
     assert pm is not None and not pm.isNull() and pm.width() > 100
     dialog.close()
 
@@ -230,5 +230,163 @@ def test_a_viewpoint_of_a_walk_opened_without_photos_lists_its_snapshots(tmp_pat
         photos = w.doc.viewpoint_photos(1)
         assert photos and all(ph is None for _, ph in photos)
         assert w.window.composite.strip.count() == len(photos)
+    finally:
+        w.close()
+
+
+@pytest.fixture
+def big_photo_walk(tmp_path):
+    """The sample walk with one photo of a viewpoint made 2560 × 1920 (its EXIF kept): (the
+    walk folder, that viewpoint)."""
+    import shutil
+    import piexif
+    from PIL import Image
+    from app.automation import open_window
+    from tests.conftest import SAMPLE
+    walk = tmp_path / "walk"
+    shutil.copytree(SAMPLE, walk)
+    w = open_window(str(walk), photos=str(walk / "photos"))
+    i = _vp_with_photos(w.doc, 1)
+    path = [ph for _, ph in w.doc.viewpoint_photos(i) if ph is not None][0].path
+    w.close()
+    exif = piexif.load(path)
+    with Image.open(path) as im:
+        big = im.convert("RGB").resize((2560, 1920), Image.Resampling.BICUBIC)
+    exif["Exif"][piexif.ExifIFD.PixelXDimension] = 2560
+    exif["Exif"][piexif.ExifIFD.PixelYDimension] = 1920
+    exif.pop("thumbnail", None)
+    exif["1st"] = {}
+    big.save(path, quality=90, exif=piexif.dump(exif))
+    return walk, i
+
+
+def _photo_dialog(w, qtbot, i=None):
+    i = _vp_with_photos(w.doc, 1) if i is None else i
+    rec, ph = [x for x in w.doc.viewpoint_photos(i) if x[1] is not None][0]
+    d = w.window.composite.open_photo(rec)
+    qtbot.waitUntil(lambda: d.full_size is not None, timeout=10000)
+    w.wait()
+    return d, ph
+
+
+def _visible_scene_rect(view):
+    return view.mapToScene(view.viewport().rect()).boundingRect()
+
+
+def test_the_photo_opens_fitted_and_zooms_to_one_to_one_at_full_resolution(big_photo_walk,
+                                                                            qtbot):
+    """An inspector checks a detail at the photo's own pixels: fitted first (all of it in
+    view), 1:1 on a key, which decodes the photo again at full resolution."""
+    from app.automation import open_window
+    walk, i = big_photo_walk
+    win = open_window(str(walk), photos=str(walk / "photos"), show=True)
+    d, ph = _photo_dialog(win, qtbot, i)
+    try:
+        view = d.view
+        assert d.full_size == (ph.width, ph.height)
+        assert view.fitting and view.zoom() < 1
+        shown = _visible_scene_rect(view)
+        assert shown.width() >= ph.width - 1 and shown.height() >= ph.height - 1
+        assert "(fitted)" in d.status.text()
+        view.setFocus()
+        qtbot.keyClick(view, Qt.Key.Key_1)
+        assert view.zoom() == pytest.approx(1.0) and not view.fitting
+        qtbot.waitUntil(view.has_full_resolution, timeout=10000)
+        assert view.pixmap().width() == ph.width
+        assert view.item.sceneBoundingRect().width() == pytest.approx(ph.width)
+        vp = view.viewport().rect()                      # one photo pixel per screen pixel
+        assert _visible_scene_rect(view).width() == pytest.approx(vp.width(), abs=2)
+        assert "(1:1)" in d.status.text() and "loading" not in d.status.text()
+        qtbot.keyClick(view, Qt.Key.Key_F)
+        assert view.fitting
+    finally:
+        d.close()
+        win.close()
+
+
+def test_the_wheel_zooms_about_the_point_under_the_mouse(big_photo_walk, qtbot):
+    from PySide6.QtCore import QPoint
+    from PySide6.QtGui import QWheelEvent
+    from app.automation import open_window
+    walk, i = big_photo_walk
+    win = open_window(str(walk), photos=str(walk / "photos"), show=True)
+    d, ph = _photo_dialog(win, qtbot, i)
+    try:
+        view = d.view
+        at = QPoint(view.viewport().width() // 3, view.viewport().height() // 3)
+        before = view.mapToScene(at)
+        z0 = view.zoom()
+        for _ in range(3):
+            ev = QWheelEvent(QPointF(at), QPointF(view.viewport().mapToGlobal(at)), QPoint(0, 0),
+                             QPoint(0, 120), Qt.MouseButton.NoButton,
+                             Qt.KeyboardModifier.NoModifier, Qt.ScrollPhase.NoScrollPhase, False)
+            QApplication.sendEvent(view.viewport(), ev)
+        assert view.zoom() == pytest.approx(z0 * 1.25 ** 3, rel=1e-6)
+        after = view.mapToScene(at)
+        assert abs(after.x() - before.x()) < 2 / view.zoom() + 1
+        assert abs(after.y() - before.y()) < 2 / view.zoom() + 1
+        # zoomed out as far as it goes, it stops at half the fitted size
+        for _ in range(30):
+            view.zoom_by(-1)
+        assert view.zoom() == pytest.approx(min(view.fit_zoom(), 1) / 2)
+        # a double-click when fitted goes to 1:1 at the point clicked, and back
+        view.fit()
+        centre = view.viewport().rect().center()
+        target = view.mapToScene(centre)
+        qtbot.mouseDClick(view.viewport(), Qt.MouseButton.LeftButton, pos=centre)
+        assert view.zoom() == pytest.approx(1.0)
+        got = view.mapToScene(centre)
+        assert abs(got.x() - target.x()) < 3 and abs(got.y() - target.y()) < 3
+        qtbot.mouseDClick(view.viewport(), Qt.MouseButton.LeftButton, pos=centre)
+        assert view.fitting
+    finally:
+        d.close()
+        win.close()
+
+
+def test_a_photo_smaller_than_the_window_is_shown_at_one_to_one(win, qtbot):
+    d, ph = _photo_dialog(win, qtbot)
+    try:
+        assert ph.width < d.view.viewport().width()
+        assert d.view.fitting and d.view.zoom() == pytest.approx(1.0)
+        assert d.view.has_full_resolution()
+    finally:
+        d.close()
+
+
+def test_a_turned_photo_is_shown_upright_in_the_photo_dialog(tmp_path, qtbot):
+    """Orientation 6 (camera held upright, landscape pixels stored): the dialog shows the
+    photo as the camera meant it, at either decode."""
+    import shutil
+    import numpy as np
+    import piexif
+    from PIL import Image, ImageOps
+    from app.automation import open_window
+    from tests.conftest import SAMPLE
+    walk = tmp_path / "walk"
+    shutil.copytree(SAMPLE, walk)
+    w = open_window(str(walk), photos=str(walk / "photos"), show=True)
+    i = _vp_with_photos(w.doc, 1)
+    rec, ph = [x for x in w.doc.viewpoint_photos(i) if x[1] is not None][0]
+    w.close()
+    exif = piexif.load(ph.path)
+    exif["0th"][piexif.ImageIFD.Orientation] = 6
+    piexif.insert(piexif.dump(exif), ph.path)
+    with Image.open(ph.path) as im:
+        want = ImageOps.exif_transpose(im).convert("RGB")
+    w = open_window(str(walk), photos=str(walk / "photos"), show=True)
+    try:
+        d, ph = _photo_dialog(w, qtbot, i)
+        assert d.full_size == want.size and want.height > want.width
+        for full in (False, True):
+            if full:
+                d.view.actual_pixels()
+                qtbot.waitUntil(d.view.has_full_resolution, timeout=10000)
+            q = d.view.pixmap().toImage()
+            assert q.height() > q.width()
+            got = _qimage_rgb(q)
+            ref = np.asarray(want.resize((q.width(), q.height()))).astype(float)
+            assert np.abs(got - ref).mean() < 12
+        d.close()
     finally:
         w.close()
