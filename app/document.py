@@ -861,13 +861,18 @@ class Document(QObject):
         return self.reached(i) and any(self.categories[c].visible for c in self.marker_cats[i]
                                        if c in self.categories)
 
-    def markers_visible(self) -> np.ndarray:
-        """marker_visible of every viewpoint at once (a long walk has thousands)."""
+    def categories_shown(self) -> np.ndarray:
+        """Per viewpoint, whether at least one of its categories is ticked (the replay's
+        time aside: what the report covers)."""
         on = {c for c, k in self.categories.items() if k.visible}
         memo: dict = {}
         for cats in set(self.marker_cats):
             memo[cats] = any(c in on for c in cats)
-        vis = np.fromiter((memo[c] for c in self.marker_cats), bool, len(self.marker_cats))
+        return np.fromiter((memo[c] for c in self.marker_cats), bool, len(self.marker_cats))
+
+    def markers_visible(self) -> np.ndarray:
+        """marker_visible of every viewpoint at once (a long walk has thousands)."""
+        vis = self.categories_shown()
         if self.replay_t is not None and self.processed is not None and len(vis):
             t = np.fromiter((vp.t_s for vp in self.processed.route.viewpoints), float,
                             len(vis))

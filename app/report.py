@@ -1,8 +1,9 @@
 """The walk report: a printable PDF made with Qt's own PDF writer.
 
 Page one: the walk, its route (on the floor plan when one is aligned), and the figures of
-the route. Then the settings and the clock offset used. Then every viewpoint: its composite
-and its photos (file, time, heading, pitch, category). The route image is drawn by the
+the route. Then the settings and the clock offset used. Then every viewpoint of the ticked
+categories (all of them unless some are unticked): its composite and its photos (file,
+time, heading, pitch, category). The route image is drawn by the
 route view on the GUI thread; the composites and the PDF itself are made on the thread
 pool (painting on a QPdfWriter is allowed off the GUI thread), and the file goes through
 the core's `Outputs` like every other.
@@ -124,6 +125,19 @@ class _Pages:
         self.p.end()
 
 
+#: the window asks before making a report of more viewpoints than this (each is a
+#: composite and its table: a page or so, and a second or less to render with photos)
+CONFIRM_VIEWPOINTS = 150
+
+
+def coverage(doc) -> str:
+    """Which viewpoints the report covers: those of the ticked categories."""
+    n, k = len(doc.marker_cats), int(doc.categories_shown().sum())
+    on = [f"{c.number} {c.name}" for c in doc.categories.values() if c.visible]
+    return (f"{k} of {n} viewpoints: those of the categories shown "
+            f"({', '.join(on) if on else 'none is ticked'})")
+
+
 def gather(doc) -> dict:
     """What the report says, taken from the document on the GUI thread."""
     if doc.processed is None:
@@ -131,7 +145,10 @@ def gather(doc) -> dict:
     r = doc.processed.route
     unit = "m" if doc.settings.stride_mode != "unit" else "steps"
     vps = []
+    shown = doc.categories_shown()
     for i, vp in enumerate(r.viewpoints):
+        if not shown[i]:
+            continue
         rows = []
         for rec, ph in doc.viewpoint_photos(i):
             rd = doc.reading(rec)
@@ -163,6 +180,7 @@ def gather(doc) -> dict:
             ("Heading method", doc.processed.method),
             ("Steps", f"{len(r.steps)}; path {r.path_length:.1f} {unit}"),
             ("Viewpoints", str(len(r.viewpoints))),
+            *((("In this report", coverage(doc)),) if len(vps) < len(r.viewpoints) else ()),
             ("Loop closure", f"{r.loop_closure_error:.2f} {unit} ({r.loop_closure_percent:.1f} % "
                              f"of the path)"),
             ("Clock offset", offset),
@@ -172,7 +190,7 @@ def gather(doc) -> dict:
              f"{doc.plan.rotation_deg():.1f}°)"),
             ("Made", f"{_dt.datetime.now().isoformat(sep=' ', timespec='seconds')} by SIMS "
                      f"{__version__}")],
-        "settings": settings, "viewpoints": vps,
+        "settings": settings, "viewpoints": vps, "all_viewpoints": len(r.viewpoints),
         "categories": [(c.number, c.name, c.colour, c.visible) for c in doc.categories.values()],
     }
 
@@ -229,7 +247,10 @@ def _job(job, info, route_img, processed, match, options, outputs, path):
                     pg.text("(no photo folder: no composite)", 8.5, colour="#666666")
                 pg.table(["photo", "rig time", "into walk", "heading", "pitch", "category"],
                          vp["rows"], [0.2, 0.27, 0.12, 0.11, 0.1, 0.2], 8)
-            if not vps:
+            if not vps and info["all_viewpoints"]:
+                pg.text("No viewpoint is in this report: every category is unticked "
+                        "(tick categories in the Categories panel to include theirs).", 10)
+            elif not vps:
                 pg.text("The walk has no viewpoints (no snapshots).", 10)
             job.progress(len(vps), len(vps), "writing the PDF")
         finally:

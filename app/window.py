@@ -553,6 +553,8 @@ class MainWindow(QMainWindow):
                    "report": ("report.pdf", "PDF (*.pdf)")}
 
     def ask_export(self, kind: str):
+        if kind == "report" and not self._confirm_report():
+            return
         if kind == "tagged":
             path = QFileDialog.getExistingDirectory(self, "Folder for the tagged copies",
                                                     self._last_dir())
@@ -564,6 +566,27 @@ class MainWindow(QMainWindow):
                                                   os.path.join(self._last_dir(), name), filt)
         if path:
             self.export(kind, path)
+
+    def _confirm_report(self) -> bool:
+        """A report of more than `report.CONFIRM_VIEWPOINTS` viewpoints is asked about
+        first: it runs to a page or more a viewpoint, each with its composite."""
+        if self.doc.processed is None or self.quiet:
+            return True
+        k = int(self.doc.categories_shown().sum())
+        if k <= report.CONFIRM_VIEWPOINTS:
+            return True
+        each = " with its composite" if self.doc.match is not None else ""
+        box = QMessageBox(QMessageBox.Icon.Question, "SIMS — a long report",
+                          f"The report will hold {k:,} viewpoints, a page or more each{each}. "
+                          f"It is made in the background, with progress and Cancel.\n\n"
+                          f"To narrow it, untick categories in the Categories panel: the "
+                          f"report covers the viewpoints of the categories shown.",
+                          QMessageBox.StandardButton.Cancel, self)
+        box.setObjectName("longReportBox")
+        make = box.addButton("Make the report", QMessageBox.ButtonRole.AcceptRole)
+        box.setDefaultButton(make)
+        box.exec()
+        return box.clickedButton() is make
 
     def export(self, kind: str, path: str, done=None):
         """Export one kind (exports.KINDS) to path; messages go to the user."""

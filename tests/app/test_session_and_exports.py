@@ -1,6 +1,7 @@
 """Sessions, exports, the report and the process JSON, read back and checked."""
 import json
 import os
+import re
 import subprocess
 import xml.etree.ElementTree as ET
 
@@ -242,6 +243,69 @@ def test_the_walk_report(win, tmp_path):
                   else str(tmp_path / "p-1.png"))
     colours = {page.pixel(x, y) for x in range(0, page.width(), 3) for y in range(0, page.height(), 3)}
     assert len(colours) > 30
+
+
+def _pdf_text(path):
+    return subprocess.run(["pdftotext", str(path), "-"], capture_output=True, text=True,
+                          check=True).stdout
+
+
+def test_the_report_covers_the_viewpoints_of_the_ticked_categories(win, tmp_path):
+    """'Show me every photo of category 3' as paper: unticked categories' viewpoints are
+    left out, and the report says which it covers."""
+    for c in win.doc.categories:
+        win.set_category_visible(c, c == 3)
+    keep = [m["viewpoint"] + 1 for m in win.markers() if 3 in m["categories"]]
+    drop = [m["viewpoint"] + 1 for m in win.markers() if 3 not in m["categories"]]
+    assert keep and drop
+    out = tmp_path / "three.pdf"
+    win.export_report(out)
+    text = _pdf_text(out)
+    got = sorted(int(n) for n in re.findall(r"Viewpoint (\d+) at", text))
+    assert got == keep
+    flat = " ".join(text.split())
+    assert f"{len(keep)} of {len(win.markers())} viewpoints: those of the categories shown " \
+           f"(3 {win.doc.categories[3].name})" in flat
+    for c in win.doc.categories:                 # nothing ticked: a report that says so
+        win.set_category_visible(c, False)
+    win.export_report(tmp_path / "none.pdf")
+    flat = " ".join(_pdf_text(tmp_path / "none.pdf").split())
+    assert "every category is unticked" in flat and "Viewpoint 1 at" not in flat
+
+
+def test_a_long_report_is_asked_about_first(win, tmp_path, monkeypatch):
+    from PySide6.QtWidgets import QFileDialog, QMessageBox
+    from app import report
+    asked, saved = [], []
+
+    def exec_(box):
+        asked.append(box.text())
+        choice = answers.pop(0)
+        for b in box.buttons():
+            if (choice == "make") == (box.buttonRole(b) == QMessageBox.ButtonRole.AcceptRole):
+                b.click()
+                return 0
+    monkeypatch.setattr(QMessageBox, "exec", exec_)
+    monkeypatch.setattr(QFileDialog, "getSaveFileName",
+                        lambda *a, **k: (saved.append(1), (str(tmp_path / "r.pdf"), ""))[1])
+    monkeypatch.setattr(report, "CONFIRM_VIEWPOINTS", 5)
+    win.window.quiet = False
+    try:
+        answers = ["cancel", "make"]
+        win.window.ask_export("report")
+        assert len(asked) == 1 and not saved              # cancelled: no file dialog
+        assert f"{len(win.markers())} viewpoints" in asked[0] and "untick" in asked[0]
+        win.window.ask_export("report")
+        win.wait()
+        assert len(asked) == 2 and saved and (tmp_path / "r.pdf").exists()
+        for c in list(win.doc.categories)[1:]:           # narrowed below the limit: no question
+            win.set_category_visible(c, False)
+        monkeypatch.setattr(report, "CONFIRM_VIEWPOINTS", int(win.doc.categories_shown().sum()))
+        win.window.ask_export("report")
+        win.wait()
+        assert len(asked) == 2 and len(saved) == 2
+    finally:
+        win.window.quiet = True
 
 
 def test_an_export_over_an_input_is_refused(sample_copy, tmp_path, qtbot):
