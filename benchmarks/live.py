@@ -60,7 +60,6 @@ def window(log, n, seconds, lab=False):
     """The same stream into the window (offscreen): the largest event-loop stall."""
     os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
     from PySide6.QtCore import QTimer
-    from PySide6.QtWidgets import QApplication
     from app.automation import open_window
     q = mp.Queue()
     p = mp.Process(target=emulator, args=(log, q))
@@ -90,9 +89,20 @@ def window(log, n, seconds, lab=False):
     timer.start()
     last[0] = time.perf_counter()
     t_end = time.monotonic() + seconds + 5
-    while time.monotonic() < t_end and w.live_stats()["records"] < n - HELD:
-        QApplication.processEvents()
-        time.sleep(0.002)
+    # Qt's own event loop, as the app runs it (a Python loop of processEvents and sleeps
+    # takes the interpreter lock back after every sleep, which the app never does)
+    from PySide6.QtCore import QEventLoop
+    loop = QEventLoop()
+
+    def check():
+        if time.monotonic() >= t_end or w.live_stats()["records"] >= n - HELD:
+            loop.quit()
+    done = QTimer()
+    done.setInterval(100)
+    done.timeout.connect(check)
+    done.start()
+    loop.exec()
+    done.stop()
     timer.stop()
     st = w.live_stats()
     steps = len(w.doc.processed.route.steps) if w.doc.processed else 0

@@ -79,8 +79,10 @@ def first_run_shots(out: str) -> list:
         port = rig.stdout.readline().strip()
         with tempfile.TemporaryDirectory() as tmp:
             win.start_live(port, capture=os.path.join(tmp, "live.dat"))
-            end = time.monotonic() + 8       # a few laps of the sample walk
-            while time.monotonic() < end:
+            end = time.monotonic() + 8       # a few laps of the sample walk, then a spot
+            while time.monotonic() < end + 10 and (   # with photos for the coverage guide
+                    time.monotonic() < end or mw.coverage.coverage is None
+                    or len(mw.coverage.coverage.shots) < 2):
                 QApplication.processEvents()
                 time.sleep(0.02)
             mw.route.fit()

@@ -12,8 +12,12 @@ from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 
 #: how long after the route the guide redraws while streaming (half of a 10 Hz batch)
 OFFSET_MS = 50
-#: the guide's window, degrees of yaw and pitch (a spot's photos fit in it)
-SPAN_YAW, SPAN_PITCH = 240.0, 150.0
+#: the guide's window: the whole circle of yaw about its centre, and pitch from nadir to
+#: zenith, so every frame is always in it and the axes stay put while the camera turns
+SPAN_YAW, SPAN_PITCH = 360.0, 180.0
+#: the window's centre moves (on a grid of SNAP degrees) only when the spot's photos are
+#: centred further than RECENTRE degrees from it: each new range redraws both axes
+SNAP, RECENTRE = 30.0, 60.0
 
 
 class CompassAxis(pg.AxisItem):
@@ -21,6 +25,14 @@ class CompassAxis(pg.AxisItem):
 
     def tickStrings(self, values, scale, spacing):
         return [f"{v % 360:g}" for v in values]
+
+
+class PitchAxis(pg.AxisItem):
+    """Pitch ticks from the nadir to the zenith only (beyond them is shaded)."""
+
+    def tickValues(self, minVal, maxVal, size):
+        return [(spacing, [v for v in values if -90 <= v <= 90])
+                for spacing, values in super().tickValues(minVal, maxVal, size)]
 
 
 class CoverageView(QWidget):
@@ -32,11 +44,23 @@ class CoverageView(QWidget):
                               "current spot, and where the camera points now.")
         self.caption.setWordWrap(True)
         lay.addWidget(self.caption)
-        self.plot = pg.PlotWidget(axisItems={"bottom": CompassAxis("bottom")})
+        self.plot = pg.PlotWidget(axisItems={"bottom": CompassAxis("bottom"),
+                                             "left": PitchAxis("left")})
         self.plot.setAspectLocked(True)
         self.plot.setLabel("bottom", "yaw (°, clockwise from north)")
         self.plot.setLabel("left", "pitch (°)")
         self.plot.showGrid(x=True, y=True, alpha=0.25)
+        # compass-friendly ticks (every 90° with 30° between, pitch every 45°), not the
+        # 210, 260, 310 a 50° spacing gives
+        self.plot.getAxis("bottom").setTickSpacing(90, 30)
+        self.plot.getAxis("left").setTickSpacing(45, 15)
+        self.plot.getAxis("left").setStyle(maxTextLevel=0)
+        # beyond the zenith and the nadir (shown where the panel is taller than the circle)
+        for lo, hi in ((90, 1e4), (-1e4, -90)):
+            band = pg.LinearRegionItem((lo, hi), orientation="horizontal", movable=False,
+                                       brush=pg.mkBrush(0, 0, 0, 22), pen=pg.mkPen(None))
+            band.setZValue(-10)
+            self.plot.addItem(band)
         self.plot.setMinimumHeight(160)
         # a fixed window around the spot, moved only when the photos or the camera leave it:
         # the frames change ten times a second, the axes need not
@@ -76,40 +100,46 @@ class CoverageView(QWidget):
             item = pg.PlotCurveItem()
             self.plot.addItem(item)
             self._shots.append(item)
+        self._keep_in_view(cov)
         for item, f in zip(self._shots, cov.shots):
             colour = QColor(doc.categories[f.category].colour) if f.category in \
                 doc.categories else QColor("#777777")
             fill = QColor(colour)
             fill.setAlpha(70)
-            c = np.vstack((f.corners, f.corners[:1]))
+            c = self._in_window(f)
             item.setData(c[:, 0], c[:, 1], pen=pg.mkPen(colour, width=2),
                          brush=fill, fillOutline=True)
             item.setVisible(True)
         for item in self._shots[len(cov.shots):]:
             item.setVisible(False)
         if cov.now is not None:
-            c = np.vstack((cov.now.corners, cov.now.corners[:1]))
+            c = self._in_window(cov.now)
             self.now.setData(c[:, 0], c[:, 1])
-        self._keep_in_view(cov)
         self.caption.setText(f"{len(cov.shots)} photo(s) at this spot, around "
                              f"{cov.centre_yaw:.0f}°; the bold frame is the camera now. "
                              f"A step starts the next spot.")
 
+    def _in_window(self, f) -> np.ndarray:
+        """The frame's corners (closed), a whole turn along if that puts it in the window."""
+        c = np.vstack((f.corners, f.corners[:1]))
+        if self._centre is not None:
+            c = c.copy()
+            c[:, 0] += 360.0 * round((self._centre - f.yaw) / 360.0)
+        return c
+
     def _keep_in_view(self, cov) -> None:
-        """Recentre on the spot's photos (or the camera) when they leave the window."""
-        corners = [f.corners for f in cov.shots]
-        if cov.now is not None:
-            corners.append(cov.now.corners)
-        if not corners:
+        """Centre the window on the spot's photos when they are far from its centre (a new
+        spot, or the photographer turned round); the camera alone never moves it (a noisy
+        or swinging camera would have the axes redrawn every batch), it is always in view."""
+        if self._centre is not None and (not cov.shots or abs(
+                (cov.centre_yaw - self._centre + 180.0) % 360.0 - 180.0) <= RECENTRE):
             return
-        pts = np.vstack(corners)
-        (x0, x1), (y0, y1) = self.plot.getPlotItem().vb.viewRange()
-        if pts[:, 0].min() >= x0 and pts[:, 0].max() <= x1 and pts[:, 1].min() >= y0 \
-                and pts[:, 1].max() <= y1:
+        if not cov.shots and cov.now is None:
             return
-        cx = float(cov.centre_yaw) if cov.centre_yaw is not None else float(pts[:, 0].mean())
-        w = max(SPAN_YAW, float(np.ptp(pts[:, 0])) * 1.2)
-        h = max(SPAN_PITCH, float(np.ptp(pts[:, 1])) * 1.2)
-        cy = float(pts[:, 1].mean())
-        self.plot.setRange(xRange=(cx - w / 2, cx + w / 2), yRange=(cy - h / 2, cy + h / 2),
-                           padding=0.0)
+        target = cov.centre_yaw if cov.shots else cov.now.yaw
+        c = SNAP * round(target / SNAP)
+        if self._centre is not None:       # the same turn as the old centre, near it
+            c += 360.0 * round((self._centre - c) / 360.0)
+        self._centre = c
+        self.plot.setRange(xRange=(c - SPAN_YAW / 2, c + SPAN_YAW / 2),
+                           yRange=(-SPAN_PITCH / 2, SPAN_PITCH / 2), padding=0.0)

@@ -490,6 +490,7 @@ class RouteView(QWidget):
         self._mx = np.zeros(0)
         self._my = np.zeros(0)
         self._load_pending = False
+        self._live_drawn = None     # what a stream last drew (see _route)
         self._align = None          # None | "start" | "drag"
         self._drag_pixel = None
         self.vb.click_handler = self._clicked
@@ -544,6 +545,19 @@ class RouteView(QWidget):
         if self._load_pending:      # the walk's first drawing, on its way, draws it all
             return
         xs, ys = doc.route_xy()
+        if doc.live is not None:
+            # most of a stream's batches bring no step (ten a second, a step or two): the
+            # path, its ends and the markers are then as drawn, and redrawing them cost a
+            # batch's turn 4 ms and a paint. A step placed anywhere moves the end; a
+            # snapshot at the current spot changes its categories.
+            vps = doc.processed.route.viewpoints
+            sig = (len(xs), float(xs[-1]), float(ys[-1]), len(vps),
+                   doc.marker_cats[-1] if len(doc.marker_cats) else None)
+            if sig == self._live_drawn:
+                return
+            self._live_drawn = sig
+        else:
+            self._live_drawn = None
         # a long walk's path is drawn without antialiasing: tens of thousands of smoothed
         # segments cost a paint more than the 50 ms the window may stall
         self.path.setData(xs, ys, antialias=len(xs) < RoutePath.LONG)

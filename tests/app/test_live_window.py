@@ -119,3 +119,52 @@ def test_closing_the_window_while_streaming_stops_the_reader_and_keeps_the_captu
     assert not any(t.name == "sims-live" and t.is_alive() for t in threading.enumerate())
     got = cap.read_bytes()
     assert len(got) > 0 and open(LOG, "rb").read().startswith(got)
+
+
+def _guide(qtbot):
+    from app.document import Document
+    from app.views.coverage import CoverageView
+    view = CoverageView(Document())
+    qtbot.addWidget(view)
+    view.resize(500, 300)
+    view.show()
+    return view
+
+
+def _cov(shot_yaws, now_yaw):
+    from sims_core.live.coverage import Coverage, frame
+    a = np.radians(shot_yaws if shot_yaws else [now_yaw])
+    centre = float(np.degrees(np.arctan2(np.sin(a).sum(), np.cos(a).sum())) % 360)
+    shots = [frame(y, 0, 0, centre, 50, 40, k, 1) for k, y in enumerate(shot_yaws)]
+    return Coverage(centre, shots, frame(now_yaw, 5, 0, centre, 50, 40))
+
+
+def test_the_coverage_guide_holds_the_whole_circle_and_a_swinging_camera_does_not_move_it(
+        qtbot):
+    """The guide's axes are redrawn only when the spot's photos move far from its centre: a
+    noisy or swinging camera redrew them every batch (about 10 ms a time, 5 times a
+    second in the live benchmark). Every frame stays in view, a turn along if need be."""
+    view = _guide(qtbot)
+    vb = view.plot.getPlotItem().vb
+    view._keep_in_view(_cov([350, 10, 30], 20))
+    (x0, x1), (y0, y1) = vb.viewRange()
+    assert x1 - x0 >= 360 - 1e-6 and y0 <= -90 and y1 >= 90
+    first = vb.viewRange()
+    rng = np.random.default_rng(3)
+    for yaw in rng.uniform(0, 360, 40):           # the camera all over the place
+        cov = _cov([350, 10, 30], float(yaw))
+        view._keep_in_view(cov)
+        c = view._in_window(cov.now)
+        assert x0 - 25 <= c[:, 0].min() and c[:, 0].max() <= x1 + 25
+    assert vb.viewRange() == first
+    for yaw in rng.uniform(0, 360, 40):           # a new spot with no photo yet: still put
+        view._keep_in_view(_cov([], float(yaw)))
+    assert vb.viewRange() == first
+    # the photographer turned round: the spot's photos now centre 180° away
+    cov = _cov([170, 190, 200], 185)
+    view._keep_in_view(cov)
+    (a0, a1), _ = vb.viewRange()
+    assert abs(((a0 + a1) / 2 - 180 + 180) % 360 - 180) <= 15
+    for f in cov.shots:                           # and they are in it, side by side
+        c = view._in_window(f)
+        assert a0 <= c[:, 0].min() and c[:, 0].max() <= a1
