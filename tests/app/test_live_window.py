@@ -44,6 +44,10 @@ def test_the_route_grows_while_streaming_and_equals_sims_process_at_the_end(qtbo
     win = open_window(None)
     try:
         cap = tmp_path / "live.dat"
+        batches, drawn = [], []
+        win.doc.routeChanged.connect(lambda: batches.append(1))
+        real_set = win.window.route.path.setData
+        win.window.route.path.setData = lambda *a, **k: (drawn.append(1), real_set(*a, **k))
         win.start_live(rig, capture=str(cap))
         seen = []
         deadline = time.monotonic() + 30
@@ -66,6 +70,12 @@ def test_the_route_grows_while_streaming_and_equals_sims_process_at_the_end(qtbo
         qtbot.waitUntil(guide_is_current, timeout=2000)
         cov = win.window.coverage.coverage
         assert cov.now is not None and win.window.docks["coverage"].isVisibleTo(win.window)
+        # the path is redrawn for the batches that bring steps, not for every batch, and
+        # what is drawn is the route so far
+        assert 0 < len(drawn) < len(batches)
+        px, py = win.window.route.path.getData()
+        xs, ys = win.doc.route_xy()
+        assert np.array_equal(px, xs) and np.array_equal(py, ys)
         # the route grew: several distinct sizes were shown, and markers appeared on the way
         assert len({s for _, s, _ in seen}) >= 4
         assert any(m > 0 for _, _, m in seen[: len(seen) // 2 + 1])
