@@ -150,7 +150,10 @@ class HeadingView(QWidget):
         self.lower.setLabel("bottom", "time", units="s")
         self.curves = {}
         for m in METHODS:
-            c = pg.PlotDataItem(pen=pg.mkPen(METHOD_COLOURS.get(m, "#404040"), width=1.2),
+            # one pixel wide: a wider antialiased pen leaves Qt's fast path for hairlines,
+            # and 4,000 samples of a noisy heading then cost 600 ms a paint, not 2 ms
+            # (measured offscreen, 700 x 220 px)
+            c = pg.PlotDataItem(pen=pg.mkPen(METHOD_COLOURS.get(m, "#404040"), width=1),
                                 name=m, connect="finite")
             c.setClipToView(True)
             c.setVisible(False)

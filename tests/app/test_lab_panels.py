@@ -432,6 +432,18 @@ def test_a_plot_behind_another_tab_waits_and_draws_when_its_tab_comes_up(win, qt
     assert not sig._stale and len(sig.marks.data) == len(win.doc.processed.steps)
 
 
+def test_the_whole_walk_curves_are_drawn_with_hairline_pens(win, qtbot):
+    """A wider antialiased pen leaves Qt's fast path for one-pixel lines: 4,000 samples of
+    a noisy heading cost 600 ms a paint at 1.2 px against 2 ms at 1 px (offscreen,
+    700 x 220 px), which stalled the window while a stream was drawn."""
+    v = _headings(win, qtbot)
+    curves = [*v.curves.values(), *v.raw.values(), *win.window.signals.curves]
+    assert curves
+    for c in curves:
+        pen = c.opts["pen"]
+        assert pen.widthF() <= 1 and pen.isCosmetic()
+
+
 def test_the_heading_plots_share_the_step_signals_time_range(win, qtbot):
     v = _headings(win, qtbot)
     sig = win.window.signals
