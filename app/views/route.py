@@ -56,9 +56,9 @@ def _polygon(x: np.ndarray, y: np.ndarray) -> QPolygonF:
 
 class RoutePath(pg.PlotCurveItem):
     """The walked path. A long one is drawn on screen from the points that move at least
-    half a pixel: the same picture from a few thousand segments instead of tens of
-    thousands, so a paint stays well inside the 50 ms the window may stall. Exports (SVG,
-    print) draw every point."""
+    half a pixel, as a one-pixel line without antialiasing: the same picture from a few
+    thousand segments instead of tens of thousands, so a paint stays well inside the 50 ms
+    the window may stall. Exports (SVG, print) draw every point."""
 
     LONG = 2000
 
@@ -85,7 +85,12 @@ class RoutePath(pg.PlotCurveItem):
         p.save()
         p.resetTransform()
         p.setRenderHint(p.RenderHint.Antialiasing, False)
-        p.setPen(self.opts["pen"])
+        # a hairline: Qt strokes wider lines through its general path filler, 33 ms for a
+        # 30,000-point path against 1 ms at one pixel (offscreen, 900 x 600 px)
+        pen = QPen(self.opts["pen"])
+        pen.setWidth(1)
+        pen.setCosmetic(True)
+        p.setPen(pen)
         p.drawPolyline(_polygon(X[keep], Y[keep]))
         p.restore()
 
