@@ -94,14 +94,16 @@ class SignalsView(QWidget):
             ln.sigPositionChanged.connect(lambda *_, ln=ln: self._moved(ln))
             ln.sigPositionChangeFinished.connect(lambda *_, ln=ln: self._let_go(ln))
         # many detected steps as one path of ticks (a mark per step costs pyqtgraph a
-        # Python loop per paint); the reference's steps as ticks along the top
-        self.ticks = pg.PlotCurveItem(pen=pg.mkPen(TORSO_COLOUR, width=1.5), connect="pairs",
+        # Python loop per paint); the reference's steps as ticks along the top. One-pixel
+        # pens: Qt strokes wider lines through its general filler, and a 10-hour walk's
+        # 30,000 ticks made the plot's paint 1.3 s
+        self.ticks = pg.PlotCurveItem(pen=pg.mkPen(TORSO_COLOUR, width=1), connect="pairs",
                                       skipFiniteCheck=True)
-        self.ticks_r = pg.PlotCurveItem(pen=pg.mkPen(LEG_COLOURS[1], width=1.5),
+        self.ticks_r = pg.PlotCurveItem(pen=pg.mkPen(LEG_COLOURS[1], width=1),
                                         connect="pairs", skipFiniteCheck=True)
         self.plot.addItem(self.ticks)
         self.plot.addItem(self.ticks_r)
-        self.ref_ticks = pg.PlotCurveItem(pen=pg.mkPen(REFERENCE_COLOUR, width=1.5),
+        self.ref_ticks = pg.PlotCurveItem(pen=pg.mkPen(REFERENCE_COLOUR, width=1),
                                           connect="pairs", skipFiniteCheck=True,
                                           name="reference steps")
         self.plot.addItem(self.ref_ticks)
@@ -290,7 +292,7 @@ class SignalsView(QWidget):
             for item, on, colour in ((self.ticks, ~right, TORSO_COLOUR if torso
                                       else LEG_COLOURS[0]), (self.ticks_r, right, None)):
                 if colour is not None:
-                    item.setPen(pg.mkPen(colour, width=1.5))
+                    item.setPen(pg.mkPen(colour, width=1))
                 item.setData(np.repeat(t[on], 2), np.column_stack((y[on], y[on] + h)).ravel())
         self._info()
 

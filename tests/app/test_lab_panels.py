@@ -435,9 +435,12 @@ def test_a_plot_behind_another_tab_waits_and_draws_when_its_tab_comes_up(win, qt
 def test_the_whole_walk_curves_are_drawn_with_hairline_pens(win, qtbot):
     """A wider antialiased pen leaves Qt's fast path for one-pixel lines: 4,000 samples of
     a noisy heading cost 600 ms a paint at 1.2 px against 2 ms at 1 px (offscreen,
-    700 x 220 px), which stalled the window while a stream was drawn."""
+    700 x 220 px), which stalled the window while a stream was drawn; a 10-hour walk's
+    30,000 step ticks at 1.5 px took the step signal's paint to 1.3 s."""
     v = _headings(win, qtbot)
-    curves = [*v.curves.values(), *v.raw.values(), *win.window.signals.curves]
+    sig = win.window.signals
+    curves = [*v.curves.values(), *v.raw.values(), *sig.curves, sig.ticks, sig.ticks_r,
+              sig.ref_ticks]
     assert curves
     for c in curves:
         pen = c.opts["pen"]
