@@ -27,11 +27,10 @@ class LiveSession(QObject):
         from sims_core.live.reader import LiveReader
         self.doc = doc
         self.capture = capture
-        from .document import marker_categories
         # the viewpoints' categories are worked out on the reader's thread with each route,
         # not on the window's at every redraw
         self.reader = LiveReader(port, capture, baud, settings=doc.settings,
-                                 outputs=doc_outputs(doc, capture), prepare=marker_categories)
+                                 outputs=doc_outputs(doc, capture), prepare=_prepare)
         self._timer = QTimer(self)
         self._timer.setInterval(int(1000 / REDRAW_HZ))
         self._timer.timeout.connect(self._tick)
@@ -69,6 +68,15 @@ class LiveSession(QObject):
             return
         self._shown_records = len(p.walk)
         self.doc.live_update(p, self.capture)
+
+
+def _prepare(processed) -> None:
+    """On the reader's thread, with each route: the viewpoints' categories, and (once) the
+    reference's reader, which the window's first batch would otherwise import on its own
+    thread (20-30 ms) to look for a reference beside the capture."""
+    from .document import marker_categories
+    import sims_core.analysis.evaluation  # noqa: F401
+    marker_categories(processed)
 
 
 def doc_outputs(doc, capture):

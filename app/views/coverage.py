@@ -70,6 +70,7 @@ class CoverageView(QWidget):
         self._centre = None
         lay.addWidget(self.plot, 1)
         self._shots: list = []
+        self._shot_keys: list = []     # what each shot item shows (None: hidden)
         self.now = pg.PlotCurveItem(pen=pg.mkPen("#111111", width=3))
         self.now.setZValue(10)
         self.plot.addItem(self.now)
@@ -100,18 +101,25 @@ class CoverageView(QWidget):
             item = pg.PlotCurveItem()
             self.plot.addItem(item)
             self._shots.append(item)
+            self._shot_keys.append(None)
         self._keep_in_view(cov)
-        for item, f in zip(self._shots, cov.shots):
-            colour = QColor(doc.categories[f.category].colour) if f.category in \
-                doc.categories else QColor("#777777")
+        for k, (item, f) in enumerate(zip(self._shots, cov.shots)):
+            colour = doc.categories[f.category].colour if f.category in doc.categories \
+                else "#777777"
+            c = self._in_window(f)
+            key = (f.record, colour, c.tobytes())
+            if self._shot_keys[k] == key:     # as drawn: a frame only marked changed costs
+                continue                      # the scene its bounds and a repaint
+            self._shot_keys[k] = key
             fill = QColor(colour)
             fill.setAlpha(70)
-            c = self._in_window(f)
             item.setData(c[:, 0], c[:, 1], pen=pg.mkPen(colour, width=2),
                          brush=fill, fillOutline=True)
             item.setVisible(True)
-        for item in self._shots[len(cov.shots):]:
-            item.setVisible(False)
+        for k in range(len(cov.shots), len(self._shots)):
+            if self._shot_keys[k] is not None:
+                self._shot_keys[k] = None
+                self._shots[k].setVisible(False)
         if cov.now is not None:
             c = self._in_window(cov.now)
             self.now.setData(c[:, 0], c[:, 1])
