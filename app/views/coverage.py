@@ -95,7 +95,11 @@ class CoverageView(QWidget):
         if doc.live is None or doc.processed is None:
             return
         from sims_core.live.coverage import coverage
-        cov = coverage(doc.walk.records, doc.processed.route.steps.idx)
+        self.show_coverage(coverage(doc.walk.records, doc.processed.route.steps.idx))
+
+    def show_coverage(self, cov) -> None:
+        """Draw `cov` (a `sims_core.live.coverage.Coverage`)."""
+        doc = self.doc
         self.coverage = cov
         while len(self._shots) < len(cov.shots):      # items made once, reused
             item = pg.PlotCurveItem()

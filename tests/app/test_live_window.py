@@ -178,3 +178,25 @@ def test_the_coverage_guide_holds_the_whole_circle_and_a_swinging_camera_does_no
     for f in cov.shots:                           # and they are in it, side by side
         c = view._in_window(f)
         assert a0 <= c[:, 0].min() and c[:, 0].max() <= a1
+
+
+def test_the_coverage_guide_sets_only_the_frames_that_changed(qtbot):
+    """Ten redraws a second: a photo's frame already drawn is left as it is (an item set
+    again costs the scene its bounds and a repaint), the camera's frame follows."""
+    view = _guide(qtbot)
+    view.doc.categories = {}
+    cov = _cov([350, 10], 20)
+    view.show_coverage(cov)
+    calls = []
+    for k, item in enumerate(view._shots + [view.now]):
+        real = item.setData
+        item.setData = lambda *a, k=k, real=real, **kw: (calls.append(k), real(*a, **kw))
+    view.show_coverage(_cov([350, 10], 40))          # the camera moved, no new photo
+    assert calls == [2]
+    calls.clear()
+    view.show_coverage(_cov([350, 10, 30], 35))      # a third photo: a new item for it,
+    assert calls == [2]                              # the first two as they were
+    assert len(view._shots) == 3 and all(s.isVisible() for s in view._shots)
+    calls.clear()
+    view.show_coverage(_cov([], 35))                 # a step: a new spot, no photo yet
+    assert calls == [2] and not any(s.isVisible() for s in view._shots)
