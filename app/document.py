@@ -220,7 +220,10 @@ def _collector_paused():
     jobs that overlap), what they made frozen out of its full passes after. Imports make
     tens of thousands of objects: a full pass they set off while a walk loaded held every
     thread, the window's too, for 60-80 ms; numba's modules (some 80,000 objects) cost
-    17-35 ms a pass later, in the same turn as a streamed batch's update."""
+    17-35 ms a pass later, in the same turn as a streamed batch's update. The price: the
+    reference cycles a job leaves as garbage are frozen too and never freed (on the
+    10-hour walk's load, 772 objects; collecting them first cost 54 ms with every thread
+    held)."""
     import gc
     with _gc_lock:
         if _gc_pauses[0] == 0:
@@ -535,6 +538,7 @@ class Document(QObject):
     def open(self, log: str, photos: str | None = None, settings: Settings | None = None,
              after=None, then=None) -> Task:
         """Load a walk (and its photos) in the background; `loaded` when it is in.
+        Without `settings`, the current ones with the clock offset estimated afresh.
         `after(doc)` runs once it is in, before `loaded` (a session restores the rest then),
         `then(doc)` after it."""
         log = os.fspath(log)
@@ -544,7 +548,13 @@ class Document(QObject):
                 raise SimsError(f"{photos}: no such folder")
         if self._load_task is not None and self._load_task.running:
             self._load_task.cancel()
-        settings = settings or self.settings
+        if settings is None:
+            settings = self.settings
+            if settings.photo_offset_s != "auto":
+                # a clock offset belongs to one walk's clocks and one camera's: a walk or
+                # a photo folder opened anew estimates its own (a session brings its own
+                # in its settings, pinned)
+                settings = settings.replace(photo_offset_s="auto")
         task = Task(_load_job, log, photos, settings, name=f"opening {log}")
         self._load_task = task
 
@@ -1018,10 +1028,12 @@ class Document(QObject):
         paths = [ph.path if ph is not None else None for _, ph in self.viewpoint_photos(i)]
         return self._start(Task(_thumbnails_job, paths, tuple(size), name="thumbnails"), done)
 
-    def photo_image(self, path: str, max_side: int, done) -> Task:
+    def photo_image(self, path: str, max_side: int, done, failed=None) -> Task:
         """One photo upright, decoded to fit max_side px (0: full resolution):
-        done((path, its upright (w, h), QImage))."""
-        return self._start(Task(_photo_job, path, int(max_side), name=f"showing {path}"), done)
+        done((path, its upright (w, h), QImage)), or failed(message) instead of the
+        window's error message."""
+        return self._start(Task(_photo_job, path, int(max_side), name=f"showing {path}"), done,
+                           failed=failed)
 
     # --- the step detector's signal (the signal plot) -------------------------------------
     def step_signals(self) -> list:

@@ -75,7 +75,10 @@ def _prepare(processed) -> None:
     reference's reader, which the window's first batch would otherwise import on its own
     thread (20-30 ms) to look for a reference beside the capture."""
     from .document import marker_categories
-    import sims_core.analysis.evaluation  # noqa: F401
+    try:
+        import sims_core.analysis.evaluation  # noqa: F401
+    except Exception:     # the window imports it itself then; the categories still come
+        pass
     marker_categories(processed)
 
 

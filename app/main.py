@@ -73,15 +73,24 @@ def start(win, path=None, photos=None, first_viewpoint=False) -> None:
     if not path:
         QTimer.singleShot(150, win.doc.warm_up)
         return
-    if first_viewpoint:
-        def first():
-            win.doc.loaded.disconnect(first)
+    hooked = []
+
+    def unhook(*_):
+        while hooked:
+            sig, slot = hooked.pop()
+            sig.disconnect(slot)
+    if first_viewpoint:       # the demo: its first viewpoint shown, once (a walk refused or
+        def first():          # failed leaves the next walk the user opens alone)
+            unhook()
             if win.doc.marker_cats:
                 win.doc.select_viewpoint(0)
-        win.doc.loaded.connect(first)
+        for sig, slot in ((win.doc.loaded, first), (win.doc.failed, unhook)):
+            sig.connect(slot)
+            hooked.append((sig, slot))
 
     def open_now():
-        win.open_path(path, photos)
+        if win.open_path(path, photos) is None:     # refused (its message is shown)
+            unhook()
         warm_when_idle(win.doc)     # once it is in (or refused), drawn, and the window idle
     after_first_paint(win, open_now)
 

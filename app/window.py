@@ -485,7 +485,7 @@ class MainWindow(QMainWindow):
 
     def open_photos(self, folder: str):
         try:
-            return self.doc.open(self.doc.log_path, folder, self.doc.settings)
+            return self.doc.open(self.doc.log_path, folder)     # its own clock offset
         except SimsError as e:
             self.show_error(str(e))
 

@@ -12,9 +12,11 @@ from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 
 #: how long after the route the guide redraws while streaming (half of a 10 Hz batch)
 OFFSET_MS = 50
-#: the guide's window: the whole circle of yaw about its centre, and pitch from nadir to
-#: zenith, so every frame is always in it and the axes stay put while the camera turns
-SPAN_YAW, SPAN_PITCH = 360.0, 180.0
+#: the guide's window: the whole circle of yaw about its centre and half a frame's width
+#: more each side (a frame is drawn on the turn nearest the centre, so one facing away
+#: from the spot is still whole), and pitch from nadir to zenith: every frame is always
+#: in it, and the axes stay put while the camera turns
+SPAN_YAW, SPAN_PITCH = 360.0 + 2 * 30.0, 180.0
 #: the window's centre moves (on a grid of SNAP degrees) only when the spot's photos are
 #: centred further than RECENTRE degrees from it: each new range redraws both axes
 SNAP, RECENTRE = 30.0, 60.0
@@ -62,8 +64,8 @@ class CoverageView(QWidget):
             band.setZValue(-10)
             self.plot.addItem(band)
         self.plot.setMinimumHeight(160)
-        # a fixed window around the spot, moved only when the photos or the camera leave it:
-        # the frames change ten times a second, the axes need not
+        # a fixed window around the spot, moved only when its photos centre far from it
+        # (`_keep_in_view`): the frames change ten times a second, the axes need not
         self.plot.disableAutoRange()
         self.plot.setRange(xRange=(-SPAN_YAW / 2, SPAN_YAW / 2),
                            yRange=(-SPAN_PITCH / 2, SPAN_PITCH / 2), padding=0.0)

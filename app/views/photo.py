@@ -116,7 +116,7 @@ class PhotoView(QGraphicsView):
 
     def _zoomed(self) -> None:
         pm = self.pixmap()
-        if self.full_size and not pm.isNull() and \
+        if self.full_size and not pm.isNull() and not self.has_full_resolution() and \
                 self.zoom() * self.full_size[0] > pm.width() * 1.01:
             self.wantsFullResolution.emit()    # more screen pixels than the decode has
         self.zoomChanged.emit()
@@ -124,8 +124,9 @@ class PhotoView(QGraphicsView):
     # --- the mouse ------------------------------------------------------------------------
     def wheelEvent(self, ev):
         steps = ev.angleDelta().y() / 120
-        if steps:
-            self.zoom_by(steps, ev.position())
+        if not steps:                     # a sideways scroll (a trackpad): pan
+            return super().wheelEvent(ev)
+        self.zoom_by(steps, ev.position())
         ev.accept()
 
     def mouseDoubleClickEvent(self, ev):
@@ -229,17 +230,31 @@ class PhotoDialog(QDialog):
         self.view.wantsFullResolution.connect(self._ask_full)
         for b in self.buttons.values():
             b.setEnabled(False)
+        self._tasks = []            # its decodes, cancelled when it closes
+        self._full_failed = None
         if ph is not None:
             screen = self.screen()
             side = 1600
             if screen is not None:
                 g = screen.availableGeometry()
                 side = round(max(g.width(), g.height()) * screen.devicePixelRatio())
-            doc.photo_image(ph.path, side, self._shown)
+            self._tasks.append(doc.photo_image(ph.path, side, self._shown,
+                                               failed=self._not_shown))
         else:
             self.status.setText("No photo matched this snapshot")
 
+    def done(self, result):
+        """Closed: a decode still running is cancelled (a 50 MP one holds a worker and
+        keeps the window busy for a second or more, for a dialog no one sees)."""
+        for t in self._tasks:
+            if t.running:
+                t.cancel()
+        self._tasks = []
+        super().done(result)
+
     def _shown(self, result):
+        if not self.isVisible():
+            return
         _, (w, h), img = result
         self.full_size = (w, h)
         self.view.set_image(img, (w, h))
@@ -247,12 +262,20 @@ class PhotoDialog(QDialog):
             b.setEnabled(True)
         self._status()
 
+    def _not_shown(self, message: str):
+        if self.full_size is None:          # not even the screen-size decode
+            self.status.setText(message)
+            return
+        self._full_failed = message         # the screen-size one stays
+        self._status()
+
     def _ask_full(self):
-        if self._full_asked or self.photo is None:
+        if self._full_asked or self.photo is None or not self.isVisible():
             return
         self._full_asked = True
         self._status()
-        self.doc.photo_image(self.photo.path, 0, self._shown)
+        self._tasks.append(self.doc.photo_image(self.photo.path, 0, self._shown,
+                                                failed=self._not_shown))
 
     def _status(self):
         if self.full_size is None:
@@ -263,6 +286,8 @@ class PhotoDialog(QDialog):
             text += " (fitted)"
         elif abs(z - 1) < 1e-6:
             text += " (1:1)"
-        if self._full_asked and not self.view.has_full_resolution():
+        if self._full_failed:
+            text += f" · no full resolution: {self._full_failed}"
+        elif self._full_asked and not self.view.has_full_resolution():
             text += " · loading full resolution…"
         self.status.setText(text)

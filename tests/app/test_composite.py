@@ -390,3 +390,71 @@ def test_a_turned_photo_is_shown_upright_in_the_photo_dialog(tmp_path, qtbot):
         d.close()
     finally:
         w.close()
+
+
+def test_a_full_resolution_decode_that_fails_says_so_in_the_dialog(big_photo_walk, qtbot,
+                                                                   monkeypatch):
+    from app import document
+    from app.automation import open_window
+    from sims_core.errors import SimsError
+    walk, i = big_photo_walk
+    win = open_window(str(walk), photos=str(walk / "photos"), show=True)
+    real = document._photo_job
+
+    def job(j, path, max_side):
+        if max_side <= 0:
+            raise SimsError(f"{path}: cannot show it (not enough memory)")
+        return real(j, path, max_side)
+    monkeypatch.setattr(document, "_photo_job", job)
+    d, ph = _photo_dialog(win, qtbot, i)
+    try:
+        before = list(win.window.messages)
+        d.view.actual_pixels()
+        qtbot.waitUntil(lambda: "no full resolution" in d.status.text(), timeout=5000)
+        assert "not enough memory" in d.status.text()
+        assert win.window.messages == before            # the dialog's, not a message box
+        assert not d.view.pixmap().isNull()             # the screen-size decode stays
+        d.view.zoom_by(2)                               # not asked again and again
+        win.wait()
+        assert "no full resolution" in d.status.text()
+    finally:
+        d.close()
+        win.close()
+
+
+def test_closing_the_photo_dialog_cancels_its_decode(win, qtbot, monkeypatch):
+    import threading
+    from app import document
+    started, release = threading.Event(), threading.Event()
+    seen = []
+
+    def job(j, path, max_side):
+        started.set()
+        release.wait(5)
+        seen.append(j.cancelled())
+        j.check()
+        raise AssertionError("not cancelled")
+    monkeypatch.setattr(document, "_photo_job", job)
+    i = _vp_with_photos(win.doc, 1)
+    rec = [r for r, ph in win.doc.viewpoint_photos(i) if ph is not None][0]
+    d = win.window.composite.open_photo(rec)
+    assert started.wait(5)
+    d.close()
+    release.set()
+    qtbot.waitUntil(lambda: not win.doc.busy, timeout=5000)
+    assert seen == [True] and win.doc.last_error is None
+
+
+def test_a_photo_already_at_full_size_is_not_decoded_again_when_zoomed(win, qtbot,
+                                                                       monkeypatch):
+    d, ph = _photo_dialog(win, qtbot)
+    try:
+        asked = []
+        real = win.doc.photo_image
+        monkeypatch.setattr(win.doc, "photo_image", lambda *a, **k: (asked.append(a),
+                                                                     real(*a, **k))[1])
+        d.view.zoom_by(4)
+        win.wait()
+        assert d.view.zoom() > 2 and asked == []
+    finally:
+        d.close()

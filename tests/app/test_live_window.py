@@ -70,9 +70,12 @@ def test_the_route_grows_while_streaming_and_equals_sims_process_at_the_end(qtbo
         qtbot.waitUntil(guide_is_current, timeout=2000)
         cov = win.window.coverage.coverage
         assert cov.now is not None and win.window.docks["coverage"].isVisibleTo(win.window)
-        # the path is redrawn for the batches that bring steps, not for every batch, and
-        # what is drawn is the route so far
-        assert 0 < len(drawn) < len(batches)
+        # a batch that brings no step leaves the path as drawn (the same route again),
+        # and what is drawn is the route so far
+        assert drawn and batches
+        n = len(drawn)
+        win.doc.live_update(win.doc.processed, win.doc.log_path)
+        assert len(drawn) == n
         px, py = win.window.route.path.getData()
         xs, ys = win.doc.route_xy()
         assert np.array_equal(px, xs) and np.array_equal(py, ys)
@@ -158,14 +161,14 @@ def test_the_coverage_guide_holds_the_whole_circle_and_a_swinging_camera_does_no
     vb = view.plot.getPlotItem().vb
     view._keep_in_view(_cov([350, 10, 30], 20))
     (x0, x1), (y0, y1) = vb.viewRange()
-    assert x1 - x0 >= 360 - 1e-6 and y0 <= -90 and y1 >= 90
+    assert x1 - x0 >= 360 + 50 and y0 <= -90 and y1 >= 90
     first = vb.viewRange()
     rng = np.random.default_rng(3)
     for yaw in rng.uniform(0, 360, 40):           # the camera all over the place
         cov = _cov([350, 10, 30], float(yaw))
         view._keep_in_view(cov)
-        c = view._in_window(cov.now)
-        assert x0 - 25 <= c[:, 0].min() and c[:, 0].max() <= x1 + 25
+        c = view._in_window(cov.now)                # whole, wherever it points
+        assert x0 <= c[:, 0].min() and c[:, 0].max() <= x1
     assert vb.viewRange() == first
     for yaw in rng.uniform(0, 360, 40):           # a new spot with no photo yet: still put
         view._keep_in_view(_cov([], float(yaw)))

@@ -371,7 +371,9 @@ def test_the_kernels_load_with_the_collector_paused_and_numba_is_frozen_after(qt
     """numba's modules are imported after the window froze its own objects; full passes
     over them while a walk streamed in cost up to 35 ms each."""
     import gc
+    from PySide6.QtCore import QThreadPool
     from app.document import _warm_job
+    QThreadPool.globalInstance().waitForDone(30000)   # no earlier job holds the collector
     seen = []
 
     def warm_up():                      # what the job runs, watched

@@ -115,6 +115,36 @@ def test_a_session_reopens_with_the_clock_offset_it_was_saved_with(tmp_path, qtb
         again.close()
 
 
+@pytest.mark.parametrize("then", ["another walk", "another photo folder"])
+def test_a_pinned_or_given_offset_stays_with_its_walk(tmp_path, qtbot, then):
+    """An offset pinned by a session (or typed for a walk) belongs to that walk's clocks:
+    the next walk or photo folder opened estimates its own instead of matching another
+    camera's photos at it without a word."""
+    import shutil
+    from app.automation import open_window
+    walk = tmp_path / "walk"
+    shutil.copytree(SAMPLE, walk)
+    w = open_window(str(walk), photos=str(walk / "photos"))
+    path = tmp_path / "s.sims.json"
+    w.save_session(path)
+    w.close()
+    w = open_window(path)
+    try:
+        offset = w.settings()["photo_offset_s"]
+        assert offset != "auto"
+        w.set_setting("photo_offset_s", offset + 3600.0)    # wrong by an hour: no match
+        assert w.doc.match.matched == 0
+        if then == "another walk":
+            w.open(str(walk), str(walk / "photos"))
+        else:
+            w._call(w.window.open_photos, str(walk / "photos"))
+        assert w.settings()["photo_offset_s"] == "auto"
+        assert w.doc.match.method == "estimated" and w.doc.match.matched == 30
+        assert w.doc.match.offset_s == pytest.approx(offset, abs=1e-3)
+    finally:
+        w.close()
+
+
 def test_a_session_written_again_keeps_the_previous_file_whole(win, tmp_path):
     path = tmp_path / "s.sims.json"
     win.save_session(path)

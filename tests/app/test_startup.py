@@ -24,6 +24,14 @@ class _Paints(QObject):
         return False
 
 
+@pytest.fixture(autouse=True)
+def _no_jobs_left():
+    """The collector is the process's: an earlier test's job still loading holds it."""
+    from PySide6.QtCore import QThreadPool
+    QThreadPool.globalInstance().waitForDone(30000)
+    yield
+
+
 @pytest.fixture
 def window(qtbot, monkeypatch, tmp_path):
     monkeypatch.setenv("SIMS_PREFS", str(tmp_path / "prefs.ini"))
@@ -129,3 +137,24 @@ def test_the_load_job_runs_with_the_collector_paused(monkeypatch):
     monkeypatch.setattr(document, "_load", lambda *a: seen.append(gc.isenabled()) or "in")
     assert document._load_job(None, "walk.dat", None, None) == "in"
     assert seen == [False] and gc.isenabled()
+
+
+def test_the_demos_first_viewpoint_is_for_its_own_walk_only(window, qtbot, monkeypatch,
+                                                            tmp_path):
+    """`sims demo` shows its walk's first viewpoint; if that walk is refused or fails to
+    load, the next walk the user opens is not jumped to its first viewpoint."""
+    from app.automation import Window
+    monkeypatch.setattr(window.doc, "warm_up", lambda: None)
+    bad = tmp_path / "damaged.dat"
+    bad.write_bytes(b"\x00" * 10)
+    window.show()
+    for path in (str(tmp_path / "no-such.dat"), str(bad)):
+        main.start(window, path, first_viewpoint=True)
+        qtbot.waitUntil(lambda: not window.doc.busy and bool(window.messages), timeout=5000)
+        window.messages.clear()
+        qtbot.wait(main.SETTLED_MS * 2)
+    w = Window(window, 30)
+    w.open(SAMPLE, PHOTOS)
+    assert window.doc.processed is not None and window.doc.selected == -1
+    main.start(window, SAMPLE, first_viewpoint=True)       # and its own walk, it does
+    qtbot.waitUntil(lambda: window.doc.selected == 0, timeout=20000)
