@@ -12,6 +12,9 @@
    start-up (`sims gui LOG`: the window shown, then `app.main.start`, its first paint
    included), and opened from the menu 3 s after the window appeared.
 
+4. Repaints of that walk once open: the route (whole, and zoomed in) and its step signal
+   plot on screen.
+
 Prints medians and the ratio to each goal.
 """
 from __future__ import annotations
@@ -217,6 +220,7 @@ def long_walk(repeats: int, settle_s: float = 0.0) -> dict:
             w.window.route.zoom(2)
             w.window.route.plot.viewport().repaint()
             interact = time.perf_counter() - t1
+            repaints = _repaints(w)
             stall = max(gaps) if gaps else float("nan")
             if os.environ.get("SIMS_BENCH_VERBOSE"):
                 print("gaps over 50 ms (ms, at s):", [(round(g * 1e3), round(t, 2))
@@ -226,9 +230,38 @@ def long_walk(repeats: int, settle_s: float = 0.0) -> dict:
                     "open_s": opened, "interact_s": interact, "max_stall_s": stall,
                     "ticks": len(gaps), "steps": len(w.doc.processed.route.steps),
                     "viewpoints": len(w.markers()),
-                    "over_50ms": sum(1 for g in gaps if g > 0.05)}
+                    "over_50ms": sum(1 for g in gaps if g > 0.05), **repaints}
         finally:
             w.close()
+
+
+def _repaints(w, n: int = 9) -> dict:
+    """Median repaint of the long walk's route (whole, then zoomed in) and of its step
+    signal plot on screen (a floating 900 x 400 dock), in ms."""
+    from PySide6.QtWidgets import QApplication
+
+    def med(widget):
+        ts = []
+        for _ in range(n):
+            t = time.perf_counter()
+            widget.repaint()
+            ts.append(time.perf_counter() - t)
+        return statistics.median(ts) * 1000
+    route = w.window.route
+    w.window.route.fit()
+    out = {"route_ms": med(route.plot.viewport())}
+    route.zoom(2)
+    out["route_zoomed_ms"] = med(route.plot.viewport())
+    dock = w.window.docks["signals"]
+    dock.setFloating(True)
+    dock.resize(900, 400)
+    dock.show()
+    for _ in range(20):             # shown, laid out, caught up with the walk
+        QApplication.processEvents()
+        time.sleep(0.01)
+    w.wait()
+    out["signals_ms"] = med(w.window.signals.plot.viewport())
+    return out
 
 
 def long_walk_fresh(repeats: int, settle_s: float) -> dict:
@@ -274,6 +307,10 @@ def main(argv=None) -> int:
               f"median {statistics.median(stalls) * 1000:.0f} ms (max {max(stalls) * 1000:.0f}) "
               f"over {len(rs)} runs; goal 50 ms, ratio {statistics.median(stalls) / 0.05:.2f}; "
               f"selecting a marker and zooming then took {r['interact_s']:.2f} s")
+    r = rs[-1]
+    print(f"repaints of that walk (median of 9, last run): route {r['route_ms']:.1f} ms, "
+          f"zoomed in {r['route_zoomed_ms']:.1f} ms; its step signal plot on screen at "
+          f"900 x 400 px {r['signals_ms']:.1f} ms")
     return 0
 
 
