@@ -34,13 +34,10 @@ REPLAY_PEN = pg.mkPen("#0072B2", width=2)
 
 def wrapped_with_breaks(h: np.ndarray) -> np.ndarray:
     """An unwrapped heading as [0, 360) with NaN where it wraps (no line across the plot)."""
-    w = np.mod(h, 360.0)
+    w = np.mod(h, 360.0)               # a new array: the NaN go into it
     jump = np.abs(np.diff(w)) > 180.0
-    if not jump.any():
-        return w
-    out = w.copy()
-    out[1:][jump] = np.nan
-    return out
+    w[1:][jump] = np.nan
+    return w
 
 
 def _series_job(job, walk, settings, methods, given=None):
@@ -48,14 +45,15 @@ def _series_job(job, walk, settings, methods, given=None):
     form: wrapping a long walk's series takes longer than the window may stall."""
     from sims_core.errors import SimsError
     from sims_core.processing import heading
-    bias = heading.effective_gyro_bias(walk, settings).value
     out, errors = dict(given or {}), {}
-    for m in methods:
-        job.check()
+    if methods:
         try:
-            out[m] = heading.heading_series(walk, settings, m, bias=bias)
-        except SimsError as e:
-            errors[m] = str(e)
+            bias = heading.effective_gyro_bias(walk, settings).value
+            series, errors = heading.heading_series_of(walk, settings, methods, bias=bias,
+                                                       check=job.check)
+            out.update(series)
+        except SimsError as e:          # the inputs themselves (a calibration file)
+            errors = {m: str(e) for m in methods}
     drawn = {}
     for m, h in out.items():
         job.check()

@@ -142,6 +142,30 @@ def test_all_headings_equals_heading_series(sim3):
                           hs["toggle"])
 
 
+def test_heading_series_of_equals_heading_series_and_names_what_it_cannot(sim3):
+    w = sim3["walk"]
+    checked = []
+    out, errors = H.heading_series_of(w, DEFAULT, ["kalman", "gyro", "nope"],
+                                      check=lambda: checked.append(1))
+    assert set(out) == {"kalman", "gyro"} and "nope" in errors["nope"]
+    for m in out:
+        assert np.array_equal(out[m], H.heading_series(w, DEFAULT, m))
+    assert len(checked) == 3
+    rec = w.records.copy()
+    rec["compass_heading"] = np.nan                  # a walk with no compass reading
+    from sims_core.processing.walk import Walk
+    bad = Walk(rec)
+    out, errors = H.heading_series_of(bad, DEFAULT, list(METHODS))
+    assert "compass heading" in errors["compass"] and "compass2d" in out
+    for m in METHODS:                 # each as the one-method call gives it, or its message
+        if m in out:
+            assert np.array_equal(out[m], H.heading_series(bad, DEFAULT, m))
+        else:
+            with pytest.raises(SimsError) as e:
+                H.heading_series(bad, DEFAULT, m)
+            assert str(e.value) == errors[m]
+
+
 def test_compass_series_is_the_unwrapped_compass(sim3):
     w = sim3["walk"]
     c = H.heading_series(w, DEFAULT, "compass")

@@ -28,7 +28,7 @@ from .filters import (FIELDS, AdaptiveHeading, ComplementaryHeading, Compass2DHe
 from .magcal import MagCalibration
 
 __all__ = [
-    "METHODS", "heading_series", "all_headings", "effective_gyro_bias", "estimate_gyro_bias",
+    "METHODS", "heading_series", "heading_series_of", "all_headings", "effective_gyro_bias", "estimate_gyro_bias",
     "gyro_bias_note", "GyroBias", "DEFAULT_GYRO_BIAS", "HeadingFilter", "CompassHeading",
     "GyroHeading", "Compass2DHeading", "ComplementaryHeading", "KalmanHeading",
     "ToggleHeading", "CompensatingHeading", "AdaptiveHeading", "MagCalibration", "wrap180", "wrap360",
@@ -67,6 +67,27 @@ def heading_series(walk, settings, method: str | None = None, *, bias=None) -> n
         raise SimsError(f"unknown heading method {method!r}: choose one of "
                         + ", ".join(METHODS))
     return _series(method, prepare(walk, settings, bias), settings, walk.source)
+
+
+def heading_series_of(walk, settings, methods, *, bias=None, check=None) -> tuple:
+    """({method: heading_series(walk, settings, method)}, {method: message}) for
+    `methods`, sharing one preparation of the inputs (each method converting the same
+    fields again cost a heading plot of 120,000 records 17 ms of its 70). A method the walk
+    lacks the readings for, or one unknown, gives its message instead of a series.
+    check(): called before each method (a cancellable job's)."""
+    p = prepare(walk, settings, bias)
+    out, errors = {}, {}
+    for m in methods:
+        if check is not None:
+            check()
+        if m not in METHODS:
+            errors[m] = f"unknown heading method {m!r}"
+            continue
+        try:
+            out[m] = _series(m, p, settings, walk.source)
+        except SimsError as e:
+            errors[m] = str(e)
+    return out, errors
 
 
 def all_headings(walk, settings, *, bias=None) -> dict:
