@@ -303,6 +303,21 @@ def _recompute_job(job, walk, photos, settings, rematch, old=None, changed=()):
 #: EXIF Orientation → the turn that shows the stored pixels upright (as exif_transpose)
 _UPRIGHT = {2: "FLIP_LEFT_RIGHT", 3: "ROTATE_180", 4: "FLIP_TOP_BOTTOM", 5: "TRANSPOSE",
             6: "ROTATE_270", 7: "TRANSVERSE", 8: "ROTATE_90"}
+#: the orientations whose upright picture is the stored one turned a quarter
+_TURNED = (5, 6, 7, 8)
+
+
+def _exif_orientation(im) -> int:
+    """An open image's EXIF Orientation (1 when it has none)."""
+    return int(im.getexif().get(0x0112, 1) or 1)
+
+
+def _upright(img, orientation: int):
+    """The stored pixels `img` turned as the EXIF `orientation` says."""
+    from PIL import Image
+    if orientation in _UPRIGHT:
+        return img.transpose(getattr(Image.Transpose, _UPRIGHT[orientation]))
+    return img
 
 
 def _thumbnail(img, size, aspect=None, orientation: int = 1) -> QImage:
@@ -312,14 +327,12 @@ def _thumbnail(img, size, aspect=None, orientation: int = 1) -> QImage:
     default img's) gives them their shape back."""
     from PIL import Image
     aspect = aspect or img.width / img.height
-    turned = orientation in (5, 6, 7, 8)
+    turned = orientation in _TURNED
     bw, bh = (size[1], size[0]) if turned else size      # the box, in stored pixels
     w, h = (bw, bw / aspect) if aspect >= bw / bh else (bh * aspect, bh)
     small = img.resize((max(1, round(w)), max(1, round(h))), Image.Resampling.BILINEAR,
                        reducing_gap=2.0)
-    if orientation in _UPRIGHT:
-        small = small.transpose(getattr(Image.Transpose, _UPRIGHT[orientation]))
-    return _pil_to_qimage(small)
+    return _pil_to_qimage(_upright(small, orientation))
 
 
 def _composite_job(job, processed, match, n, options, thumb_size):
@@ -330,7 +343,7 @@ def _composite_job(job, processed, match, n, options, thumb_size):
     job.check()
     thumbs = {}
     # PhotoInfo's sizes are as displayed: the stored pixels' shape is theirs turned back
-    shape = {ph.path: ((ph.height / ph.width) if ph.orientation in (5, 6, 7, 8)
+    shape = {ph.path: ((ph.height / ph.width) if ph.orientation in _TURNED
                        else (ph.width / ph.height), ph.orientation)
              for _, ph in match.pairs if ph.height and ph.width}
 
@@ -365,7 +378,7 @@ def _thumbnails_job(job, paths, size):
         try:
             with Image.open(path) as im:
                 aspect = im.width / im.height
-                orientation = int(im.getexif().get(0x0112, 1) or 1)
+                orientation = _exif_orientation(im)
                 im.draft("RGB", size)
                 out.append(_thumbnail(im if im.mode == "RGB" else im.convert("RGB"), size,
                                       aspect, orientation))
@@ -382,15 +395,14 @@ def _photo_job(job, path, max_side):
     try:
         with Image.open(path) as im:
             w, h = im.size
-            orientation = int(im.getexif().get(0x0112, 1) or 1)
+            orientation = _exif_orientation(im)
         k = 1.0 if max_side <= 0 else min(1.0, max_side / max(w, h))
         img, _ = decode_scaled(path, (max(1, round(w * k)), max(1, round(h * k))),
                                full_resolution=max_side <= 0)
         job.check()
-        if orientation in _UPRIGHT:
-            img = img.transpose(getattr(Image.Transpose, _UPRIGHT[orientation]))
-            if orientation in (5, 6, 7, 8):
-                w, h = h, w
+        img = _upright(img, orientation)
+        if orientation in _TURNED:
+            w, h = h, w
     except (OSError, ValueError, SyntaxError, EOFError, Image.DecompressionBombError) as e:
         raise SimsError(f"{path}: cannot show it ({str(e)[:120]})") from None
     return path, (w, h), _pil_to_qimage(img)

@@ -130,9 +130,10 @@ class _Pages:
 CONFIRM_VIEWPOINTS = 150
 
 
-def coverage(doc) -> str:
-    """Which viewpoints the report covers: those of the ticked categories."""
-    n, k = len(doc.marker_cats), int(doc.categories_shown().sum())
+def coverage(doc, shown) -> str:
+    """Which viewpoints the report covers: those of the ticked categories (`shown`, from
+    `Document.categories_shown`)."""
+    n, k = len(shown), int(shown.sum())
     on = [f"{c.number} {c.name}" for c in doc.categories.values() if c.visible]
     return (f"{k} of {n} viewpoints: those of the categories shown "
             f"({', '.join(on) if on else 'none is ticked'})")
@@ -180,7 +181,8 @@ def gather(doc) -> dict:
             ("Heading method", doc.processed.method),
             ("Steps", f"{len(r.steps)}; path {r.path_length:.1f} {unit}"),
             ("Viewpoints", str(len(r.viewpoints))),
-            *((("In this report", coverage(doc)),) if len(vps) < len(r.viewpoints) else ()),
+            *((("In this report", coverage(doc, shown)),) if len(vps) < len(r.viewpoints)
+              else ()),
             ("Loop closure", f"{r.loop_closure_error:.2f} {unit} ({r.loop_closure_percent:.1f} % "
                              f"of the path)"),
             ("Clock offset", offset),

@@ -135,9 +135,8 @@ class CoverageView(QWidget):
 
     def _in_window(self, f) -> np.ndarray:
         """The frame's corners (closed), a whole turn along if that puts it in the window."""
-        c = np.vstack((f.corners, f.corners[:1]))
+        c = np.vstack((f.corners, f.corners[:1]))           # a new array, shifted in place
         if self._centre is not None:
-            c = c.copy()
             c[:, 0] += 360.0 * round((self._centre - f.yaw) / 360.0)
         return c
 
