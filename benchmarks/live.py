@@ -56,6 +56,10 @@ def emulator(log_path, q):
     os.close(master)
 
 
+#: the window is left to paint and settle for this long before the stream starts
+SETTLE_MS = 1000
+
+
 def window(log, n, seconds, lab=False):
     """The same stream into the window (offscreen): the largest event-loop stall."""
     os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
@@ -75,6 +79,12 @@ def window(log, n, seconds, lab=False):
             mw.docks[key].show()
             mw.docks[key].raise_()
     w.doc.warm_up()
+    # the window on screen and idle before the stream starts, as when a user presses
+    # Connect: its first paint (the whole window, 100-150 ms) is not the stream's
+    from PySide6.QtCore import QEventLoop
+    settle = QEventLoop()
+    QTimer.singleShot(SETTLE_MS, settle.quit)
+    settle.exec()
     cap = os.path.join(os.path.dirname(log), "win-cap.dat")
     gaps, last = [], [time.perf_counter()]
 
@@ -91,7 +101,6 @@ def window(log, n, seconds, lab=False):
     t_end = time.monotonic() + seconds + 5
     # Qt's own event loop, as the app runs it (a Python loop of processEvents and sleeps
     # takes the interpreter lock back after every sleep, which the app never does)
-    from PySide6.QtCore import QEventLoop
     loop = QEventLoop()
 
     def check():

@@ -28,6 +28,12 @@ from .ports import PortIdentity, explain, open_port
 
 #: a pause of the rig longer than this is reported (and shown in the statistics)
 SILENCE_S = 3.0
+#: bytes are gathered for this long after the first of a batch arrives, then decoded and
+#: processed together. Read as they come (a record or less at a time at 2,000 records a
+#: second), the decoder's and processor's work per call held the interpreter for 40 % of
+#: the time, and the window's thread waited for it; the batch adds at most this much to
+#: the latency (`benchmarks/live.py`)
+BATCH_S = 0.025
 
 
 class LiveReader:
@@ -36,7 +42,7 @@ class LiveReader:
     def __init__(self, port: str, capture, baud: int = 115200, settings=None,
                  outputs: Outputs | None = None, reconnect: bool = True,
                  fsync_s: float = 0.5, read_timeout_s: float = 0.02,
-                 route_hz: float = 10.0, prepare=None):
+                 route_hz: float = 10.0, prepare=None, batch_s: float = BATCH_S):
         self.port = os.fspath(port)
         # prepare(processed): called here, on the reader's thread, with each route it
         # rebuilds, before a view takes it (a window works out what it will draw)
@@ -47,6 +53,7 @@ class LiveReader:
         self.fsync_s = fsync_s
         self.read_timeout_s = read_timeout_s
         self.route_hz = route_hz
+        self.batch_s = batch_s
         self._latest = None           # the route so far, rebuilt here at most route_hz a second
         self._latest_records = -1
         self._outputs = outputs if outputs is not None else Outputs()
@@ -168,7 +175,7 @@ class LiveReader:
 
     def _run(self) -> None:
         import serial
-        last_sync = last_route = time.monotonic()
+        last_sync = last_route = last_batch = time.monotonic()
         waiting_noted = False
         while not self._stop.is_set():
             if self._serial is None:
@@ -193,6 +200,11 @@ class LiveReader:
             try:
                 waiting = self._serial.in_waiting
                 data = self._serial.read(min(max(waiting, 1), 1 << 16))
+                rest = self.batch_s - (time.monotonic() - last_batch)
+                if data and rest > 0 and self._stop.wait(rest) is False:
+                    more = self._serial.in_waiting
+                    if more:
+                        data += self._serial.read(min(more, 1 << 16))
             except (serial.SerialException, OSError, TypeError, AttributeError) as e:
                 self._connected = False
                 self._close_port()
@@ -201,6 +213,7 @@ class LiveReader:
                 continue
             now = time.monotonic()
             if data:
+                last_batch = now
                 try:
                     self._file.write(data)
                 except OSError as e:

@@ -168,3 +168,26 @@ def test_the_rig_streams_at_its_recorded_pace(rigs, tmp_path):
     assert json.loads(stdout)["interrupted"] is True
     assert out.stat().st_size == src
     assert 3.5 < took < 12, took
+
+
+def test_the_reader_decodes_in_batches_not_a_record_at_a_time(rigs, tmp_path):
+    """At 40x the sample walk is about 2,400 records a second in writes of a record or two:
+    the reader gathers what arrives over BATCH_S before decoding (one call per piece held
+    the interpreter from the window), and still keeps every byte."""
+    from sims_core.live.reader import BATCH_S, LiveReader
+    rig = rigs("--speed", "40")
+    out = tmp_path / "cap.dat"
+    reader = LiveReader(rig.port, out, route_hz=0)
+    calls = []
+    feed = reader.decoder.feed
+    reader.decoder.feed = lambda data: calls.append(len(data)) or feed(data)
+    reader.start()
+    t0 = time.monotonic()
+    time.sleep(2.0)
+    reader.stop()
+    took = time.monotonic() - t0
+    records = reader.stats()["records"]
+    assert records > 1_000, records
+    assert len(calls) <= took / BATCH_S * 1.2 + 5, (len(calls), records)
+    src = open(LOG, "rb").read()
+    assert out.read_bytes() == src[:out.stat().st_size]
