@@ -699,8 +699,12 @@ class Document(QObject):
                                    f"no photo at {walk.t_s[int(r)]:.1f} s (deleted from "
                                    f"the camera?)"))
             if m.offset_s is None:
-                out.append(Problem("clock offset", "", "not found: no photo matches a "
-                                   "snapshot; give the offset (Photos ▸ Clock offset)"))
+                # why the photos' times settle no offset (too few pairs, chance, a tie)
+                why = next((n for n in m.notes if "nothing matched" in n), None)
+                out.append(Problem("clock offset", "", (
+                    "not found: no photo matches a snapshot" if why is None else
+                    f"not found: {why.split(': nothing matched')[0]}")
+                    + "; give the offset (Photos ▸ Clock offset)"))
             else:
                 how = "given" if m.method == "manual" else "estimated"
                 resid = "" if m.residual_s is None else f", median residual {m.residual_s:.3f} s"
@@ -708,7 +712,7 @@ class Document(QObject):
                                    f"{m.offset_s:.3f} s ({offset_words(m.offset_s)}); "
                                    f"{m.matched} photo(s) matched{resid}"))
             for note in m.notes:
-                if note.startswith("nearly ambiguous"):
+                if note.startswith(("nearly ambiguous", "weak match")):
                     out.append(Problem("clock offset", "", note))
         if out != self.problems:         # a route recomputed while dragging: usually the same
             self.problems = out

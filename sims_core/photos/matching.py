@@ -19,8 +19,13 @@ Estimation (`estimate_offset`). Every (photo, snapshot) pair proposes the interv
 intervals overlap. The deepest few distinct places are each tried: pair at that offset,
 re-estimate the offset from the pairs, pair again (twice); the offset that pairs the most
 photos, then with the least summed misfit, wins. It is accepted only when it pairs at least
-two photos and at least half of the smaller of the two sets (MIN_MATCHED_FRACTION):
-photos from another walk or day line up with a few snapshots by chance, never with most.
+two photos and at least half of the smaller of the two sets (MIN_MATCHED_FRACTION), and
+when photos from another walk or day would not be expected to line up as well by chance
+(`chance_alignments`: two of three photos against a dozen snapshots do, a few times over;
+the match of a folder of photos to most of its snapshots never does), nor pair as many at
+another offset. An estimate a chance alignment could explain now and then is kept with a
+"weak match" note. A wrong match would put another walk's photos on this walk's map; a
+refused one asks for the offset.
 
 Pairing (`align`). A photo and a snapshot may pair when the snapshot, moved onto the camera
 clock, falls within `tolerance_s` of the photo's interval [P, P + r). Among those, the
@@ -47,6 +52,11 @@ from .exif import EPOCH, PhotoInfo, PhotoOptions, scan_folder, sort_key
 
 #: an estimated offset must pair at least this share of the smaller of photos and snapshots
 MIN_MATCHED_FRACTION = 0.5
+#: an estimate is refused when photos from another walk would be expected to line up as
+#: well this many times or more by chance (see chance_alignments) …
+CHANCE_LIMIT = 1.0
+#: … and accepted with a note ("weak match") from this expectation up
+WEAK_CHANCE = 0.05
 #: distinct candidate offsets tried
 CANDIDATES = 8
 #: above this many (photo, snapshot) pairs, candidates come from an even subset of photos
@@ -273,6 +283,53 @@ def estimate_offset(photo_ticks, resolution_ticks, snapshot_ticks,
     return OffsetEstimate(off, pairs, -negcost, rng, runner)
 
 
+# --- could it be chance? -----------------------------------------------------------------
+def chance_alignments(n_photos: int, n_snapshots: int, k: int, window_s: float,
+                      span_s: float) -> float:
+    """How many alignments of k photos with k snapshots as close as the estimate's would be
+    expected by chance, were the photos another walk's.
+
+    Any k of the photos in order may meet any k of the snapshots in order; the first pair
+    fixes the offset, and each of the other k − 1 then falls within `window_s` of its
+    snapshot with probability q = window / span (the photos' times owe nothing to the walk
+    of `span_s` seconds): C(n_photos, k) · C(n_snapshots, k) · q^(k − 1). With a dozen
+    snapshots and three photos, two of them line up by chance about four times over; with
+    thirty photos matched it is never chance. Computed in logarithms (large sets).
+    """
+    if k < 1 or n_photos < k or n_snapshots < k:
+        return 0.0
+    q = min(1.0, max(window_s, 0.0) / max(span_s, 1e-9))
+    if q == 0.0:
+        return 0.0 if k > 1 else float(n_photos * n_snapshots)
+
+    def log_comb(n, r):
+        return math.lgamma(n + 1) - math.lgamma(r + 1) - math.lgamma(n - r + 1)
+    log_e = log_comb(n_photos, k) + log_comb(n_snapshots, k) + (k - 1) * math.log(q)
+    return math.exp(min(log_e, 700.0))
+
+
+def _pairing_window(P, R, S, est) -> float:
+    """How closely the estimate's pairs fit (s): the EXIF resolution plus twice the largest
+    distance of a snapshot outside its photo's interval [P, P + r) on the camera clock."""
+    out = 0
+    for i, j in est.pairs:
+        s = int(S[j]) + int(est.offset_ticks)
+        out = max(out, int(P[i]) - s, s - int(P[i]) - int(R[i]))
+    return (int(R.max()) + 2 * max(out, 0)) / TICKS_PER_SECOND
+
+
+def walk_span_s(walk) -> float:
+    """The walk's length in rig time (s)."""
+    ts = walk.records["timestamp"]
+    return float(ts[-1] - ts[0]) / TICKS_PER_SECOND if len(ts) > 1 else 0.0
+
+
+def _one_in(expected: float) -> str:
+    """'1 time in 3' for the chance of at least one such alignment."""
+    p = 1.0 - math.exp(-expected)
+    return f"1 time in {max(2, round(1.0 / p))}" if p > 0 else "never"
+
+
 # --- the walk and its photos --------------------------------------------------------------
 def _span(seconds: float) -> str:
     """'+597035 d 02:42:26.139 (≈1634.6 years)' of a clock offset."""
@@ -399,6 +456,24 @@ def match_photos(walk, photos, options: PhotoOptions | None = None) -> PhotoMatc
             f"the photos are probably from another walk or day; nothing matched. "
             f"If they are this walk's, give the offset (offset_s)")
         return result(None, [])
+    chance = chance_alignments(len(dated), len(snap_idx), len(est.pairs),
+                               _pairing_window(P, R, snap_t, est), walk_span_s(walk))
+    # another offset as good: which fits a little better within the tolerance is a guess
+    if est.runner_up is not None and est.runner_up[1] >= len(est.pairs):
+        notes.append(
+            f"ambiguous: clock offsets {est.offset_ticks / TICKS_PER_SECOND:.3f} and "
+            f"{est.runner_up[0] / TICKS_PER_SECOND:.3f} each pair {len(est.pairs)} of "
+            f"{len(dated)} photos with snapshots, too few to tell them apart (the photos "
+            f"may be from another walk or day): nothing matched. If they are this walk's, "
+            f"give the offset (offset_s)")
+        return result(None, [])
+    if chance >= CHANCE_LIMIT:
+        notes.append(
+            f"the best clock offset pairs only {len(est.pairs)} of {len(dated)} photos with "
+            f"{len(snap_idx)} snapshots, and photos from another walk or day would line up as "
+            f"well by chance (about {chance:.1f} such alignments expected): nothing matched. "
+            f"If they are this walk's, give the offset (offset_s)")
+        return result(None, [])
     off_s = est.offset_ticks / TICKS_PER_SECOND
     where = "" if est.range_ticks is None else (
         f", within [{est.range_ticks[0] / TICKS_PER_SECOND:.3f}, "
@@ -409,6 +484,10 @@ def match_photos(walk, photos, options: PhotoOptions | None = None) -> PhotoMatc
         notes.append(f"nearly ambiguous: offset_s = {est.runner_up[0] / TICKS_PER_SECOND:.3f} "
                      f"matches {est.runner_up[1]} photos; check the matches, or give the "
                      f"offset (offset_s)")
+    if chance >= WEAK_CHANCE:
+        notes.append(f"weak match: photos from another walk would line up as well about "
+                     f"{_one_in(chance)} by chance ({len(est.pairs)} photo(s) matched); check "
+                     f"the matches, or give the offset (offset_s)")
     return result(est.offset_ticks, est.pairs, est.range_ticks)
 
 

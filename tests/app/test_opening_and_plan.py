@@ -244,3 +244,27 @@ def test_the_dock_layout_is_restored(win, tmp_path):
         assert not again.window.docks["composite"].isHidden()
     finally:
         again.close()
+
+
+@pytest.mark.parametrize("kept", [(2, 16), (2, 9, 16, 29)])
+def test_a_few_photos_that_could_line_up_by_chance_are_flagged(sample_copy, kept):
+    """Two photos left of the sample's 31 against its 30 snapshots pair as well at another
+    offset (refused, and the Problems panel says why); four are matched, with a warning
+    that three of them would pair at another offset."""
+    from app.automation import open_window
+    photos = sorted((sample_copy / "photos").iterdir())
+    for k, p in enumerate(photos):
+        if k not in kept:
+            p.unlink()
+    w = open_window(sample_copy)
+    try:
+        rows = [r[2] for r in w.window.problems.rows() if r[0] == "clock offset"]
+        if len(kept) == 2:
+            assert w.doc.match.offset_s is None and w.doc.match.matched == 0
+            assert any(r.startswith("not found: ambiguous: clock offsets") and
+                       "give the offset" in r for r in rows), rows
+        else:
+            assert w.doc.match.matched == len(kept)
+            assert any(r.startswith("nearly ambiguous") for r in rows), rows
+    finally:
+        w.close()

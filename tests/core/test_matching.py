@@ -13,8 +13,9 @@ from hypothesis import given, settings, strategies as st
 
 from sims_core import sim
 from sims_core.formats.walklog import TICKS_PER_SECOND, empty_records
-from sims_core.photos.matching import (PhotoMatch, align, apply_to_process_json, estimate_offset,
-                                match_folder, match_photos)
+from sims_core.photos.matching import (PhotoMatch, align, apply_to_process_json,
+                                       chance_alignments, estimate_offset, match_folder,
+                                       match_photos)
 from sims_core.photos.exif import PhotoInfo, PhotoOptions, scan_folder
 from sims_core.processing.walk import Walk
 
@@ -119,15 +120,8 @@ def test_wrong_manual_offset_matches_nothing_and_says_what_fits(walks):
     assert hint and f"{truth['camera_offset_s']:.0f}"[:8] in hint[0]
 
 
-_CHANCE = pytest.mark.xfail(strict=True, reason=(
-    "since walkers differ by seed (cadence, pace, lingering), another walk's photos line "
-    "up with half of a small walk's snapshots at some offset; MIN_MATCHED_FRACTION needs "
-    "revisiting for small sets"))
-
-
 @pytest.mark.parametrize("walk_name,photos_name", [
-    pytest.param("days", "corridor", marks=_CHANCE),
-    pytest.param("corridor", "days", marks=_CHANCE), ("subsec", "unset_rig")])
+    ("days", "corridor"), ("corridor", "days"), ("subsec", "unset_rig")])
 def test_photos_of_another_walk_match_nothing(walks, walk_name, photos_name):
     _, walk, _ = walks[walk_name]
     other, _, _ = walks[photos_name]
@@ -306,21 +300,31 @@ def test_align_and_estimate_on_arrays():
        offset=st.floats(-3e10, 3e10, allow_nan=False),
        deleted_share=st.floats(0, 0.3), extras=st.integers(0, 3), subsec=st.booleans())
 def test_random_walks_are_matched_exactly(seed, n, offset, deleted_share, extras, subsec):
-    """Snapshots > 2 s apart (so a deleted photo leaves no doubt), any offset, deletions and
-    photos taken with the rig off before and after the walk."""
+    """Snapshots > 2 s apart (so a deleted photo leaves no doubt), any offset, up to 30 % of
+    the photos deleted and photos taken with the rig off before and after the walk: matched
+    exactly, or (a few photos whose gaps another pair of snapshots repeats) refused as
+    ambiguous, never matched wrongly."""
     rng = np.random.default_rng(seed)
     snaps = np.cumsum(rng.uniform(2.1, 25, n)) + 60
     walk, idx = walk_with_snapshots(snaps.tolist())
-    keep = rng.random(n) >= deleted_share
-    keep[rng.integers(0, n)] = True
-    if keep.sum() < 2:
-        keep[:2] = True
+    keep = np.ones(n, bool)
+    keep[rng.permutation(n)[:min(int(deleted_share * n), n - 2)]] = False
     photos = [photo_at(f"SAM_{k:04d}.JPG", t, offset, subsec)
               for k, t in enumerate(snaps) if keep[k]]
     for e in range(extras):                     # the ID sheet before, others after the walk
         t = -rng.uniform(30, 200) if e == 0 else snaps[-1] + rng.uniform(30, 200) * e
         photos.append(photo_at(f"EXTRA_{e}.JPG", t, offset, subsec))
     m = match_photos(walk, photos)
+    if m.offset_s is None:
+        # refused: only for a tie, which must be real: two offsets apart pair as many
+        assert any(note.startswith("ambiguous: clock offsets") for note in m.notes)
+        dated = sorted(photos, key=lambda p: p.camera_ticks)
+        P = np.array([p.camera_ticks for p in dated])
+        R = np.array([int(p.time_resolution_s * TICKS_PER_SECOND) for p in dated])
+        S = np.sort(walk.records["timestamp"][walk.snapshot_idx].astype(np.int64))
+        est = estimate_offset(P, R, S, TICKS_PER_SECOND // 2)
+        assert est.runner_up is not None and est.runner_up[1] == len(est.pairs) <= 3
+        return
     want = [(idx[k], f"SAM_{k:04d}.JPG") for k in range(n) if keep[k]]
     assert [(r, p.name) for r, p in m.pairs] == want
     assert abs(m.offset_s - offset) < (0.002 if subsec else 1.0)
@@ -341,3 +345,62 @@ def test_bursts_without_deletions_stay_in_order(seed, n, offset):
     m = match_photos(walk, photos)
     assert [(r, p.name) for r, p in m.pairs] == [(i, f"SAM_{k:04d}.JPG")
                                                  for k, i in enumerate(idx)]
+
+
+# --- could it be chance? ------------------------------------------------------------------
+def test_chance_alignments_counts_the_ways_a_few_photos_line_up():
+    # three photos against twelve snapshots over 90 s, two within 2 s: 3 · 66 · 2/90
+    assert chance_alignments(3, 12, 2, 2.0, 90.0) == pytest.approx(3 * 66 * 2 / 90)
+    # every photo matched to its snapshot of a long walk: never chance
+    assert chance_alignments(31, 30, 30, 1.0, 600.0) < 1e-40
+    # fewer matched of the same sets, or a looser fit, is likelier to be chance
+    assert chance_alignments(10, 10, 3, 1.0, 300.0) > chance_alignments(10, 10, 5, 1.0, 300.0)
+    assert chance_alignments(5, 5, 3, 2.0, 300.0) > chance_alignments(5, 5, 3, 0.5, 300.0)
+    # nothing to align, and a window wider than the walk (every offset fits)
+    assert chance_alignments(1, 5, 2, 1.0, 60.0) == 0.0
+    assert chance_alignments(2, 2, 2, 100.0, 60.0) == pytest.approx(1.0)
+    # huge sets do not overflow
+    assert np.isfinite(chance_alignments(5000, 5000, 2500, 1.0, 1e5))
+
+
+def test_a_few_photos_that_could_be_chance_are_refused_and_the_offset_still_works():
+    """Two photos against a walk of twelve snapshots: two photos of any walk would line up
+    with two of them somewhere; the estimate is refused, a given offset still pairs."""
+    snaps = [5.0, 12.1, 16.9, 30.2, 33.0, 41.7, 55.3, 58.0, 66.4, 79.9, 84.2, 95.0]
+    walk, idx = walk_with_snapshots(snaps)
+    offset = 3_600.0
+    photos = [photo_at("A.JPG", snaps[3], offset), photo_at("B.JPG", snaps[8], offset)]
+    m = match_photos(walk, photos)
+    assert m.offset_s is None and m.matched == 0
+    # (here another pair of snapshots is as far apart, within the tolerance, too)
+    assert any(("by chance" in n or "ambiguous" in n) and "give the offset" in n
+               for n in m.notes)
+    given = match_photos(walk, photos, PhotoOptions(offset_s=offset))
+    assert [(r, p.name) for r, p in given.pairs] == [(idx[3], "A.JPG"), (idx[8], "B.JPG")]
+
+
+def test_two_offsets_that_pair_as_many_photos_are_ambiguous():
+    """Snapshots every 7.3 s: two photos 36.5 s apart pair with any two snapshots five
+    apart, at seven offsets; the matcher says so rather than choosing one."""
+    snaps = [5.0 + 7.3 * k for k in range(12)]
+    walk, _ = walk_with_snapshots(snaps)
+    photos = [photo_at("A.JPG", snaps[3], 3_600.0), photo_at("B.JPG", snaps[8], 3_600.0)]
+    m = match_photos(walk, photos)
+    assert m.offset_s is None and m.matched == 0
+    assert any(n.startswith("ambiguous: clock offsets") and "give the offset" in n.lower()
+               for n in m.notes)
+
+
+def test_a_small_folder_that_is_hardly_chance_is_matched_and_a_weak_one_says_so():
+    snaps = [10.0, 23.5, 47.5, 81.0]
+    walk, idx = walk_with_snapshots(snaps)
+    offset = -12_345.0
+    # all four: one way, and three more pairs each within a second over an 86 s walk
+    m = match_photos(walk, [photo_at(f"P{k}.JPG", t, offset) for k, t in enumerate(snaps)])
+    assert m.matched == 4 and not any(n.startswith("weak match") for n in m.notes)
+    # two of four: six ways, one more pair within a second (no other gap is 37.5 s)
+    m = match_photos(walk, [photo_at("P0.JPG", snaps[0], offset),
+                            photo_at("P2.JPG", snaps[2], offset)])
+    assert [(r, p.name) for r, p in m.pairs] == [(idx[0], "P0.JPG"), (idx[2], "P2.JPG")]
+    weak = [n for n in m.notes if n.startswith("weak match")]
+    assert weak and "1 time in" in weak[0]
