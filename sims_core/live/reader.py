@@ -28,11 +28,11 @@ from .ports import PortIdentity, explain, open_port
 
 #: a pause of the rig longer than this is reported (and shown in the statistics)
 SILENCE_S = 3.0
-#: bytes are gathered for this long after the first of a batch arrives, then decoded and
-#: processed together. Read as they come (a record or less at a time at 2,000 records a
-#: second), the decoder's and processor's work per call held the interpreter for 40 % of
-#: the time, and the window's thread waited for it; the batch adds at most this much to
-#: the latency (`benchmarks/live.py`)
+#: bytes are decoded and processed at most this often: those that arrive sooner after the
+#: last batch wait and go with the next. Read as they came (a record or less at a time at
+#: 2,000 records a second), the decoder's and processor's work per call held the
+#: interpreter for 40 % of the time, and the window's thread waited for it; the wait adds
+#: at most this much to the latency (`benchmarks/live.py`)
 BATCH_S = 0.025
 
 
@@ -197,20 +197,20 @@ class LiveReader:
                 waiting_noted = False
                 self._note(f"reconnected to {self.identity.describe()} (as {dev}); the "
                            f"capture continues")
+            lost = None               # the port failed; bytes read before it are kept
             try:
                 waiting = self._serial.in_waiting
                 data = self._serial.read(min(max(waiting, 1), 1 << 16))
-                rest = self.batch_s - (time.monotonic() - last_batch)
-                if data and rest > 0 and self._stop.wait(rest) is False:
+            except (serial.SerialException, OSError, TypeError, AttributeError) as e:
+                data, lost = b"", e
+            rest = self.batch_s - (time.monotonic() - last_batch)
+            if data and lost is None and rest > 0 and self._stop.wait(rest) is False:
+                try:
                     more = self._serial.in_waiting
                     if more:
                         data += self._serial.read(min(more, 1 << 16))
-            except (serial.SerialException, OSError, TypeError, AttributeError) as e:
-                self._connected = False
-                self._close_port()
-                self._note(f"disconnected: {explain(self.port, e)}"
-                           + ("; waiting for it to return" if self.reconnect else ""))
-                continue
+                except (serial.SerialException, OSError, TypeError, AttributeError) as e:
+                    lost = e
             now = time.monotonic()
             if data:
                 last_batch = now
@@ -244,6 +244,12 @@ class LiveReader:
                 self._latest = latest
                 self._latest_records = self._records
                 last_route = now
+            if lost is not None:
+                self._connected = False
+                self._close_port()
+                self._note(f"disconnected: {explain(self.port, lost)}"
+                           + ("; waiting for it to return" if self.reconnect else ""))
+                continue
             if now - last_sync >= self.fsync_s:
                 try:
                     fsync_file(self._file)

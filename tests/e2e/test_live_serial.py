@@ -191,3 +191,40 @@ def test_the_reader_decodes_in_batches_not_a_record_at_a_time(rigs, tmp_path):
     assert len(calls) <= took / BATCH_S * 1.2 + 5, (len(calls), records)
     src = open(LOG, "rb").read()
     assert out.read_bytes() == src[:out.stat().st_size]
+
+
+def test_bytes_read_before_the_port_fails_mid_batch_are_kept(tmp_path, monkeypatch):
+    """The adapter unplugged while a batch gathers: what was read is captured and decoded
+    before the disconnection is handled."""
+    import serial
+    from sims_core.live import reader as reader_mod
+    src = open(LOG, "rb").read()[:20_000]
+
+    class Unplugged:
+        """Gives the first 20,000 bytes, then fails as a pulled USB adapter does."""
+        def __init__(self):
+            self.reads = 0
+
+        @property
+        def in_waiting(self):
+            if self.reads:
+                raise serial.SerialException("device reports readiness to read but "
+                                             "returned no data")
+            return len(src)
+
+        def read(self, n):
+            self.reads += 1
+            return src[:n]
+
+        def close(self):
+            pass
+
+    monkeypatch.setattr(reader_mod, "open_port", lambda *a, **k: Unplugged())
+    out = tmp_path / "cap.dat"
+    r = reader_mod.LiveReader(str(tmp_path / "ttyFAKE"), out, reconnect=False, route_hz=0)
+    r.start()
+    r._thread.join(5)
+    r.stop()
+    assert out.read_bytes() == src
+    assert r.stats()["records"] == len(decode_bytes(src).records)
+    assert any("disconnected" in m for _, m in r.events())
