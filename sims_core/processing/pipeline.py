@@ -62,34 +62,37 @@ class LiveProcessor:
         self.settings = settings or Settings()
         self.method = method or self.settings.method
         self.source = source
-        self._chunks = []
-        self._elapsed = np.zeros(0, dtype=np.int64)
+        self._records = _Growing(walklog.RECORD_DTYPE)
+        self._elapsed = _Growing(np.int64)
         self._last_tick = None
         self._steps = StepDetector(self.settings)
         self._auto = self.settings.gyro_bias == "auto"
         self._filter = None if self._auto else headings.HeadingFilter(
             self.method, self.settings, bias=float(self.settings.gyro_bias))
-        self._heading = []
+        self._heading = _Growing(np.float64)
 
     def feed(self, records: np.ndarray) -> None:
         if len(records) == 0:
             return
-        prev_e = int(self._elapsed[-1]) if len(self._elapsed) else 0
+        done = self._elapsed.view()
+        prev_e = int(done[-1]) if len(done) else 0
         e = elapsed_ticks_from(records["timestamp"], self._last_tick, prev_e)
         dt = intervals_s(e, prev_e if self._last_tick is not None else None)
         t = e / walklog.TICKS_PER_SECOND
         self._last_tick = int(records["timestamp"][-1])
-        self._elapsed = np.concatenate((self._elapsed, e))
-        self._chunks.append(records)
+        self._elapsed.append(e)
+        self._records.append(records)
         self._steps.feed(records, t, dt)
         if self._filter is not None:
             self._heading.append(self._filter.run(records, dt))
 
     def walk(self) -> Walk:
-        recs = (np.concatenate(self._chunks) if self._chunks
-                else np.zeros(0, dtype=walklog.RECORD_DTYPE))
-        self._chunks = [recs] if len(recs) else []
-        return Walk(recs, self.source, "live")
+        """The walk so far: the records fed, as a read-only view (no copy of the walk)."""
+        w = Walk(self._records.view(), self.source, "live")
+        # the elapsed ticks were carried forward chunk by chunk, equal to the walk's own
+        # (`Walk.elapsed_ticks`): not worked out again over the whole walk at every result
+        w.__dict__["elapsed_ticks"] = self._elapsed.view()
+        return w
 
     def result(self, final: bool = False) -> Processed:
         """What `process` gives on the records fed so far (`final`: the walk has ended, so
@@ -100,11 +103,36 @@ class LiveProcessor:
         steps = self._steps.steps(w.t_s)
         if self._filter is None:
             return process(w, self.settings, self.method, steps=steps)
-        h = np.concatenate(self._heading) if self._heading else np.zeros(0)
-        self._heading = [h] if len(h) else []
+        h = self._heading.view()
         route = build_route(w, steps, h)
         return Processed(w, self.settings, self.method, h, float(self.settings.gyro_bias),
                          route, [])
+
+
+class _Growing:
+    """An array that grows at its end (the live walk): an append copies only the new items
+    (the capacity doubles), and `view()` is the filled part, read-only — a prefix that
+    later appends never change, so a route handed to a view stays as it was. Concatenating
+    the chunks at every result copied the whole walk (16 ms at 120,000 records, holding the
+    interpreter all along)."""
+
+    def __init__(self, dtype):
+        self._a = np.zeros(0, dtype=dtype)
+        self.n = 0
+
+    def append(self, x: np.ndarray) -> None:
+        need = self.n + len(x)
+        if need > len(self._a):
+            grown = np.empty(max(need, 2 * len(self._a), 1024), dtype=self._a.dtype)
+            grown[:self.n] = self._a[:self.n]
+            self._a = grown
+        self._a[self.n:need] = x
+        self.n = need
+
+    def view(self) -> np.ndarray:
+        v = self._a[:self.n]
+        v.flags.writeable = False
+        return v
 
 
 _warmed = False

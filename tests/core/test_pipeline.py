@@ -50,6 +50,23 @@ def test_a_prefix_of_the_live_walk_equals_the_batch_of_that_prefix(walk):
     np.testing.assert_array_equal(mid.route.steps.idx, ref.route.steps.idx)
 
 
+def test_a_live_result_stays_as_it_was_while_the_walk_grows(walk):
+    """The live walk grows in place (no copy of the whole walk at every result): a route
+    handed to a view earlier keeps its records, and nobody can write into them."""
+    live = LiveProcessor(Settings(), "kalman")
+    live.feed(walk.records[:1500])
+    early = live.result()
+    kept = early.walk.records.copy()
+    for a in range(1500, len(walk), 700):        # past several doublings of the buffer
+        live.feed(walk.records[a:a + 700])
+    late = live.result()
+    assert np.array_equal(early.walk.records, kept) and len(early.walk) == 1500
+    assert np.array_equal(late.walk.records, walk.records)
+    np.testing.assert_array_equal(late.walk.t_s, walk.t_s)
+    with pytest.raises(ValueError):
+        early.walk.records["gyro_rate"][0] = 0.0
+
+
 def test_the_sample_walk_closes_its_loop_like_the_thesis(walk):
     res = {m: process(walk, Settings(), m).route.loop_closure_percent for m in METHODS}
     # the thesis: about 9 % for the compass and the fusion methods, 29 % for the 2-D compass
