@@ -700,10 +700,8 @@ class Document(QObject):
                                    f"the camera?)"))
             if m.offset_s is None:
                 # why the photos' times settle no offset (too few pairs, chance, a tie)
-                why = next((n for n in m.notes if "nothing matched" in n), None)
-                out.append(Problem("clock offset", "", (
-                    "not found: no photo matches a snapshot" if why is None else
-                    f"not found: {why.split(': nothing matched')[0]}")
+                out.append(Problem("clock offset", "", "not found: " + (
+                    m.refused or "no photo matches a snapshot")
                     + "; give the offset (Photos ▸ Clock offset)"))
             else:
                 how = "given" if m.method == "manual" else "estimated"
@@ -713,7 +711,8 @@ class Document(QObject):
                                    f"{m.matched} photo(s) matched{resid}"))
             for note in m.notes:
                 if note.startswith(("nearly ambiguous", "weak match")):
-                    out.append(Problem("clock offset", "", note))
+                    out.append(Problem("clock offset", "", note.replace(
+                        "(offset_s)", "(Photos ▸ Clock offset)")))
         if out != self.problems:         # a route recomputed while dragging: usually the same
             self.problems = out
             self.problemsChanged.emit()

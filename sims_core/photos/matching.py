@@ -87,6 +87,8 @@ class PhotoMatch:
     offset_range_s: tuple | None = None
     tolerance_s: float = 0.5
     problems: list = field(default_factory=list)    # of the photo files (scan_folder)
+    # why the photos' times settled no offset (too few pairs, chance, a tie), or None
+    refused: str | None = None
 
     @property
     def matched(self) -> int:
@@ -289,12 +291,14 @@ def chance_alignments(n_photos: int, n_snapshots: int, k: int, window_s: float,
     """How many alignments of k photos with k snapshots as close as the estimate's would be
     expected by chance, were the photos another walk's.
 
-    Any k of the photos in order may meet any k of the snapshots in order; the first pair
-    fixes the offset, and each of the other k − 1 then falls within `window_s` of its
-    snapshot with probability q = window / span (the photos' times owe nothing to the walk
-    of `span_s` seconds): C(n_photos, k) · C(n_snapshots, k) · q^(k − 1). With a dozen
-    snapshots and three photos, two of them line up by chance about four times over; with
-    thirty photos matched it is never chance. Computed in logarithms (large sets).
+    Any k of the photos in order may meet any k of the snapshots in order; they pair at
+    one offset when their k differences photo − snapshot lie within `window_s` of each
+    other. Were the photos' times owed nothing by the walk of `span_s` seconds, those
+    differences would spread evenly over it, and k of them fall within a window of
+    q = window / span with probability k·q^(k−1) − (k−1)·q^k: in all
+    C(n_photos, k) · C(n_snapshots, k) · that. With a dozen snapshots and three photos, two
+    of them line up by chance several times over; with thirty photos matched it is never
+    chance. Computed in logarithms (large sets).
     """
     if k < 1 or n_photos < k or n_snapshots < k:
         return 0.0
@@ -304,7 +308,9 @@ def chance_alignments(n_photos: int, n_snapshots: int, k: int, window_s: float,
 
     def log_comb(n, r):
         return math.lgamma(n + 1) - math.lgamma(r + 1) - math.lgamma(n - r + 1)
-    log_e = log_comb(n_photos, k) + log_comb(n_snapshots, k) + (k - 1) * math.log(q)
+    # k q^(k-1) - (k-1) q^k = q^(k-1) (k - (k-1) q), positive for q <= 1
+    log_e = (log_comb(n_photos, k) + log_comb(n_snapshots, k) + (k - 1) * math.log(q)
+             + math.log(k - (k - 1) * q))
     return math.exp(min(log_e, 700.0))
 
 
@@ -316,12 +322,6 @@ def _pairing_window(P, R, S, est) -> float:
         s = int(S[j]) + int(est.offset_ticks)
         out = max(out, int(P[i]) - s, s - int(P[i]) - int(R[i]))
     return (int(R.max()) + 2 * max(out, 0)) / TICKS_PER_SECOND
-
-
-def walk_span_s(walk) -> float:
-    """The walk's length in rig time (s)."""
-    ts = walk.records["timestamp"]
-    return float(ts[-1] - ts[0]) / TICKS_PER_SECOND if len(ts) > 1 else 0.0
 
 
 def _one_in(expected: float) -> str:
@@ -447,33 +447,32 @@ def match_photos(walk, photos, options: PhotoOptions | None = None) -> PhotoMatc
             notes.append("the given offset matches no photo to a snapshot")
         return result(off, pairs)
 
+    def refuse(reason: str) -> PhotoMatch:
+        notes.append(f"{reason}: nothing matched. If they are this walk's, give the offset "
+                     f"(offset_s)")
+        m = result(None, [])
+        m.refused = reason
+        return m
+
     need = max(2, math.ceil(MIN_MATCHED_FRACTION * min(len(dated), len(snap_idx))))
     if est is None or len(est.pairs) < need:
         best = 0 if est is None else len(est.pairs)
-        notes.append(
-            f"no clock offset matches enough photos to snapshots (best: {best} of "
-            f"{len(dated)} photos and {len(snap_idx)} snapshots; at least {need} needed): "
-            f"the photos are probably from another walk or day; nothing matched. "
-            f"If they are this walk's, give the offset (offset_s)")
-        return result(None, [])
-    chance = chance_alignments(len(dated), len(snap_idx), len(est.pairs),
-                               _pairing_window(P, R, snap_t, est), walk_span_s(walk))
+        return refuse(f"no clock offset matches enough photos to snapshots (best: {best} of "
+                      f"{len(dated)} photos and {len(snap_idx)} snapshots; at least {need} "
+                      f"needed): the photos are probably from another walk or day")
     # another offset as good: which fits a little better within the tolerance is a guess
     if est.runner_up is not None and est.runner_up[1] >= len(est.pairs):
-        notes.append(
-            f"ambiguous: clock offsets {est.offset_ticks / TICKS_PER_SECOND:.3f} and "
-            f"{est.runner_up[0] / TICKS_PER_SECOND:.3f} each pair {len(est.pairs)} of "
-            f"{len(dated)} photos with snapshots, too few to tell them apart (the photos "
-            f"may be from another walk or day): nothing matched. If they are this walk's, "
-            f"give the offset (offset_s)")
-        return result(None, [])
+        return refuse(f"ambiguous: clock offsets {est.offset_ticks / TICKS_PER_SECOND:.3f} "
+                      f"and {est.runner_up[0] / TICKS_PER_SECOND:.3f} each pair "
+                      f"{len(est.pairs)} of {len(dated)} photos with snapshots, too few to "
+                      f"tell them apart (the photos may be from another walk or day)")
+    chance = chance_alignments(len(dated), len(snap_idx), len(est.pairs),
+                               _pairing_window(P, R, snap_t, est), walk.duration_s)
     if chance >= CHANCE_LIMIT:
-        notes.append(
-            f"the best clock offset pairs only {len(est.pairs)} of {len(dated)} photos with "
-            f"{len(snap_idx)} snapshots, and photos from another walk or day would line up as "
-            f"well by chance (about {chance:.1f} such alignments expected): nothing matched. "
-            f"If they are this walk's, give the offset (offset_s)")
-        return result(None, [])
+        return refuse(f"the best clock offset pairs only {len(est.pairs)} of {len(dated)} "
+                      f"photos with {len(snap_idx)} snapshots, and photos from another walk "
+                      f"or day would line up as well by chance (about {chance:.1f} such "
+                      f"alignments expected)")
     off_s = est.offset_ticks / TICKS_PER_SECOND
     where = "" if est.range_ticks is None else (
         f", within [{est.range_ticks[0] / TICKS_PER_SECOND:.3f}, "

@@ -246,11 +246,11 @@ def test_the_dock_layout_is_restored(win, tmp_path):
         again.close()
 
 
-@pytest.mark.parametrize("kept", [(2, 16), (2, 9, 16, 29)])
+@pytest.mark.parametrize("kept", [(2,), (2, 16), (2, 9, 16, 29)])
 def test_a_few_photos_that_could_line_up_by_chance_are_flagged(sample_copy, kept):
-    """Two photos left of the sample's 31 against its 30 snapshots pair as well at another
-    offset (refused, and the Problems panel says why); four are matched, with a warning
-    that three of them would pair at another offset."""
+    """One photo left of the sample's 31 is too few; two pair as well at another offset
+    against its 30 snapshots (refused, and the Problems panel says why); four are matched,
+    with a warning that three of them would pair at another offset."""
     from app.automation import open_window
     photos = sorted((sample_copy / "photos").iterdir())
     for k, p in enumerate(photos):
@@ -259,7 +259,14 @@ def test_a_few_photos_that_could_line_up_by_chance_are_flagged(sample_copy, kept
     w = open_window(sample_copy)
     try:
         rows = [r[2] for r in w.window.problems.rows() if r[0] == "clock offset"]
-        if len(kept) == 2:
+        assert not any("(offset_s)" in r for r in rows), rows     # the window's names
+        if len(kept) == 1:
+            assert w.doc.match.offset_s is None
+            assert rows == ["not found: no clock offset matches enough photos to snapshots "
+                            "(best: 1 of 1 photos and 30 snapshots; at least 2 needed): the "
+                            "photos are probably from another walk or day; give the offset "
+                            "(Photos ▸ Clock offset)"], rows
+        elif len(kept) == 2:
             assert w.doc.match.offset_s is None and w.doc.match.matched == 0
             assert any(r.startswith("not found: ambiguous: clock offsets") and
                        "give the offset" in r for r in rows), rows

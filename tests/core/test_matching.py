@@ -130,6 +130,10 @@ def test_photos_of_another_walk_match_nothing(walks, walk_name, photos_name):
     assert len(m.unmatched_photos) == len(os.listdir(other / "photos"))
     assert m.unmatched_snapshots == sorted(walk.snapshot_idx.tolist())
     assert any("another walk or day" in n for n in m.notes)
+    assert m.refused and "another walk or day" in m.refused
+    if (walk_name, photos_name) == ("days", "corridor"):
+        # two of three photos line up with two of twelve snapshots: no tie, but chance
+        assert "would line up as well by chance" in m.refused
 
 
 def test_sample_walk_matches_and_fills_the_process_json(tmp_path):
@@ -349,8 +353,13 @@ def test_bursts_without_deletions_stay_in_order(seed, n, offset):
 
 # --- could it be chance? ------------------------------------------------------------------
 def test_chance_alignments_counts_the_ways_a_few_photos_line_up():
-    # three photos against twelve snapshots over 90 s, two within 2 s: 3 · 66 · 2/90
-    assert chance_alignments(3, 12, 2, 2.0, 90.0) == pytest.approx(3 * 66 * 2 / 90)
+    # three photos against twelve snapshots over 90 s, two within 2 s of each other:
+    # 3 · 66 ways, each with probability 2q − q² (q = 2/90)
+    q = 2 / 90
+    assert chance_alignments(3, 12, 2, 2.0, 90.0) == pytest.approx(3 * 66 * (2 * q - q * q))
+    # the spread of k even differences within q: k q^(k-1) - (k-1) q^k
+    q = 0.1
+    assert chance_alignments(4, 4, 4, 10.0, 100.0) == pytest.approx(4 * q**3 - 3 * q**4)
     # every photo matched to its snapshot of a long walk: never chance
     assert chance_alignments(31, 30, 30, 1.0, 600.0) < 1e-40
     # fewer matched of the same sets, or a looser fit, is likelier to be chance
