@@ -87,17 +87,22 @@ def window(log, n, seconds, lab=False):
     settle.exec()
     cap = os.path.join(os.path.dirname(log), "win-cap.dat")
     gaps, last = [], [time.perf_counter()]
+    # per gap, the CPU time of the window's thread and of the whole process: the window's
+    # thread at work, waiting while another thread ran (the interpreter lock), or the
+    # process hardly running at all (descheduled on a shared 2-core VM, or blocked)
+    cpu, last_cpu = [], [time.thread_time(), time.process_time()]
 
     def tick():
-        now = time.perf_counter()
+        now, c = time.perf_counter(), (time.thread_time(), time.process_time())
         gaps.append(now - last[0])
-        last[0] = now
+        cpu.append((c[0] - last_cpu[0], c[1] - last_cpu[1]))
+        last[0], last_cpu[:] = now, c
     timer = QTimer()
     timer.setInterval(10)
     timer.timeout.connect(tick)
     w.start_live(port, capture=cap)
     timer.start()
-    last[0] = time.perf_counter()
+    last[0], last_cpu[:] = time.perf_counter(), (time.thread_time(), time.process_time())
     t_end = time.monotonic() + seconds + 5
     # Qt's own event loop, as the app runs it (a Python loop of processEvents and sleeps
     # takes the interpreter lock back after every sleep, which the app never does)
@@ -120,10 +125,22 @@ def window(log, n, seconds, lab=False):
     p.join(30)
     w.close()
     g = np.array(gaps) * 1e3
+    c = np.array(cpu) * 1e3
+    at = np.cumsum(g) / 1e3                     # s into the stream, at each gap's end
+    long = g > 50
+    busy = long & (c[:, 0] >= 0.5 * g)          # the window's thread at work most of it
+    idle = long & (c[:, 1] < 0.25 * g)          # the process used under a quarter of it
+    other = long & ~busy & ~idle                # another thread ran while the window waited
     print(f"window{' with the step signal and heading plots' if lab else ''} while streaming: "
           f"{st['records']} records shown live, {steps} steps; "
           f"event-loop gaps median {np.median(g):.1f} ms, p99 {np.percentile(g, 99):.1f} ms, "
-          f"largest {g.max():.1f} ms ({int((g > 50).sum())} over 50 ms of {len(g)})")
+          f"largest {g.max():.1f} ms ({int(long.sum())} over 50 ms of {len(g)}: "
+          f"{int(busy.sum())} with the window's thread busy, {int(other.sum())} with it "
+          f"waiting while another thread ran, {int(idle.sum())} with the process using under "
+          f"a quarter of the CPU: descheduled or blocked)")
+    print("  gaps over 50 ms (wall / window's thread CPU / process CPU, ms, at s into the "
+          "stream): " + ", ".join(f"{a:.0f}/{b:.0f}/{d:.0f} at {t:.1f}"
+                                  for a, (b, d), t in zip(g[long], c[long], at[long])))
 
 
 def main():
