@@ -21,7 +21,7 @@ re-estimate the offset from the pairs, pair again (twice); the offset that pairs
 photos, then with the least summed misfit, wins. It is accepted only when it pairs at least
 two photos and at least half of the smaller of the two sets (MIN_MATCHED_FRACTION), and
 when photos from another walk or day would not be expected to line up as well by chance
-(`chance_alignments`: two of three photos against a dozen snapshots do, a few times over;
+(`chance_alignments`: two of three photos against a dozen snapshots do, several times over;
 the match of a folder of photos to most of its snapshots never does), nor pair as many at
 another offset. An estimate a chance alignment could explain now and then is kept with a
 "weak match" note. A wrong match would put another walk's photos on this walk's map; a
