@@ -687,23 +687,31 @@ class Document(QObject):
             out.append(Problem("photos", "", f"no photo folder: the {len(walk.snapshot_idx)} "
                                f"snapshot(s) show no photos (File ▸ Open photo folder)"))
         if m is not None:
+            if m.offset_s is None:
+                # first, why the photos' times settle no offset (too few pairs, chance, a
+                # tie): every photo and snapshot is unmatched for that one reason
+                out.append(Problem("clock offset", "", "not found: " + (
+                    m.refused or "no photo matches a snapshot")
+                    + "; give the offset (Photos ▸ Clock offset)"))
             for p in m.problems:
                 subject, _, text = p.partition(": ")
                 out.append(Problem("photo file", os.path.basename(subject), text or p))
             for name in m.unmatched_photos:
                 out.append(Problem("unmatched photo", name,
                                    "no snapshot of the walk at its time (taken with the rig "
-                                   "off, or from another walk)"))
-            for r in m.unmatched_snapshots:
-                out.append(Problem("unmatched snapshot", f"record {int(r)}",
-                                   f"no photo at {walk.t_s[int(r)]:.1f} s (deleted from "
-                                   f"the camera?)"))
-            if m.offset_s is None:
-                # why the photos' times settle no offset (too few pairs, chance, a tie)
-                out.append(Problem("clock offset", "", "not found: " + (
-                    m.refused or "no photo matches a snapshot")
-                    + "; give the offset (Photos ▸ Clock offset)"))
-            else:
+                                   "off, or from another walk)" if m.offset_s is not None
+                                   else "not matched: no clock offset"))
+            if m.offset_s is None and m.unmatched_snapshots:
+                n = len(m.unmatched_snapshots)
+                out.append(Problem("unmatched snapshot", f"{n} record(s)",
+                                   f"no photo matched to the walk's {n} snapshot(s): no "
+                                   f"clock offset"))
+            elif m.offset_s is not None:
+                for r in m.unmatched_snapshots:
+                    out.append(Problem("unmatched snapshot", f"record {int(r)}",
+                                       f"no photo at {walk.t_s[int(r)]:.1f} s (deleted from "
+                                       f"the camera?)"))
+            if m.offset_s is not None:
                 how = "given" if m.method == "manual" else "estimated"
                 resid = "" if m.residual_s is None else f", median residual {m.residual_s:.3f} s"
                 out.append(Problem("clock offset", "", f"{how}: camera − rig = "

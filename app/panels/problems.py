@@ -42,7 +42,10 @@ class ProblemsPanel(QWidget):
             self.tree.addTopLevelItem(it)
         for col in (0, 1):
             self.tree.resizeColumnToContents(col)
-        files = sum(1 for p in self.doc.problems if p.kind not in ("clock offset",))
+        # the clock offset's own line ("estimated: …", "given: …") is information; an
+        # offset not found, ambiguous or weak is something to check
+        files = sum(1 for p in self.doc.problems if p.kind != "clock offset"
+                    or not p.text.startswith(("estimated:", "given:")))
         self.summary.setText(f"{files} item(s) to check" if files else "No problems with the files")
 
     def rows(self) -> list:

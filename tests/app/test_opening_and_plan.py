@@ -258,8 +258,17 @@ def test_a_few_photos_that_could_line_up_by_chance_are_flagged(sample_copy, kept
             p.unlink()
     w = open_window(sample_copy)
     try:
-        rows = [r[2] for r in w.window.problems.rows() if r[0] == "clock offset"]
+        every = w.window.problems.rows()
+        rows = [r[2] for r in every if r[0] == "clock offset"]
         assert not any("(offset_s)" in r for r in rows), rows     # the window's names
+        if len(kept) < 4:
+            # the reason first, and the 30 snapshots in one row (not "deleted?" each)
+            assert every[0][0] == "clock offset", every
+            assert [r[1:] for r in every if r[0] == "unmatched snapshot"] == [
+                ("30 record(s)", "no photo matched to the walk's 30 snapshot(s): no clock "
+                                 "offset")]
+            # a missing offset counts among the items to check
+            assert w.window.problems.summary.text() == f"{len(every)} item(s) to check"
         if len(kept) == 1:
             assert w.doc.match.offset_s is None
             assert rows == ["not found: no clock offset matches enough photos to snapshots "
