@@ -68,13 +68,15 @@ def coverage(records: np.ndarray, step_idx, hfov: float = DEFAULT_FOV[0],
     start = int(steps[-1]) + 1 if len(steps) else 0
     start = min(start, n - 1)
     snap = np.flatnonzero(records["snapshot"][start:].any(axis=1)) + start
-    yaw = records["camera_yaw"].astype(float)
-    pitch = records["camera_pitch"].astype(float)
-    roll = records["camera_roll"].astype(float)
-    around = snap if len(snap) else np.array([n - 1])
-    a = np.radians(yaw[around])
+    # only the spot's snapshots and the latest record (the walk so far is 10 times a
+    # second on the window's thread: converting whole columns cost 2 ms at 120,000 records)
+    used = np.append(snap, n - 1)
+    yaw = records["camera_yaw"][used].astype(float)
+    pitch = records["camera_pitch"][used].astype(float)
+    roll = records["camera_roll"][used].astype(float)
+    a = np.radians(yaw[:-1] if len(snap) else yaw[-1:])
     centre = math.degrees(math.atan2(np.sin(a).sum(), np.cos(a).sum())) % 360.0
-    shots = [frame(yaw[r], pitch[r], roll[r], centre, hfov, vfov, int(r),
-                   int(records["category"][r])) for r in snap.tolist()]
+    shots = [frame(yaw[k], pitch[k], roll[k], centre, hfov, vfov, int(r),
+                   int(records["category"][r])) for k, r in enumerate(snap.tolist())]
     now = frame(yaw[-1], pitch[-1], roll[-1], centre, hfov, vfov)
     return Coverage(centre, shots, now, start)
