@@ -19,7 +19,7 @@ from PySide6.QtWidgets import QCheckBox, QHBoxLayout, QLabel, QVBoxLayout, QWidg
 
 from sims_core.settings import METHODS
 
-from .throttle import ZoomDownsampling, on_screen
+from .throttle import ZoomDownsampling, live_time_end, on_screen
 
 #: a colour per method (Okabe & Ito, then greys), the same in both plots
 METHOD_COLOURS = {"compass": "#000000", "gyro": "#E69F00", "compass2d": "#56B4E9",
@@ -287,7 +287,7 @@ class HeadingView(QWidget):
 
     def _time_range(self, t) -> None:
         """The whole walk on a new walk (the step signal, linked, may not have drawn yet);
-        a growing one extends a minute at a time."""
+        a growing one extends in growing steps (`live_time_end`)."""
         if not len(t):
             return
         t0, t1 = float(t[0]), float(t[-1])
@@ -295,7 +295,7 @@ class HeadingView(QWidget):
         if self.doc.live is not None:
             if t1 > hi or getattr(self, "_ranged_t0", None) != t0:
                 self._ranged_t0 = t0
-                self.upper.setXRange(t0, t0 + 60.0 * ((t1 - t0) // 60.0 + 1), padding=0.0)
+                self.upper.setXRange(t0, live_time_end(t0, t1), padding=0.0)
         elif getattr(self, "_ranged_for", None) is not self.doc.walk:
             self._ranged_for = self.doc.walk
             self.upper.setXRange(t0, t1, padding=0.01)

@@ -20,7 +20,7 @@ from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 
 from sims_core.errors import SimsError
 
-from .throttle import Throttle, ZoomDownsampling, on_screen
+from .throttle import Throttle, ZoomDownsampling, live_time_end, on_screen
 
 #: the setting the threshold line drives, per step sensor
 THRESHOLD_SETTING = {"legs": "leg_threshold", "accnorm": "accnorm_threshold",
@@ -226,13 +226,12 @@ class SignalsView(QWidget):
             # paint would draw every sample)
             rng = None
             if len(t) and self.doc.live is not None:
-                # a growing walk: the time axis extends a minute at a time, not every redraw
+                # a growing walk: the time axis extends in growing steps, not every redraw
                 # (each new range redraws the axes and every curve)
                 lo, hi = self.plot.getPlotItem().vb.viewRange()[0]
                 if float(t[-1]) > hi or getattr(self, "_live_t0", None) != float(t[0]):
                     self._live_t0 = float(t[0])
-                    rng = (float(t[0]), float(t[0]) + 60.0 * (
-                        (float(t[-1]) - float(t[0])) // 60.0 + 1), 0.0)
+                    rng = (float(t[0]), live_time_end(float(t[0]), float(t[-1])), 0.0)
             elif len(t):
                 rng = (float(t[0]), float(t[-1]), 0.01)
             if rng is None:

@@ -1,7 +1,8 @@
 """At most so many redraws a second while the rig streams.
 
 A live walk grows ten times a second; the route follows every time, but a plot of the whole
-signal (tens of thousands of samples, re-ranged axes) need not: `Throttle(fn, hz)` calls
+signal (tens of thousands of samples, re-ranged axes) need not, and its time axis extends in
+growing steps (`live_time_end`): `Throttle(fn, hz)` calls
 `fn` at once when it last ran long enough ago, otherwise once when that time has come —
 never more often, and never loses the last call. Outside live mode it calls through.
 
@@ -42,6 +43,22 @@ class Throttle:
     def _run(self) -> None:
         self.last = time.monotonic()
         self.fn()
+
+
+#: a growing walk's time axis ends at the next of these lengths (minutes), then at whole
+#: hours: each new range redraws the axes and every curve of the whole-walk plots (about
+#: 100 ms with the step signal and heading plots on screen), so it moves nine times in the
+#: first hour, not sixty
+LIVE_SPANS_MIN = (1, 2, 5, 10, 15, 20, 30, 45, 60)
+
+
+def live_time_end(t0: float, t1: float) -> float:
+    """Where the time axis of a walk streamed since t0 and now at t1 ends (s)."""
+    elapsed = t1 - t0
+    for minutes in LIVE_SPANS_MIN:
+        if elapsed < 60.0 * minutes:
+            return t0 + 60.0 * minutes
+    return t0 + 3600.0 * (elapsed // 3600.0 + 1)
 
 
 def on_screen(widget) -> bool:

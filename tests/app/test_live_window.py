@@ -203,3 +203,15 @@ def test_the_coverage_guide_sets_only_the_frames_that_changed(qtbot):
     calls.clear()
     view.show_coverage(_cov([], 35))                 # a step: a new spot, no photo yet
     assert calls == [2] and not any(s.isVisible() for s in view._shots)
+
+
+def test_a_growing_walks_time_axis_extends_in_growing_steps():
+    """Each new range redraws every curve of the whole-walk plots: nine moves in the
+    first hour of a stream, then one an hour."""
+    from app.views.throttle import live_time_end
+    t0 = 1000.0
+    ends = [live_time_end(t0, t0 + s) - t0 for s in (0, 59.9, 60, 119, 121, 299, 301, 3599,
+                                                     3600, 7300)]
+    assert ends == [60, 60, 120, 120, 300, 300, 600, 3600, 7200, 10800]
+    moves = {live_time_end(0.0, s) for s in np.arange(0, 3600, 0.1)}
+    assert len(moves) == 9
