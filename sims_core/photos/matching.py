@@ -57,8 +57,9 @@ MIN_MATCHED_FRACTION = 0.5
 CHANCE_LIMIT = 1.0
 #: … and accepted with a note ("weak match") from this expectation up
 WEAK_CHANCE = 0.05
-#: distinct candidate offsets tried
+#: distinct candidate offsets tried, and more beside the deepest
 CANDIDATES = 8
+NEAR = 4
 #: above this many (photo, snapshot) pairs, candidates come from an even subset of photos
 MAX_PAIRS = 4_000_000
 
@@ -244,7 +245,18 @@ def _candidate_offsets(P, R, S, tol, k=CANDIDATES) -> list[int]:
             chosen.append(m)
             if len(chosen) == k:
                 break
-    return chosen
+    # next to the deepest place, the next deepest a little way off too: in a burst (several
+    # photos a second) neighbouring photos and snapshots overlap most at an offset a second
+    # or so from the true one, which pairs all but one of them
+    near: list[int] = []
+    fine = max(1, int(R.max()) // 4)
+    for q in rank[:20_000] if chosen else ():
+        m = int(mids[q])
+        if 0 < abs(m - chosen[0]) <= sep and all(abs(m - o) > fine for o in near):
+            near.append(m)
+            if len(near) == NEAR:
+                break
+    return chosen + near
 
 
 def estimate_offset(photo_ticks, resolution_ticks, snapshot_ticks,

@@ -9,7 +9,7 @@ import time
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import example, given, settings, strategies as st
 
 from sims_core import sim
 from sims_core.formats.walklog import TICKS_PER_SECOND, empty_records
@@ -339,6 +339,8 @@ def test_random_walks_are_matched_exactly(seed, n, offset, deleted_share, extras
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), n=st.integers(2, 30),
        offset=st.floats(-3e10, 3e10, allow_nan=False))
+# seven snapshots within 3.8 s: the deepest overlap sat 0.56 s off and paired 7 of 8
+@example(seed=1532581939, n=8, offset=27756855609.306503)
 def test_bursts_without_deletions_stay_in_order(seed, n, offset):
     """Snapshots as close as 0.2 s (several photos per EXIF second), none deleted."""
     rng = np.random.default_rng(seed)
