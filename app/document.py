@@ -687,7 +687,8 @@ class Document(QObject):
             out.append(Problem("photos", "", f"no photo folder: the {len(walk.snapshot_idx)} "
                                f"snapshot(s) show no photos (File ▸ Open photo folder)"))
         if m is not None:
-            if m.offset_s is None:
+            found = m.offset_s is not None
+            if not found:
                 # first, why the photos' times settle no offset (too few pairs, chance, a
                 # tie): every photo and snapshot is unmatched for that one reason
                 out.append(Problem("clock offset", "", "not found: " + (
@@ -699,24 +700,23 @@ class Document(QObject):
             for name in m.unmatched_photos:
                 out.append(Problem("unmatched photo", name,
                                    "no snapshot of the walk at its time (taken with the rig "
-                                   "off, or from another walk)" if m.offset_s is not None
+                                   "off, or from another walk)" if found
                                    else "not matched: no clock offset"))
-            if m.offset_s is None and m.unmatched_snapshots:
-                n = len(m.unmatched_snapshots)
-                out.append(Problem("unmatched snapshot", f"{n} record(s)",
-                                   f"no photo matched to the walk's {n} snapshot(s): no "
-                                   f"clock offset"))
-            elif m.offset_s is not None:
+            if found:
                 for r in m.unmatched_snapshots:
                     out.append(Problem("unmatched snapshot", f"record {int(r)}",
                                        f"no photo at {walk.t_s[int(r)]:.1f} s (deleted from "
                                        f"the camera?)"))
-            if m.offset_s is not None:
                 how = "given" if m.method == "manual" else "estimated"
                 resid = "" if m.residual_s is None else f", median residual {m.residual_s:.3f} s"
                 out.append(Problem("clock offset", "", f"{how}: camera − rig = "
                                    f"{m.offset_s:.3f} s ({offset_words(m.offset_s)}); "
                                    f"{m.matched} photo(s) matched{resid}"))
+            elif m.unmatched_snapshots:
+                n = len(m.unmatched_snapshots)
+                out.append(Problem("unmatched snapshot", f"{n} record(s)",
+                                   f"no photo matched to the walk's {n} snapshot(s): no "
+                                   f"clock offset"))
             for note in m.notes:
                 if note.startswith(("nearly ambiguous", "weak match")):
                     out.append(Problem("clock offset", "", note.replace(
