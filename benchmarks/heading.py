@@ -117,11 +117,11 @@ def main(argv=None):
     s_med, _ = timed(lambda: H.heading_series(walk, s, "kalman"), a.repeat)
 
     from sims_core.processing.heading.adaptive import adaptive_kernel, adaptive_params
-    an, mn, sd, prm = p.anorm, p.mnorm, p.sdip, adaptive_params(s)
+    an, mn, sd, ga, prm = p.anorm, p.mnorm, p.sdip, p.gangle, adaptive_params(s)
 
     def adaptive_run():
         out = np.empty(n)
-        adaptive_kernel(c, w, dt, an, mn, sd, prm, F.new_state("adaptive"), out)
+        adaptive_kernel(c, w, dt, an, mn, sd, ga, prm, F.new_state("adaptive"), out)
         return out
 
     adaptive_run()                                   # compiles (or loads the cache)

@@ -70,7 +70,7 @@ class Settings:
                           "scaled by the leg-gyro swing (Eq. 6.38)", "§6.4.1")
     stride_m: float = _f(0.65, "metres per step for stride_mode=metres", "m", 0, 5,
                          lo_open=True)
-    leg_length_m: float = _f(0.25, "stride_mode=swing: stride = the shank's inclination "
+    leg_length_m: float = _f(0.22, "stride_mode=swing: stride = the shank's inclination "
                              "range over the swing (rad) times this (Eq. 6.38); calibrate it "
                              "per walker with sims calibrate", "m", 0, 3, lo_open=True,
                              ref="§6.4.1")
@@ -116,13 +116,20 @@ class Settings:
                        ref="§7.5.4")
     # --- adaptive heading (SPEC §2.2, beyond the thesis; FIELD-NOTES: Fusion, VQF) ------
     adaptive_tau_s: float = _f(100.0, "adaptive: time constant of the compass correction of "
-                               "the integrated gyro heading (larger: trusts the gyro longer)",
+                               "the integrated gyro heading while moving (larger: trusts the "
+                               "gyro longer); until the correction has run this long it is "
+                               "the running mean of compass − heading",
                                "s", 0, 1e6, lo_open=True)
+    adaptive_rest_corr_tau_s: float = _f(10.0, "adaptive: time constant of the compass "
+                                         "correction at rest, where the compass is at its "
+                                         "best (no walking tilt, no lag in a turn)", "s", 0,
+                                         1e6, lo_open=True)
     adaptive_bias_tau_s: float = _f(1000.0, "adaptive: time constant of the gyro bias learnt "
                                     "from the compass while walking (the integral term; "
                                     "larger: slower)", "s", 0, 1e6, lo_open=True)
     adaptive_rest_tau_s: float = _f(0.5, "adaptive: time constant of the gyro bias learnt "
-                                    "while at rest (the rate at rest is all bias)", "s", 0,
+                                    "while at rest (the rate at rest is all bias: the bias "
+                                    "moves toward minus the rest's mean rate)", "s", 0,
                                     1e6, lo_open=True)
     adaptive_rest_dps: float = _f(2.0, "adaptive: at rest, the gyro rate stays within this "
                                   "of its low-passed value (VQF's 2 °/s)", "°/s", 0, 100,
@@ -145,6 +152,21 @@ class Settings:
     adaptive_recover_s: float = _f(20.0, "adaptive: a departure that lasts this long is taken "
                                    "as the new local field and the correction resumes "
                                    "(VQF's 20 s)", "s", 0, 1e6, lo_open=True)
+    adaptive_field_ref_tau_s: float = _f(20.0, "adaptive: while the field is trusted, the "
+                                         "local field follows |m| and the dip with this time "
+                                         "constant, so the rig's own iron, which moves |m| "
+                                         "with the heading, does not gate the correction "
+                                         "(VQF's 20 s; 0: the first record's field, kept)",
+                                         "s", 0, 1e6)
+    adaptive_gap_s: float = _f(0.1, "adaptive: across an interval longer than this (the "
+                               "rig's logging gaps, e.g. its garbage-collection pauses) the "
+                               "turn is the gyro's own integrated angle's change (record "
+                               "field gyro_angle_raw), which kept integrating through the gap, "
+                               "where it differs from the trapezoid by more than "
+                               "adaptive_angle_tol_deg", "s", 0, 2, lo_open=True)
+    adaptive_angle_tol_deg: float = _f(1.5, "adaptive: the integrated angle's change replaces "
+                                       "the trapezoid's across a gap only beyond this (the "
+                                       "angle is whole degrees)", "°", 0, 180)
 
     # --- photos (SPEC §1.4, §2.4, thesis §5.2.3) ------------------------------------------
     photo_offset_s: float | str = field(default="auto", metadata=dict(

@@ -492,8 +492,8 @@ def heading_table(walk, plan: Plan) -> np.ndarray:
                                        float(s.comp_c), st, out[j])
             elif method == "adaptive":
                 from ..processing.heading.adaptive import adaptive_kernel, adaptive_params
-                adaptive_kernel(c, w, dt, p.anorm, p.mnorm, p.sdip, adaptive_params(s), st,
-                                out[j])
+                adaptive_kernel(c, w, dt, p.anorm, p.mnorm, p.sdip, p.gangle,
+                                adaptive_params(s), st, out[j])
             else:
                 raise SimsError(f"unknown heading method {method!r}")
     for j in range(len(sv)):

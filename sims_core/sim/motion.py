@@ -8,9 +8,15 @@ tone at t = 0) and the last last about 3 s.
 
 The walker. Each seed draws one walker, so walks of different seeds differ in rhythm as
 the thesis's eight participants did (§7.6 found the gyro's error to differ by participant):
-a cadence of `cadence` × 0.88-1.12, a pace at the photo spots (every stand's timings × 0.8-1.5)
-and a habit of lingering there (up to 0-2.5 s more per photo stand, drawn per stand), the leg that
-starts a bout, and the leg-gyro swing below.
+a cadence of `cadence` × 0.88-1.12 (each bout at its own pace, × 0.95-1.05), a pace at the
+photo spots (every stand's timings × 0.8-1.5), a habit of lingering there (up to 0-2.5 s more
+per photo stand, drawn per stand), a look at the subject before the first shot (gamma
+distributed, shape 2, about the walker's own mean of 1-5 s), the leg that starts a bout, the
+leg-gyro swing and the shuffles below. The look is what makes photo times differ between
+walks: without it, walks of the same route took their photos at so nearly the same moments
+that one walk's photos paired with another walk's snapshots in 33 of the 56 ordered pairs of
+eight walks (seeds 100-107), covering 50-93 % of the snapshots; with it, in 13 of 56,
+covering 50-67 % (the bout's own pace alone changes nothing measurable: 11 of 56 without it).
 
 Steps. A bout of length D takes n steps of `stride` metres at full pace: the first two and
 last two are shorter (55 %, 85 %, ..., 85 %, 50 %), steps touching a corner arc 20 % shorter,
@@ -23,12 +29,20 @@ shank's inclination range over the swing × a length of the leg). Each step's ra
 stride / l_w ± 3 %, with l_w the walker's own length, so the lobe's integral follows the
 stride. The lobe is a half-sine before heel strike lasting 80 % of the step × (stride/L)^0.7
 (short steps swing quicker as well as through less), so its peak grows as (stride/L)^0.3 over
-the step's duration; at full stride the peak is A = 215-245 counts for the walker (≈ 520-590
+the step's duration; at full stride the peak is A = 235-265 counts for the walker (≈ 560-640
 °/s at the thesis's 2.4 °/s per count), which puts the shortest steps (the first and last of
-a bout, ≈ 75 % of A) at about 160-180 counts, clear of the thesis's 110-count threshold, as
-the thesis's participants' steps were (§4.8.1.1: 110 was a threshold common to all). 1.5 % of
-steps are weak (peak 75-90 %, the range likewise). Negative lobes at toe-off (20 % of the peak) and
-heel strike (30 %).
+a bout, ≈ 75 % of A) at about 175-200 counts, clear of the thesis's 110-count threshold, as
+the thesis's participants' steps were. 1.5 % of steps are weak (peak 75-90 %, the range
+likewise). Negative lobes at toe-off (20 % of the peak) and heel strike (30 %).
+
+Shuffles. The feet follow a turn of the torso at a photo spot: a turn past 10° moves the
+leading foot, past 35° both, once turning toward the subject and once back, each a 0.25-0.35 s
+half-cosine lobe on that leg's gyro that is not a step. Its peak is the walker's own
+75-108 counts × 0.8-1.0, so a threshold below a walker's shuffles counts them as steps
+and one above the shortest steps misses those: the step-error curve of the leg threshold is
+a trough, and 110 counts, just above every walker's shuffles, is the lowest threshold that
+suits all of them, which is how §4.8.1.1 chose it ("the lowest common threshold for all
+participants").
 
 Torso. Along the path the torso advances by a cubic Hermite per step, 10 % faster than the
 step's mean at heel strike and slower mid-stance, which gives the forward braking and
@@ -91,6 +105,7 @@ class Stand:
     raise_: tuple | None = None           # camera raised over (t0, t1)
     lower: tuple | None = None
     shots: list = field(default_factory=list)   # indices into Motion.shots
+    shuffles: list = field(default_factory=list)  # (time of the peak, leg, peak counts, s)
 
 
 @dataclass
@@ -239,6 +254,12 @@ class Motion:
             heel = -0.3 * np.exp(-0.5 * ((d - 0.03) / 0.035) ** 2)
             toe = -0.2 * np.exp(-0.5 * ((d + tsw[c] + 0.02) / 0.05) ** 2)
             out += np.where(inside, A[c] * (lobe + heel + toe), 0.0)
+        for stand in self.stands:
+            for mid, foot, peak, dur in stand.shuffles:
+                if foot != leg:
+                    continue
+                m = np.abs(t - mid) < 0.5 * dur
+                out[m] += peak * np.cos(np.pi * (t[m] - mid) / dur)
         return out
 
     def category_at(self, t) -> np.ndarray:
@@ -280,7 +301,8 @@ def _plan_bout(path, s_a, s_b, t0, bout, o, rng, walker):
             key=lambda m: abs(np.log(shaped(profile(m))[2])))
     f, on_arc, _ = shaped(profile(n) * rng.normal(1.0, 0.04, n))
     stride = f * L
-    T = (1.0 / walker["cadence"]) * rng.normal(1.0, 0.03, n) * np.where(on_arc, 1.05, 1.0)
+    # the bout's own pace (± 5 %), then each step's (± 3 %)
+    T = (1.0 / (walker["cadence"] * rng.uniform(0.95, 1.05))) * rng.normal(1.0, 0.03, n) * np.where(on_arc, 1.05, 1.0)
     T[0] *= 1.12
     T[-1] *= 1.1
     hs = t0 + np.cumsum(T)
@@ -325,7 +347,8 @@ def _schedule_stand(stop, idx, t_arrive, travel_heading, rng, shots_out, presses
         stand.raise_ = (r0, r0 + 0.8)
         t = r0 + 0.8
         aim_from = t
-        shot_t = t + rng.uniform(0.3, 0.7) * pace
+        # the look before the first shot: gamma-distributed about the walker's own mean
+        shot_t = t + rng.uniform(0.3, 0.7) * pace + rng.gamma(2.0, walker["look"] / 2.0)
         for j, plan in enumerate(stop.shots):
             if j > 0:
                 move_start = shots_out[-1].t + 0.15
@@ -349,6 +372,16 @@ def _schedule_stand(stop, idx, t_arrive, travel_heading, rng, shots_out, presses
         stand.turn = turn
         stand.turn_in = (t_arrive + 0.1, t_arrive + 0.9)
         stand.turn_out = (stand.t1 - 0.9, stand.t1 - 0.1)
+        # the feet follow a turn of the torso: a shuffle of each foot for a turn past 35°,
+        # of one foot from 10° (the leading foot first), at the middle of the turn
+        n_feet = 2 if abs(turn) > 35.0 else 1 if abs(turn) > 10.0 else 0
+        for a, b in (stand.turn_in, stand.turn_out):
+            leg = walker["first_leg"]
+            for k in range(n_feet):
+                dur = rng.uniform(0.25, 0.35)
+                mid = 0.5 * (a + b) + (k - 0.5 * (n_feet - 1)) * 0.45
+                stand.shuffles.append((float(mid), (leg + k) % 2,
+                                       float(walker["shuffle"] * rng.uniform(0.8, 1.0)), dur))
     return stand, category
 
 
@@ -359,12 +392,14 @@ def walker_traits(o, rng: np.random.Generator) -> dict:
     cadence = float(o.cadence * rng.uniform(0.88, 1.12))
     pace = float(rng.uniform(0.8, 1.5))
     linger = float(rng.uniform(0.0, 2.5))
-    peak = float(rng.uniform(215, 245))
+    peak = float(rng.uniform(235, 265))
+    look = float(rng.uniform(1.0, 5.0))
+    shuffle = float(rng.uniform(75.0, 108.0))
     # l_w such that a full stride's half-sine lobe of duration SWING_FRACTION / cadence
     # peaks at `peak` counts
     range_rad = np.radians(peak * LEG_DPS_PER_COUNT * 2.0 * SWING_FRACTION / cadence / np.pi)
     return {"first_leg": first_leg, "cadence": cadence, "pace": pace, "linger": linger,
-            "swing": peak, "leg_m": float(o.stride / range_rad)}
+            "look": look, "shuffle": shuffle, "swing": peak, "leg_m": float(o.stride / range_rad)}
 
 
 def build_motion(route: Route, o, rng: np.random.Generator) -> Motion:

@@ -246,7 +246,7 @@ def test_the_dock_layout_is_restored(win, tmp_path):
         again.close()
 
 
-@pytest.mark.parametrize("kept", [(2,), (2, 16), (2, 9, 16, 29)])
+@pytest.mark.parametrize("kept", [(2,), (2, 16), (1, 10, 19, 28)])
 def test_a_few_photos_that_could_line_up_by_chance_are_flagged(sample_copy, kept):
     """One photo left of the sample's 31 is too few; two pair as well at another offset
     against its 30 snapshots (refused, and the Problems panel says why); four are matched,

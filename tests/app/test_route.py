@@ -111,7 +111,15 @@ def test_picking_a_colour_repaints_the_markers(win, qtbot, monkeypatch):
 def test_a_two_category_marker_is_split_into_sectors(win):
     m = [m for m in win.markers() if len(m["categories"]) == 2][0]
     assert m["categories"] == [2, 3]
+    # the laps' markers at one spot overlap: show only this marker's categories, so that no
+    # other marker covers it
+    for cat in {c for o in win.markers() for c in o["categories"]} - set(m["categories"]):
+        win.set_category_visible(cat, False)
+    win.wait()
     c = _marker_pos(win, m["viewpoint"])
+    others = [_marker_pos(win, o["viewpoint"]) for o in win.markers()
+              if o["visible"] and o["viewpoint"] != m["viewpoint"]]
+    assert all((o - c).manhattanLength() > 30 for o in others), "the marker is covered"
     # sectors run clockwise from north: the first category on the right half, the second
     # on the left
     right = _pixel(win, c + QPoint(5, 0))

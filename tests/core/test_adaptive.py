@@ -10,7 +10,8 @@ import pytest
 from sims_core.analysis import sweep as sw
 from sims_core.processing import heading as H
 from sims_core.processing.heading import filters as F
-from sims_core.processing.heading.adaptive import A_GATE, adaptive_kernel, adaptive_params
+from sims_core.processing.heading.adaptive import (A_BIAS, A_GATE, adaptive_kernel,
+                                                   adaptive_params)
 from sims_core.processing.pipeline import LiveProcessor, process
 from sims_core.processing.walk import Walk
 from sims_core.settings import Settings
@@ -35,8 +36,16 @@ def _true(walk, truth):
 
 # --- toggle ----------------------------------------------------------------------------------
 
+def _walking(w, truth):
+    """Records between two steps of one bout (steps under 1.5 s apart)."""
+    ts = np.array([s["t_s"] for s in truth["steps"]])
+    j = np.clip(np.searchsorted(ts, w.t_s), 1, len(ts) - 1)
+    return (ts[j] - ts[j - 1] < 1.5) & (w.t_s > ts[0]) & (w.t_s < ts[-1])
+
+
 def test_toggle_reads_the_rate_by_default_and_the_change_when_asked(walk):
-    w = walk[0]
+    w, truth, _ = walk
+    walking = _walking(w, truth)
     rate = w.field("gyro_rate") - 5.2
     mean = np.r_[0.0, (rate[1:] + rate[:-1]) / 2]
     change = np.r_[0.0, w.dt_s[1:] * (rate[1:] + rate[:-1]) / 2]
@@ -49,7 +58,9 @@ def test_toggle_reads_the_rate_by_default_and_the_change_when_asked(walk):
         assert np.allclose(t[snap], np.mod(compass[snap], 360) + 360 * np.round(
             (t[snap] - np.mod(compass[snap], 360)) / 360), atol=1e-9), reading
         if reading == "rate":
-            assert snap.mean() > 0.4           # largely the compass: §7.6's toggle ≈ compass
+            # largely the compass while walking (§7.6's toggle ≈ compass); the walker stands
+            # at the photo spots most of the time, where the gyro holds
+            assert snap[walking].mean() > 0.6 and snap[~walking].mean() < 0.3
         else:
             assert snap.mean() < 0.1           # hardly ever: the literal reading
     assert np.array_equal(H.heading_series(w, S, "toggle"),
@@ -106,8 +117,8 @@ def _gate(walk, settings):
     prm = adaptive_params(settings)
     for k in range(len(walk)):
         adaptive_kernel.py_func(p.compass[k:k + 1], p.rate[k:k + 1], p.dt[k:k + 1],
-                                p.anorm[k:k + 1], p.mnorm[k:k + 1], p.sdip[k:k + 1], prm,
-                                st, o)
+                                p.anorm[k:k + 1], p.mnorm[k:k + 1], p.sdip[k:k + 1],
+                                p.gangle[k:k + 1], prm, st, o)
         gate[k] = st[A_GATE]
     return gate
 
@@ -136,6 +147,82 @@ def test_adaptive_gates_the_compass_off_in_a_disturbance_and_recovers():
     assert g2[650:700].all() and g2[600 + 5 * 30 + 40:].sum() == 0
 
 
+def _with_chip_angle(walk, heading):
+    """The gyro's own integrated angle of `heading` (whole degrees, as the rig stores it)."""
+    walk.records["gyro_angle_raw"] = np.mod(-np.rint(heading).astype(np.int64), 360)
+    return walk
+
+
+def _smooth_turn(t, t0, dur, deg):
+    u = np.clip((t - t0) / dur, 0.0, 1.0)
+    return deg * (3 * u * u - 2 * u * u * u)
+
+
+def test_adaptive_bridges_a_logging_gap_with_the_gyros_own_angle():
+    t = np.arange(0, 20, 1 / 30)
+    # a 60° turn at 2 s (the angle shows that it follows the rate), then a 90° turn at 10 s
+    # whose fastest 0.4 s falls into a logging gap of the rig
+    h = 40.0 + _smooth_turn(t, 2.0, 1.0, 60.0) + _smooth_turn(t, 10.0, 1.0, 90.0)
+    keep = ~((t > 10.3) & (t < 10.7))
+    full = _with_chip_angle(synthetic_walk(h, bias=0.0), h)
+    full.records["acc_z"] = -1.0 - 0.3 * np.sin(2 * np.pi * 2 * t)     # walking: no rest
+    syn = Walk(full.records[keep])
+    tt = t[keep]
+    s = S.replace(gyro_bias=0.0)
+    after = tt > 11.5
+    gyro = H.heading_series(syn, s, "gyro")
+    assert np.min(np.abs(gyro[after] - 190.0)) > 5.0       # the trapezoid cut the turn short
+    a = H.heading_series(syn, s, "adaptive")
+    assert np.max(np.abs(a[after] - 190.0)) < 1.5
+    # an angle that does not follow the rate (stuck at 0) is never taken
+    syn.records["gyro_angle_raw"] = 0
+    stuck = H.heading_series(syn, s, "adaptive")
+    soon = (tt > 11.0) & (tt < 11.5)       # before the compass correction moves it on
+    assert np.max(np.abs(stuck[soon] - gyro[soon])) < 1.0
+
+
+def test_adaptive_corrects_more_at_rest_where_the_compass_is_right():
+    t = np.arange(0, 80, 1 / 30)
+    syn = synthetic_walk(np.full(len(t), 40.0), bias=0.0)
+    walking = (t < 20) | (t >= 60)
+    # walking, the compass reads 10° high (its tilt error and lag); at rest it is right
+    syn.records["compass_heading"] = np.where(walking, 50.0, 40.0)
+    syn.records["acc_z"] = np.where(walking, -1.0 - 0.3 * np.sin(2 * np.pi * 2 * t), -1.0)
+    a = H.heading_series(syn, S.replace(gyro_bias=0.0), "adaptive")
+    assert abs(a[np.searchsorted(t, 19.9)] - 50.0) < 0.5   # the running mean at first
+    assert abs(a[np.searchsorted(t, 59.9)] - 40.0) < 0.5   # 40 s at rest: the compass there
+    assert a[-1] - 40.0 < 3.0                              # 20 s walking: tau 100 s
+
+
+def test_adaptive_learns_the_bias_from_the_whole_rest_not_its_last_moments():
+    # 10 s still, then a slow 90° turn: its first second creeps under adaptive_rest_dps,
+    # which the rest detector still counts as rest
+    t = np.arange(0, 16, 1 / 30)
+    h = 40.0 + _smooth_turn(t, 10.0, 5.0, 90.0)
+    syn = synthetic_walk(h, bias=0.0)
+    p = H.prepare(syn, S.replace(gyro_bias=0.0))
+    st = F.new_state("adaptive")
+    out = np.empty(len(t))
+    adaptive_kernel(p.compass, p.rate, p.dt, p.anorm, p.mnorm, p.sdip, p.gangle,
+                    adaptive_params(S), st, out)
+    assert abs(st[A_BIAS]) < 0.1                       # the bias is still 0
+
+
+def test_the_local_field_follows_the_rigs_own_iron():
+    # turning in circles, one turn in 30 s, the rig's soft iron moving |m| by ±7 % with the
+    # heading: no disturbance, and the correction must not be gated off
+    t = np.arange(0, 120, 1 / 30)
+    h = 12.0 * t
+    syn = synthetic_walk(h, bias=0.0)
+    scale = 1.0 + 0.07 * np.cos(np.radians(h))
+    for f in ("mag_x", "mag_y", "mag_z"):
+        syn.records[f] *= scale
+    syn.records["acc_z"] = -1.0 - 0.3 * np.sin(2 * np.pi * 2 * t)
+    s = S.replace(gyro_bias=0.0)
+    assert _gate(syn, s)[30 * 30:].mean() == 0.0
+    assert _gate(syn, s.replace(adaptive_field_ref_tau_s=0.0))[30 * 30:].mean() > 0.1
+
+
 def test_adaptive_learns_a_wrong_gyro_bias_at_rest(tmp_path):
     # the walk's gyro reads 2 °/s where the settings expect 5.2: −3.2 °/s left over
     simulate(tmp_path, SimOptions(seed=22, laps=3, photos=False, gyro_bias=2.0,
@@ -146,12 +233,12 @@ def test_adaptive_learns_a_wrong_gyro_bias_at_rest(tmp_path):
     p = H.prepare(w, S)
     st = F.new_state("adaptive")
     out = np.empty(len(w))
-    adaptive_kernel(p.compass, p.rate, p.dt, p.anorm, p.mnorm, p.sdip, adaptive_params(S),
-                    st, out)
+    adaptive_kernel(p.compass, p.rate, p.dt, p.anorm, p.mnorm, p.sdip, p.gangle,
+                    adaptive_params(S), st, out)
     learnt = -(p.bias + st[4])                        # the bias the filter ended with
     assert learnt == pytest.approx(truth["gyro"]["bias_end_dps"], abs=0.3)
     gyro = H.heading_series(w, S, "gyro")
-    e_g = np.abs(H.wrap180(gyro - true))[-300:].mean()
+    e_g = np.abs(gyro - true)[-300:].mean()          # both unwrapped: the whole drift
     e_a = np.abs(H.wrap180(out - true))[-300:].mean()
     assert e_g > 100 and e_a < 10
 

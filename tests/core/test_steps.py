@@ -28,8 +28,10 @@ def test_threshold_detector_has_hysteresis():
     assert out[:k].tolist() == [2, 8, 10] and armed is False
 
 
+# the single-axis accelerometer is the least reliable (§4.8.2); over the accuracy set it
+# counts -3.1 ± 5.7 % (docs/accuracy.md), which on the sample's 180 steps is up to 16
 @pytest.mark.parametrize("kw,tol", [({}, 6), ({"step_sensor": "accnorm"}, 8),
-                                    ({"step_sensor": "accz"}, 10)])
+                                    ({"step_sensor": "accz"}, 16)])
 def test_thesis_thresholds_count_the_true_steps(sample, kw, tol):
     walk, truth = sample
     st_ = detect_steps(walk, Settings().replace(**kw))

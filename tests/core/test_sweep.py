@@ -143,6 +143,9 @@ HEADING_SWEEPS = [  # setting, values, metric, method given (None: the sweep's c
     ("declination", np.array([-10.0, 0.0, 2.0, 45.0, 179.0]), "straight_heading_error_deg",
      None, "compass2d"),
     ("still_rate_dps", np.array([1.0, 3.0, 10.0]), "loop_closure_percent", None, "gyro"),
+    ("adaptive_rest_corr_tau_s", np.array([1.0, 10.0, 60.0]), "loop_closure_percent", None,
+     "adaptive"),
+    ("adaptive_gap_s", np.array([0.05, 0.1, 1.0]), "turn_error_deg", "adaptive", "adaptive"),
 ]
 
 

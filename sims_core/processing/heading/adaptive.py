@@ -8,27 +8,45 @@ manner of a complementary filter with an integral term (Mahony-style; the anchor
 FIELD-NOTES are Fusion/imufusion and VQF):
 
 - heading: gamma += dt (r_k + r_{k-1}) / 2 with r = omega + b (omega already carries the
-  gyro_bias offset); then, while the field is trusted,
-  gamma += dt / (tau + dt) · e with e = wrap180(compass − gamma), the innovation wrapped to
-  ±180° so a walk facing north never jumps (the state stays unwrapped);
+  gyro_bias offset). Across a logging gap of the rig (an interval over `adaptive_gap_s`,
+  such as its garbage-collection pauses, when a turn's peak can fall between two records)
+  the turn is instead the change of the gyro's own integrated angle (`gyro_angle_raw`,
+  whole degrees, which the chip keeps integrating through the gap) where the two differ by
+  more than `adaptive_angle_tol_deg`; the angle is used only once it has followed the rate
+  through a net turn of CHIP_CHECK_DEG (within 2° + 20 %), so a stuck or missing angle is
+  never taken;
+- the compass correction, while the field is trusted: gamma += dt / T · e with
+  e = wrap180(compass − gamma), the innovation wrapped to ±180° so a walk facing north
+  never jumps (the state stays unwrapped). T is `adaptive_rest_corr_tau_s` at rest, where
+  the compass is at its best, and `adaptive_tau_s` while moving, where its walking tilt
+  error and its lag through the turns (on a walk that turns one way, an error of one sign)
+  reach +7 to +13° on average on the simulated walks against about ±3° at rest; until the
+  correction has run for `adaptive_tau_s`, T is no more than that running time, so at
+  first the correction is the running mean of compass − gamma and the first reading's
+  error does not linger;
 - bias b, online, two ways:
   * at rest, quickly: a rest is a run of records where |a| stays within
     `adaptive_rest_acc_g` of 1 g, the rate within `adaptive_rest_dps` of the run's mean rate,
     and the compass within adaptive_rest_dps × adaptive_rest_s of where the run began
     (steadiness, as VQF's rest detector, so a wrong bias does not hide a rest). Once a run has
-    lasted `adaptive_rest_s` the rate there is all bias: b moves toward −omega with time
-    constant `adaptive_rest_tau_s` for as long as the rest lasts (the heading keeps
+    lasted `adaptive_rest_s` the rate there is all bias: b moves toward minus the run's mean
+    rate with time constant `adaptive_rest_tau_s` for as long as the rest lasts (the mean
+    over the whole run, so the slow start of a turn, which the run holds until the rate
+    departs by adaptive_rest_dps, weighs by its share of the run; the heading keeps
     integrating the corrected rate, so a slow turn the detector missed is not thrown away);
   * while walking, slowly: b += dt · e / (tau · adaptive_bias_tau_s), the integral term of
     the compass correction (while the field is trusted);
 - gate: |m| and the dip of the field (the angle between m and the accelerometer's "down",
   both low-passed over `adaptive_field_lp_s` so the walking tilt averages out) are compared
-  with the local field, learnt at the first record. While |m| departs by more than
-  `adaptive_mag_tol` (a fraction) or the dip by more than `adaptive_dip_tol_deg`, the compass
-  correction is off (VQF flags a disturbance at 10 % and 10°); it resumes as soon as both are
-  back. A departure lasting `adaptive_recover_s` is taken as the new local field (VQF's
-  "new field" time; Fusion forces recovery after a timeout likewise), so a walk that starts
-  in a disturbed spot or moves to another building recovers.
+  with the local field, learnt at the first record and then, while trusted, following |m|
+  and the dip with time constant `adaptive_field_ref_tau_s` (VQF's magRefTau), so the rig's
+  own iron, which moves |m| with the heading, does not gate the correction. While |m|
+  departs by more than `adaptive_mag_tol` (a fraction) or the dip by more than
+  `adaptive_dip_tol_deg`, the compass correction is off (VQF flags a disturbance at 10 % and
+  10°); it resumes as soon as both are back. A departure lasting `adaptive_recover_s` is
+  taken as the new local field (VQF's "new field" time; Fusion forces recovery after a
+  timeout likewise), so a walk that starts in a disturbed spot or moves to another
+  building recovers.
 
 Every constant is a setting (`settings.Settings.adaptive_*`). The kernel follows the
 conventions of `filters` (start at the first usable record, skipped non-finite records,
@@ -43,7 +61,7 @@ import numpy as np
 
 from ..._jit import kernel
 from .compass import nearest_branch, wrap180_scalar
-from .filters import EST, INIT, PREV_RATE, _begin, _interval, _ok, _skip
+from .filters import EST, INIT, NAN, PREV_RATE, _begin, _interval, _ok, _skip
 
 # state layout (INIT, CARRY, EST, PREV_RATE as in `filters`)
 A_BIAS = 4        # online bias correction added to the rate, °/s
@@ -59,11 +77,18 @@ A_REF_DIP = 13    # ... and its dip, degrees
 A_DIST_T = 14     # how long the field has departed from it, s
 A_REST = 15       # 1 while at rest (the run has lasted adaptive_rest_s)
 A_GATE = 16       # 1 while the compass correction is gated off (for inspection)
-A_STATE_LEN = 17
+A_PREV_G = 17     # the gyro's own angle at the previous used record (NaN: none)
+A_CORR_T = 18     # time the compass correction has run so far, s (up to tau)
+A_TRAP_SUM = 19   # the net turn by the trapezoid since the last check of the chip's angle
+A_CHIP_SUM = 20   # ... and by the chip's own angle over the same intervals
+A_CHIP_OK = 21    # 1 once the chip's angle has agreed with the rate through a turn
+A_STATE_LEN = 22
+
+CHIP_CHECK_DEG = 45.0   # the net turn over which the chip's angle is checked against the rate
 
 # parameter vector layout
 P_TAU, P_BIAS_TAU, P_REST_TAU, P_REST_DPS, P_REST_ACC, P_REST_S, P_MAG_TOL, P_DIP_TOL, \
-    P_LP_S, P_RECOVER_S = range(10)
+    P_LP_S, P_RECOVER_S, P_REF_TAU, P_GAP_S, P_ANGLE_TOL, P_REST_CORR_TAU = range(14)
 
 
 def adaptive_params(settings) -> np.ndarray:
@@ -72,7 +97,8 @@ def adaptive_params(settings) -> np.ndarray:
     return np.array([s.adaptive_tau_s, s.adaptive_bias_tau_s, s.adaptive_rest_tau_s,
                      s.adaptive_rest_dps, s.adaptive_rest_acc_g, s.adaptive_rest_s,
                      s.adaptive_mag_tol, s.adaptive_dip_tol_deg, s.adaptive_field_lp_s,
-                     s.adaptive_recover_s], dtype=np.float64)
+                     s.adaptive_recover_s, s.adaptive_field_ref_tau_s, s.adaptive_gap_s,
+                     s.adaptive_angle_tol_deg, s.adaptive_rest_corr_tau_s], dtype=np.float64)
 
 
 @kernel(inline=True)
@@ -85,7 +111,7 @@ def _dip_deg(sdip):
 
 
 @kernel
-def adaptive_kernel(c, w, dt, anorm, mnorm, sdip, prm, state, out):
+def adaptive_kernel(c, w, dt, anorm, mnorm, sdip, g, prm, state, out):
     """The adaptive heading (module docstring) of one chunk, continuing from `state`."""
     tau = prm[P_TAU]
     k_bias = 1.0 / (prm[P_TAU] * prm[P_BIAS_TAU])
@@ -98,6 +124,10 @@ def adaptive_kernel(c, w, dt, anorm, mnorm, sdip, prm, state, out):
     dip_tol = prm[P_DIP_TOL]
     lp_s = prm[P_LP_S]
     recover_s = prm[P_RECOVER_S]
+    ref_tau = prm[P_REF_TAU]
+    gap_s = prm[P_GAP_S]
+    angle_tol = prm[P_ANGLE_TOL]
+    rest_corr_tau = prm[P_REST_CORR_TAU]
     for k in range(len(c)):
         usable = (_ok(c[k]) and _ok(w[k]) and _ok(dt[k]) and _ok(anorm[k]) and _ok(mnorm[k])
                   and _ok(sdip[k]))
@@ -116,6 +146,7 @@ def adaptive_kernel(c, w, dt, anorm, mnorm, sdip, prm, state, out):
                 state[A_DIST_T] = 0.0
                 state[A_REST] = 0.0
                 state[A_GATE] = 0.0
+                state[A_PREV_G] = g[k]
             continue
         if not usable:
             _skip(state, dt[k])
@@ -141,6 +172,10 @@ def adaptive_kernel(c, w, dt, anorm, mnorm, sdip, prm, state, out):
                 gated = False
         else:
             state[A_DIST_T] = 0.0
+            if ref_tau > 0.0:                      # the trusted field, followed slowly
+                b = h / (ref_tau + h)
+                state[A_REF_M] += b * (state[A_MLP] - ref_m)
+                state[A_REF_DIP] += b * (dip - state[A_REF_DIP])
         state[A_GATE] = 1.0 if gated else 0.0
         # --- rest: a steady run of records -----------------------------------------------
         run_t = state[A_RUN_T]
@@ -156,18 +191,43 @@ def adaptive_kernel(c, w, dt, anorm, mnorm, sdip, prm, state, out):
             state[A_RUN_G0] = state[EST]
             state[A_RUN_C0] = cu
         if state[A_RUN_T] >= rest_s:
-            # at rest: the rate is all bias
+            # at rest: the rate is all bias; its mean over the whole run, so that the start
+            # of a slow turn, which the run holds until it departs by adaptive_rest_dps,
+            # weighs by its share of the run, not by the last half second
             state[A_REST] = 1.0
-            state[A_BIAS] += h / (rest_tau + h) * (-w[k] - state[A_BIAS])
+            state[A_BIAS] += h / (rest_tau + h) * (-state[A_RUN_INT] / state[A_RUN_T]
+                                                   - state[A_BIAS])
         else:
             state[A_REST] = 0.0
         r = w[k] + state[A_BIAS]
-        state[EST] += h * (r + state[PREV_RATE]) * 0.5
+        turn = h * (r + state[PREV_RATE]) * 0.5
+        if h > 0.0 and _ok(g[k]) and _ok(state[A_PREV_G]):
+            chip = wrap180_scalar(g[k] - state[A_PREV_G])
+            if h > gap_s:
+                # a logging gap: the gyro's own angle kept integrating through it (once it
+                # has shown that it follows the rate: a stuck or missing angle never does)
+                if state[A_CHIP_OK] == 1.0 and abs(chip - turn) > angle_tol:
+                    turn = chip
+            else:
+                state[A_TRAP_SUM] += turn
+                state[A_CHIP_SUM] += chip
+                net = abs(state[A_TRAP_SUM])
+                if net >= CHIP_CHECK_DEG:
+                    agree = abs(state[A_CHIP_SUM] - state[A_TRAP_SUM]) <= 2.0 + 0.2 * net
+                    state[A_CHIP_OK] = 1.0 if agree else 0.0
+                    state[A_TRAP_SUM] = 0.0
+                    state[A_CHIP_SUM] = 0.0
+        state[A_PREV_G] = g[k] if h > 0.0 else NAN
+        state[EST] += turn
         state[PREV_RATE] = r
         # --- the compass correction ------------------------------------------------------
         if not gated and h > 0.0:
+            # the running mean of compass − heading until the correction has run for tau,
+            # then the time constant tau: the start's compass error does not linger
+            state[A_CORR_T] = min(tau, state[A_CORR_T] + h)
+            t_c = rest_corr_tau if state[A_REST] == 1.0 else tau
             e = wrap180_scalar(c[k] - state[EST])
-            state[EST] += h / (tau + h) * e
+            state[EST] += h / min(state[A_CORR_T], t_c) * e
             if state[A_REST] == 0.0:
                 state[A_BIAS] += h * k_bias * e
         out[k] = state[EST]

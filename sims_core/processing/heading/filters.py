@@ -249,7 +249,9 @@ NEEDS = {"compass": ("compass_heading",), "gyro": ("compass_heading", "gyro_rate
                           "acc_x", "acc_y", "acc_z"),
          "adaptive": ("compass_heading", "gyro_rate", "mag_x", "mag_y", "mag_z",
                       "acc_x", "acc_y", "acc_z")}
-FIELDS = ("compass_heading", "gyro_rate", "mag_x", "mag_y", "mag_z", "acc_x", "acc_y", "acc_z")
+FIELDS = ("compass_heading", "gyro_rate", "mag_x", "mag_y", "mag_z", "acc_x", "acc_y", "acc_z",
+          "gyro_angle_raw")
+#: read when given, not needed: the adaptive method bridges the rig's logging gaps with it
 
 
 def load_calibration(settings) -> MagCalibration | None:
@@ -320,8 +322,19 @@ def _sin_dip(p):
     return np.ascontiguousarray(s)
 
 
+def _gyro_angle(p):
+    """The gyro's own integrated angle as a heading, (−raw) mod 360 (Appendix D); NaN where
+    the records do not carry it."""
+    raw = p.a.get("gyro_angle_raw")
+    if raw is None:
+        return np.full(len(p.dt), np.nan)
+    raw = np.asarray(raw, dtype=np.float64)
+    return np.ascontiguousarray(np.mod(-raw, 360.0))
+
+
 _DERIVED = {
     "compass": lambda p: p._get("compass_heading"),
+    "gangle": _gyro_angle,
     "rate": lambda p: p._get("gyro_rate") + p.bias,
     "mag_cal": _mag,
     "h2d": lambda p: compass2d_raw(*_mag_xy(p), p.decl),
@@ -356,7 +369,7 @@ def run_method(method: str, p: Prepared, settings, state: np.ndarray) -> np.ndar
                             float(s.comp_c), state, out)
     elif method == "adaptive":
         from .adaptive import adaptive_kernel, adaptive_params
-        adaptive_kernel(p.compass, p.rate, p.dt, p.anorm, p.mnorm, p.sdip,
+        adaptive_kernel(p.compass, p.rate, p.dt, p.anorm, p.mnorm, p.sdip, p.gangle,
                         adaptive_params(s), state, out)
     else:
         raise SimsError(f"unknown heading method {method!r}: choose one of "
