@@ -24,6 +24,7 @@ sys.path.insert(0, ROOT)
 
 from sims_core import sim  # noqa: E402
 from sims_core.processing.pipeline import process  # noqa: E402
+from sims_core.processing.route import build_route  # noqa: E402
 from sims_core.settings import METHODS, Settings  # noqa: E402
 from sims_core.processing.steps import detect_steps  # noqa: E402
 from sims_core.processing.walk import Walk  # noqa: E402
@@ -43,34 +44,51 @@ HARD = [("interference 0.3 G", {"interference": 0.3}),
         ("gyro bias 8 °/s (settings −5.2)", {"gyro_bias": 8.0}),
         ("gyro bias 0 °/s and interference 0.3 G", {"gyro_bias": 0.0, "interference": 0.3})]
 THRESHOLDS = np.arange(20.0, 241.0, 10.0)
+TRUE = "true heading"    # the route along the simulator's true heading: the strides' own error
 
 
 def loop_table(seeds, laps, tmp, extra=None, thresholds=False):
     """{stride mode: {method: [per walk]}}, step counts and the threshold curve."""
     from sims_core.analysis.sweep import threshold_counts
-    loop = {mode: {m: [] for m in METHODS} for mode in ("unit", "swing")}
+    loop = {mode: {m: [] for m in (*METHODS, TRUE)} for mode in ("unit", "swing")}
+    loop["rms"] = {m: [] for m in METHODS}
+    loop["pos"] = {m: [] for m in METHODS}
     steps = {d: [] for d in DETECTORS}
-    curve = []
+    curve, n_steps = [], []
     for seed in seeds:
         out = os.path.join(tmp, f"walk{seed}-{abs(hash(json.dumps(extra or {}))) % 10**6}")
         sim.simulate(out, sim.SimOptions(seed=seed, laps=laps, photos=False, **(extra or {})))
         truth = json.load(open(os.path.join(out, "truth.json")))
         n_true = len(truth["steps"])
         walk = Walk.load(out)
+        p = truth["path"]
+        true_h = np.interp(walk.t_s, p["t_s"], np.unwrap(np.array(p["heading"]), period=360))
         for mode in ("unit", "swing"):
             base = Settings(stride_mode=mode)
             found = detect_steps(walk, base)
+            along = build_route(walk, found, true_h)
             for m in METHODS:
-                loop[mode][m].append(process(walk, base, m, steps=found).route.loop_closure_percent)
+                done = process(walk, base, m, steps=found)
+                loop[mode][m].append(done.route.loop_closure_percent)
+                if mode == "unit":
+                    ref = true_h + (base.declination if m == "compass2d" else 0.0)
+                    e = (done.heading - ref + 180.0) % 360.0 - 180.0
+                    loop["rms"][m].append(float(np.sqrt(np.mean(e * e))))
+                else:
+                    d = np.hypot(done.route.x - along.x, done.route.y - along.y)
+                    loop["pos"][m].append(100.0 * float(np.sqrt(np.mean(d * d)))
+                                          / along.path_length)
+            loop[mode][TRUE].append(along.loop_closure_percent)
         if thresholds:
             base = Settings()
             for sensor, method in DETECTORS:
                 st = detect_steps(walk, base.replace(step_sensor=sensor, step_method=method))
                 steps[(sensor, method)].append(100.0 * (len(st) - n_true) / n_true)
             per = [base.replace(leg_threshold=float(v)) for v in THRESHOLDS]
-            curve.append(np.abs(threshold_counts(walk, per) - n_true) / n_true * 100)
+            curve.append(np.abs(threshold_counts(walk, per) - n_true))
+            n_steps.append(n_true)
         print(f"walk seed {seed} {extra or ''}", file=sys.stderr, flush=True)
-    return loop, steps, np.array(curve)
+    return loop, steps, (np.array(curve), np.array(n_steps))
 
 
 def ms(v):
@@ -98,7 +116,8 @@ def main():
     _jit.activate()                      # many walks: the compiled kernels pay at once
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
-        loop, steps, curve = loop_table(seeds, a.laps, tmp, thresholds=True)
+        loop, steps, (miss, n_true) = loop_table(seeds, a.laps, tmp, thresholds=True)
+        pct = miss / n_true[:, None] * 100.0
         hard = [(name, loop_table(seeds[:a.hard_walks], a.laps, tmp, extra)[0])
                 for name, extra in HARD]
     took = time.perf_counter() - t0
@@ -109,8 +128,8 @@ def main():
         "",
         f"Produced by `{cmd}` (seeds {seeds[0]}–{seeds[-1]}, {a.laps} counter-clockwise laps "
         "around the table each, the default settings; each seed is a different walker: "
-        "cadence, pace at the photo spots, leg swing, the rig's iron, the gyro's switch-on "
-        f"bias); it took {took:.0f} s on {platform.machine()} with Python "
+        "cadence, pace and look before shooting at the photo spots, leg swing and shuffles, "
+        f"the rig's iron, the gyro's switch-on bias); it took {took:.0f} s on {platform.machine()} with Python "
         f"{platform.python_version()}. Figures are mean ± one standard deviation over the "
         "walks.",
         "",
@@ -122,8 +141,9 @@ def main():
         "swing lobe (the percentage does not depend on `leg_length_m`).",
         "",
         "| method | unit strides (%) | swing strides (%) | − compass, unit (pp) | "
-        "− compass, swing (pp) | thesis (%) | thesis − compass (pp, Šidák p) |",
-        "|---|---|---|---|---|---|---|",
+        "− compass, swing (pp) | thesis (%) | thesis − compass (pp, Šidák p) | "
+        "heading error, rms (°) | position error from the heading, rms (% of path) |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for m in METHODS:
         du = np.mean(np.subtract(loop["unit"][m], loop["unit"]["compass"]))
@@ -131,9 +151,20 @@ def main():
         th = THESIS_DIFF.get(m)
         thd = f"{th[0]} (p {th[1]})" if th else ("0" if m == "compass" else "—")
         lines.append(f"| {m} | {ms(loop['unit'][m])} | {ms(loop['swing'][m])} | "
-                     f"{du:+.2f} | {dsw:+.2f} | {THESIS[m]} | {thd} |")
-    means = {mode: {m: float(np.mean(loop[mode][m])) for m in METHODS} for mode in loop}
+                     f"{du:+.2f} | {dsw:+.2f} | {THESIS[m]} | {thd} | "
+                     f"{ms(loop['rms'][m])} | {ms(loop['pos'][m])} |")
+    lines.append(f"| *{TRUE}* | {ms(loop['unit'][TRUE])} | {ms(loop['swing'][TRUE])} | "
+                 "| | | | 0 | 0 |")
+    means = {mode: {m: float(np.mean(loop[mode][m])) for m in loop[mode]} for mode in loop}
     lines += [
+        "",
+        f"*{TRUE}*: the route of the same steps along the simulator's true heading of the "
+        "torso (what the compass and gyro measure), the error the strides leave with a "
+        "perfect heading. Heading error: every record's heading against that true heading, "
+        "over the whole walk; loop closure sees only the part of it tied to the place on "
+        "the lap. Position error from the heading: the rms distance between each step's "
+        "position along the method's heading and along the true heading (the same steps "
+        "and swing strides), so the strides' own error does not enter it.",
         "",
         "The thesis's differences are Figure 77's mean differences (I − J) with I = the "
         "tilt-compensated compass, sign turned so that a positive figure is worse than the "
@@ -148,8 +179,9 @@ def main():
         "and the gyro on that walk, and under 3 % of the path on 10-lap walks.",
         "",
         "| walks | strides | adaptive ≤ min(compass, gyro) | worst excess (pp) | "
-        "adaptive mean (%) | adaptive worst (%) | compass mean | gyro mean |",
-        "|---|---|---|---|---|---|---|---|",
+        "adaptive mean (%) | adaptive worst (%) | compass mean | gyro mean | "
+        "true heading mean |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     sets = [(f"accuracy set ({a.walks})", loop)] + [(f"{name} ({a.hard_walks})", lp)
                                                      for name, lp in hard]
@@ -159,7 +191,26 @@ def main():
             lines.append(f"| {name} | {mode} | {k}/{n} | {excess:+.2f} | "
                          f"{np.mean(lp[mode]['adaptive']):.2f} | {worst:.2f} | "
                          f"{np.mean(lp[mode]['compass']):.2f} | "
-                         f"{np.mean(lp[mode]['gyro']):.2f} |")
+                         f"{np.mean(lp[mode]['gyro']):.2f} | "
+                         f"{np.mean(lp[mode][TRUE]):.2f} |")
+    for key, what, unit in (("rms", "heading error (rms over every record)", "°"),
+                            ("pos", "position error of the steps from the heading (rms "
+                             "distance to the same steps along the true heading, swing "
+                             "strides, % of the path)", "pp")):
+        lines += [
+            "",
+            f"The same walks by {what}:",
+            "",
+            f"| walks | adaptive ≤ min(compass, gyro) | worst excess ({unit}) | "
+            "adaptive mean | adaptive worst | compass mean | gyro mean |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for name, lp in sets:
+            k, n, excess, worst = adaptive_check(lp[key])
+            lines.append(f"| {name} | {k}/{n} | {excess:+.2f} | "
+                         f"{np.mean(lp[key]['adaptive']):.2f} | {worst:.2f} | "
+                         f"{np.mean(lp[key]['compass']):.2f} | "
+                         f"{np.mean(lp[key]['gyro']):.2f} |")
     lines += [
         "",
         "## Step-error curve of the leg threshold (SPEC §2.1, thesis §4.8.1.1, Figure 8)",
@@ -169,12 +220,21 @@ def main():
         "",
         "| threshold | " + " | ".join(f"{v:.0f}" for v in THRESHOLDS) + " |",
         "|---|" + "---|" * len(THRESHOLDS),
-        "| error (%) | " + " | ".join(f"{v:.2f}" for v in curve.mean(axis=0)) + " |",
+        "| error (%) | " + " | ".join(f"{v:.2f}" for v in pct.mean(axis=0)) + " |",
         "",
     ]
-    flat = THRESHOLDS[curve.mean(axis=0) <= curve.mean(axis=0).min() + 0.05]
-    lines += [f"Within 0.05 pp of the lowest error: {flat.min():.0f}–{flat.max():.0f} counts "
-              f"(110 {'inside' if flat.min() <= 110 <= flat.max() else 'outside'}).", ""]
+    good = miss <= miss.min(axis=1, keepdims=True) + 2      # within two steps of its best
+    common = THRESHOLDS[good.all(axis=0)]
+    mean = pct.mean(axis=0)
+    lowest = THRESHOLDS[int(np.argmin(mean))]
+    at110 = float(mean[THRESHOLDS == 110.0][0])
+    lines += [
+        f"Lowest mean error at {lowest:.0f} counts ({mean.min():.2f} %); 110 counts: "
+        f"{at110:.2f} %. Thresholds within two steps of every walk's own best count: "
+        + (f"{', '.join(f'{v:.0f}' for v in common)} counts, the lowest {common.min():.0f}"
+           if len(common) else "none")
+        + " (§4.8.1.1 chose 110 counts as \"the lowest common threshold for all "
+        "participants\").", ""]
     lines += [
         "## Step count error by detector (SPEC §2.1, thesis §4.8.2)",
         "",
@@ -205,6 +265,24 @@ def main():
         "closes), which is why the gyro does well here even with a wrong bias; what it does "
         "see is heading error tied to the place on the lap (the compass's iron, lag and "
         "interference).",
+        f"- With unit strides the true heading itself closes to {means['unit'][TRUE]:.1f} %, "
+        "so unit-stride loop closure cannot rank the heading methods: a figure below it (the "
+        "gyro's with a wrong bias) is the heading's drift happening to offset the strides' "
+        f"error. With swing strides the floor is {means['swing'][TRUE]:.2f} %: the adaptive "
+        f"method's {means['swing']['adaptive']:.2f} % and the gyro's "
+        f"{means['swing']['gyro']:.2f} % are within a point of it, and which of the two is "
+        "lower on a walk is decided by a few tenths.",
+        f"- The adaptive method has the lowest heading error on "
+        f"{adaptive_check(loop['rms'])[0]} of {a.walks} walks of the accuracy set "
+        f"({np.mean(loop['rms']['adaptive']):.1f}° rms against the compass's "
+        f"{np.mean(loop['rms']['compass']):.1f}° and the gyro's "
+        f"{np.mean(loop['rms']['gyro']):.1f}°), which places every viewpoint: the position "
+        f"error it leaves is {np.mean(loop['pos']['adaptive']):.2f} % of the path against the "
+        f"gyro's {np.mean(loop['pos']['gyro']):.2f} %. Its loop closure is no worse than the "
+        f"better of compass and gyro on {adaptive_check(loop['swing'])[0]} of {a.walks} "
+        "walks with swing strides: what error it has left is tied to places (it takes the "
+        "compass at each photo spot, where the rig's iron turns it by a few degrees), and a "
+        "lap walk repeats those places every lap.",
         "",
         "The simulator's noise and gait are models (see `sims_core/sim/`), not the thesis's "
         "participants: the figures are a regression check of SIMS's processing on known "
