@@ -1,6 +1,6 @@
 """The lab's panels (issue 10): tuning a 1-hour walk, dragging the threshold, a sweep.
 
-    .venv/bin/python benchmarks/lab.py [--repeats 20] [--changes 12] [--walks 20]
+    .venv/bin/python benchmarks/lab.py [--records 119800] [--changes 12] [--walks 20]
 
 1. A setting change to the route and plots redrawn on a 1-hour walk (~110,000 records: the
    sample's records repeated), the step signal and heading plots shown: from the call to
@@ -186,8 +186,9 @@ def sweep_stall(w, walks: int, values: int, tmp: str) -> dict:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--repeats", type=int, default=20,
-                    help="copies of the sample's records (20: ~108,000, about an hour)")
+    ap.add_argument("--records", type=int, default=119_800,
+                    help="the long walk's size: the sample's records repeated to about this "
+                         "many (119,800, about an hour: the figures of docs/performance.md)")
     ap.add_argument("--changes", type=int, default=12)
     ap.add_argument("--seconds", type=float, default=3.0)
     ap.add_argument("--walks", type=int, default=20)
@@ -203,7 +204,8 @@ def main(argv=None) -> int:
         os.environ["SIMS_PREFS"] = os.path.join(tmp, "p.ini")
         folder = os.path.join(tmp, "hour")
         os.makedirs(folder)
-        log = long_log(folder, args.repeats)
+        from window import sample_repeats
+        log = long_log(folder, sample_repeats(args.records))
         w = open_window(log, show=True)
         try:
             w.wait()

@@ -6,7 +6,7 @@
    process per run; the child notes when the route view first paints after the walk is in.
 2. Marker click to composite shown for 9 × 10 MP photos (goal < 300 ms): the sample's log
    with nine snapshots at its first stop and nine 3872 × 2592 JPEGs with matching EXIF.
-3. Opening an 8-hour walk (~900,000 records: the sample's records repeated) while a 10 ms
+3. Opening a long walk (~1,000,000 records: the sample's records repeated) while a 10 ms
    QTimer records the gaps between its ticks: the largest gap is the longest the window
    stopped responding (goal: none over 50 ms). A fresh process per run; twice: given at
    start-up (`sims gui LOG`: the window shown, then `app.main.start`, its first paint
@@ -142,6 +142,15 @@ def click_to_composite(runs: int) -> tuple:
         finally:
             w.close()
     return times, strip, canvas
+
+
+def sample_repeats(records: int) -> int:
+    """How many copies of the sample walk make about `records` records (the sample itself
+    changes when the simulator does; the benchmarks keep their walks' size)."""
+    from sims_core.formats.walklog import decode_file
+    from sims_core.resources import resource
+    n = len(decode_file(resource("sample_walk", "walk.dat")).records)
+    return max(1, round(records / n))
 
 
 def repeated_sample(repeats: int):
@@ -281,9 +290,11 @@ def main(argv=None) -> int:
         return 0
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--runs", type=int, default=5)
-    ap.add_argument("--repeats", type=int, default=166,
-                    help="copies of the sample's records in the long walk (166: ~900,000)")
+    ap.add_argument("--records", type=int, default=994_340,
+                    help="the long walk's size: the sample's records repeated to about this "
+                         "many (994,340: the figures of docs/performance.md)")
     args = ap.parse_args(argv)
+    args.repeats = sample_repeats(args.records)
     print(f"machine: {platform.node()} {platform.machine()}, {os.cpu_count()} CPUs, "
           f"Python {platform.python_version()}, Qt platform {os.environ['QT_QPA_PLATFORM']}")
     s = startup(args.runs)
