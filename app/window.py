@@ -23,6 +23,7 @@ from .panels.problems import ProblemsPanel
 from .views.composite import CompositePanel
 from .views.route import RouteView
 from .views.signals import SignalsView
+from .views.steady import SteadyText
 
 LOG_FILTER = "Walks and sessions (*.dat *.DAT *.csv *.CSV *.json);;Walk logs (*.dat *.DAT);;" \
              "CSV (*.csv *.CSV);;Sessions (*.sims.json *.json);;All files (*)"
@@ -150,7 +151,9 @@ class MainWindow(QMainWindow):
         self.replay_bar.setMovable(False)
         self.replay_bar.addWidget(self.replay)
         self.addToolBar(Qt.ToolBarArea.BottomToolBarArea, self.replay_bar)
-        self.summary = QLabel()
+        # (SteadyText: a streamed walk's summary changes ten times a second)
+        self.summary = SteadyText(sample="sample_walk: 8,103 records, 297 s · kalman · 179 "
+                                         "steps · path 179.0 steps · 20 viewpoints")
         self.summary.setObjectName("statusSummary")
         self.busy_label = QLabel("")
         self.statusBar().addWidget(self.summary, 1)
@@ -702,6 +705,33 @@ class MainWindow(QMainWindow):
             # for (the kernels load in the background from `app.main.run`)
             import gc
             gc.freeze()
+            QTimer.singleShot(0, self.hide_stale_tab_bars)
+
+    def hide_stale_tab_bars(self) -> int:
+        """Hide the dock tab bars Qt left behind; returns how many.
+
+        Tabifying the docks one after another (and restoring a saved layout) leaves Qt's
+        first tab bar of a group on screen at the size and place it had then, no longer
+        moved with the layout: one showed over the status bar. A bar in use lies along the
+        dock whose tab is current; the others are hidden."""
+        from PySide6.QtWidgets import QTabBar
+        docks = {d.windowTitle(): d for d in self.docks.values()}
+        hidden = 0
+        for bar in self.findChildren(QTabBar):
+            if bar.parent() is not self or not bar.isVisible() or bar.count() == 0:
+                continue
+            dock = docks.get(bar.tabText(bar.currentIndex()))
+            if dock is None:
+                continue
+            b, g = bar.geometry(), dock.geometry()
+            along = (abs(b.left() - g.left()) <= 4 and abs(b.width() - g.width()) <= 8
+                     and (abs(b.top() - g.bottom()) <= 8 or abs(b.bottom() - g.top()) <= 8))
+            beside = (abs(b.top() - g.top()) <= 4 and abs(b.height() - g.height()) <= 8
+                      and (abs(b.left() - g.right()) <= 8 or abs(b.right() - g.left()) <= 8))
+            if not (dock.isVisible() and (along or beside)):
+                bar.hide()
+                hidden += 1
+        return hidden
 
     def closeEvent(self, ev):
         self.doc.end_live()

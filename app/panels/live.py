@@ -10,10 +10,12 @@ from __future__ import annotations
 import os
 import time
 
-from PySide6.QtWidgets import (QComboBox, QFileDialog, QFormLayout, QHBoxLayout, QLabel,
+from PySide6.QtWidgets import (QComboBox, QFileDialog, QFormLayout, QHBoxLayout,
                                QLineEdit, QListWidget, QPushButton, QVBoxLayout, QWidget)
 
 from sims_core.errors import SimsError
+
+from ..views.steady import SteadyText
 
 BAUDS = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)
 
@@ -72,8 +74,7 @@ class LivePanel(QWidget):
         brow.addWidget(self.connect_btn)
         brow.addWidget(self.disconnect_btn)
         lay.addLayout(brow)
-        self.stats = QLabel("Not connected.")
-        self.stats.setWordWrap(True)
+        self.stats = SteadyText("Not connected.", lines=4)
         lay.addWidget(self.stats)
         from .port_help import help_link
         self.port_help_link = help_link(self)   # permissions (dialout) and port names
@@ -137,6 +138,7 @@ class LivePanel(QWidget):
             cov.raise_()
         self.connect_btn.setEnabled(False)
         self.disconnect_btn.setEnabled(True)
+        self.window.statusBar().clearMessage()   # the hint to connect; the walk's line shows
 
     def disconnect(self) -> str | None:
         path = self.doc.stop_live()

@@ -7,7 +7,9 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QTimer
 from PySide6.QtGui import QColor
-from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
+from PySide6.QtWidgets import QVBoxLayout, QWidget
+
+from .steady import SteadyText
 
 
 #: how long after the route the guide redraws while streaming (half of a 10 Hz batch)
@@ -42,9 +44,8 @@ class CoverageView(QWidget):
         super().__init__()
         self.doc = doc
         lay = QVBoxLayout(self)
-        self.caption = QLabel("Streams from the rig show here: the photos taken at the "
-                              "current spot, and where the camera points now.")
-        self.caption.setWordWrap(True)
+        self.caption = SteadyText("Streams from the rig show here: the photos taken at the "
+                                  "current spot, and where the camera points now.", lines=3)
         lay.addWidget(self.caption)
         self.plot = pg.PlotWidget(axisItems={"bottom": CompassAxis("bottom"),
                                              "left": PitchAxis("left")})

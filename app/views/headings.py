@@ -14,11 +14,13 @@ import functools
 
 import numpy as np
 import pyqtgraph as pg
+from PySide6.QtCore import Qt
 from PySide6.QtGui import QColor, QPalette
 from PySide6.QtWidgets import QCheckBox, QHBoxLayout, QLabel, QVBoxLayout, QWidget
 
 from sims_core.settings import METHODS
 
+from .steady import SteadyText
 from .throttle import ZoomDownsampling, live_time_end, on_screen
 
 #: a colour per method (Okabe & Ito, then greys), the same in both plots
@@ -106,7 +108,9 @@ class HeadingView(QWidget):
             row.addWidget(b)
             self.boxes[m] = b
         row.addStretch(1)
-        self.info = QLabel("")
+        # its text changes with every batch of a stream: a label there laid the window out
+        self.info = SteadyText(sample="120,000 records · 3600 s",
+                               align=Qt.AlignmentFlag.AlignRight)
         self.info.setObjectName("headingInfo")
         row.addWidget(self.info)
 

@@ -16,10 +16,11 @@ import time
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QTimer, Qt
-from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
+from PySide6.QtWidgets import QVBoxLayout, QWidget
 
 from sims_core.errors import SimsError
 
+from .steady import SteadyText
 from .throttle import Throttle, ZoomDownsampling, live_time_end, on_screen
 
 #: the setting the threshold line drives, per step sensor
@@ -116,7 +117,8 @@ class SignalsView(QWidget):
             ln.setZValue(20)
             self.plot.addItem(ln, ignoreBounds=True)
         self.plot.scene().sigMouseMoved.connect(self._mouse)
-        self.info = QLabel("")
+        self.info = SteadyText(sample="legs: 120,000 steps · reference 120,000 (error +0) · "
+                                      "leg_threshold = 110 ADC counts")
         self.info.setObjectName("signalsInfo")
         lay = QVBoxLayout(self)
         lay.setContentsMargins(2, 2, 2, 2)

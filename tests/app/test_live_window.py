@@ -43,12 +43,15 @@ def test_the_route_grows_while_streaming_and_equals_sims_process_at_the_end(qtbo
     monkeypatch.setattr(document, "marker_categories", spy)
     win = open_window(None)
     try:
+        win.window.welcome.buttons["live"].click()          # the welcome page's third way in
+        assert win.window.statusBar().currentMessage().startswith("Live: choose the rig's port")
         cap = tmp_path / "live.dat"
         batches, drawn = [], []
         win.doc.routeChanged.connect(lambda: batches.append(1))
         real_set = win.window.route.path.setData
         win.window.route.path.setData = lambda *a, **k: (drawn.append(1), real_set(*a, **k))
         win.start_live(rig, capture=str(cap))
+        assert win.window.statusBar().currentMessage() == ""   # connected: the hint goes
         seen = []
         deadline = time.monotonic() + 30
         while time.monotonic() < deadline:
@@ -215,3 +218,53 @@ def test_a_growing_walks_time_axis_extends_in_growing_steps():
     assert ends == [60, 60, 120, 120, 300, 300, 600, 3600, 7200, 10800]
     moves = {live_time_end(0.0, s) for s in np.arange(0, 3600, 0.1)}
     assert len(moves) == 9
+
+
+class _LayoutRequests:
+    """Counts the LayoutRequest events a widget receives."""
+
+    def __init__(self, widget):
+        from PySide6.QtCore import QEvent, QObject
+
+        class F(QObject):
+            n = 0
+
+            def eventFilter(self, obj, ev):
+                if ev.type() == QEvent.Type.LayoutRequest:
+                    F.n += 1
+                return False
+        self.f = F()
+        widget.installEventFilter(self.f)
+
+    @property
+    def n(self):
+        return self.f.n
+
+
+def test_text_that_changes_while_streaming_does_not_lay_the_window_out(win, qtbot):
+    """The statistics, the status line and the plots' captions change with every batch of
+    a stream: a QLabel there re-laid out the whole window each time (1,400 times a minute),
+    and one that grew by a digit resized its dock and repainted everything."""
+    from PySide6.QtWidgets import QApplication, QLabel
+    w = win.window
+    texts = [w.summary, w.signals.info, w.headings.info, w.live_panel.stats,
+             w.coverage.caption]
+    count = _LayoutRequests(w)
+    QApplication.processEvents()
+    before = count.n
+    for k in range(30):
+        for t in texts:
+            t.setText(f"{10 ** (k % 7):,} records · {k} s ago\ncapture: /tmp/live-{k}.dat")
+        QApplication.processEvents()
+    assert count.n == before
+    assert w.summary.text() == "10 records · 29 s ago\ncapture: /tmp/live-29.dat"
+    assert w.summary.toolTip() == w.summary.text()        # the whole text, if cut short
+    # the control: a QLabel in the same place asks for a new layout every time
+    label = QLabel("0")
+    w.statusBar().addWidget(label)
+    QApplication.processEvents()
+    before = count.n
+    for k in range(30):
+        label.setText(f"{10 ** (k % 7):,} records")
+        QApplication.processEvents()
+    assert count.n - before >= 10

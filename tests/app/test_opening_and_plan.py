@@ -246,6 +246,35 @@ def test_the_dock_layout_is_restored(win, tmp_path):
         again.close()
 
 
+def _stray_tab_bars(mw) -> list:
+    """Visible dock tab bars lying over the status bar or the route (the central widget)."""
+    from PySide6.QtWidgets import QTabBar
+    covered = (mw.statusBar().geometry(), mw.centralWidget().geometry())
+    return [[bar.tabText(i) for i in range(bar.count())] for bar in mw.findChildren(QTabBar)
+            if bar.parent() is mw and bar.isVisible()
+            and any(bar.geometry().intersects(g) for g in covered)]
+
+
+def test_no_dock_tab_bar_is_left_over_the_window(win):
+    """Tabifying the docks one by one left Qt's first tab bar of a group on screen, at the
+    place it had then: one lay over the status bar, another behind the route."""
+    from app.automation import open_window
+    assert _stray_tab_bars(win.window) == []
+    win.window.docks["signals"].raise_()
+    win.window.docks["headings"].raise_()
+    win.window.save_layout()
+    again = open_window(None, show=True)          # a saved layout, and the welcome page
+    try:
+        again.window.resize(1500, 900)
+        again.wait()
+        assert _stray_tab_bars(again.window) == []
+        again.window.welcome.buttons["live"].click()
+        again.wait()
+        assert _stray_tab_bars(again.window) == []
+    finally:
+        again.close()
+
+
 @pytest.mark.parametrize("kept", [(2,), (2, 16), (1, 10, 19, 28)])
 def test_a_few_photos_that_could_line_up_by_chance_are_flagged(sample_copy, kept):
     """One photo left of the sample's 31 is too few; two pair as well at another offset
