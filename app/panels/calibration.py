@@ -24,7 +24,7 @@ from sims_core.errors import SimsError
 GROUPS = {
     "steps": ("step_", "leg_", "accnorm_", "accz_", "zc_", "min_step_", "stride_"),
     "heading": ("method", "gyro_bias", "still_", "declination", "mag_", "comp_", "kalman_",
-                "toggle_"),
+                "toggle_", "adaptive_"),
 }
 TITLES = {"steps": "Step detection", "heading": "Heading"}
 
@@ -64,8 +64,9 @@ def tooltip(f: dataclasses.Field) -> str:
             rng += f" or {md['keyword']}"
         parts.append(f"range {rng}")
     default = f.default
-    parts.append(f"thesis default: {default:g}" if isinstance(default, (int, float))
-                 else f"thesis default: {default or '(none)'}")
+    whose = "thesis default" if md.get("ref") else "default"    # adaptive: beyond the thesis
+    parts.append(f"{whose}: {default:g}" if isinstance(default, (int, float))
+                 else f"{whose}: {default or '(none)'}")
     if md.get("ref"):
         parts.append(f"thesis {md['ref']}")
     return "<br>".join(parts)
@@ -228,7 +229,7 @@ class CalibrationPanel(QWidget):
         self.message.setObjectName(f"calibration_{panel}_message")
         self.message.setWordWrap(True)
         self.message.setStyleSheet("color: #b00020")
-        self.reset = QPushButton("Reset to the thesis's defaults")
+        self.reset = QPushButton("Reset to the defaults")
         self.reset.setObjectName(f"calibration_{panel}_reset")
         self.reset.setToolTip(f"Every {TITLES.get(panel, panel).lower()} setting back to its "
                               "thesis value (one undoable step)")

@@ -65,7 +65,8 @@ def _series_job(job, walk, settings, methods, given=None):
 
 #: constants that belong to one method alone: changing them recomputes no other method
 OWN = {"kalman": ("kalman_",), "complementary": ("comp_z",),
-       "compensating": ("comp_field", "comp_c"), "toggle": ("toggle_",)}
+       "compensating": ("comp_field", "comp_c"), "toggle": ("toggle_",),
+       "adaptive": ("adaptive_",)}
 
 
 def _owned_by(name: str) -> str | None:

@@ -81,6 +81,13 @@ def test_panels_hold_their_fields_with_ranges_units_and_tooltips(win, qtbot):
     assert bias.spin.value() == pytest.approx(-5.2)
     assert steps.bindings["leg_rearm"].special.isChecked()
     assert not steps.bindings["leg_rearm"].spin.isEnabled()
+    # the adaptive method's constants are tuned here too; they are SIMS's, not the thesis's
+    from sims_core.settings import Settings
+    adaptive = {f for f in Settings.__dataclass_fields__ if f.startswith("adaptive_")}
+    assert adaptive and adaptive <= set(heading.bindings)
+    tau = heading.widget("adaptive_rest_corr_tau_s")
+    assert tau.value() == 10 and tau.suffix() == " s"
+    assert "default: 10" in tau.toolTip() and "thesis default" not in tau.toolTip()
 
 
 def test_a_kalman_constant_typed_in_recomputes_the_route(win, qtbot, walk):

@@ -231,6 +231,15 @@ def test_the_heading_plots_show_the_chosen_methods_and_the_raw_sensors(win, qtbo
     assert v.computed > n
     np.testing.assert_allclose(v.series("compass2d"), core_heading.heading_series(
         walk, win.doc.settings, "compass2d"))
+    # an adaptive constant changes the adaptive series alone (shown: it is computed again)
+    qtbot.mouseClick(v.boxes["adaptive"], Qt.MouseButton.LeftButton)
+    win.wait()
+    n = v.computed
+    win.set_setting("adaptive_rest_corr_tau_s", 30.0)
+    win.wait()
+    assert v.computed == n + 1
+    np.testing.assert_allclose(v.series("adaptive"), core_heading.heading_series(
+        walk, win.doc.settings, "adaptive"))
 
 
 def test_hovering_a_time_in_a_plot_shows_where_the_walker_was_on_the_route(win, qtbot):
