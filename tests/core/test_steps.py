@@ -29,9 +29,9 @@ def test_threshold_detector_has_hysteresis():
 
 
 # the single-axis accelerometer is the least reliable (§4.8.2); over the accuracy set it
-# counts -3.1 ± 5.7 % (docs/accuracy.md), which on the sample's 180 steps is up to 16
+# counts -3.2 ± 6.2 % (docs/accuracy.md), which on the sample's 180 steps is up to 17
 @pytest.mark.parametrize("kw,tol", [({}, 6), ({"step_sensor": "accnorm"}, 8),
-                                    ({"step_sensor": "accz"}, 16)])
+                                    ({"step_sensor": "accz"}, 17)])
 def test_thesis_thresholds_count_the_true_steps(sample, kw, tol):
     walk, truth = sample
     st_ = detect_steps(walk, Settings().replace(**kw))
