@@ -1,8 +1,10 @@
 """Writes docs/accuracy.md: every heading method's loop closure (unit and swing strides side
-by side) and its difference from the compass beside the thesis's own (§7.6, Figure 77), the
-adaptive method against the better of compass and gyro walk by walk (on the accuracy set and
-on walks with a stronger interference or another gyro bias), the step-error curve of the leg
-threshold and every step detector's count error, on simulated walks with fixed seeds.
+by side, and the route along the true heading as the strides' floor) and its difference from
+the compass beside the thesis's own (§7.6, Figure 77), its heading error and the position
+error it leaves, the adaptive method against the better of compass and gyro walk by walk on
+each (on the accuracy set and on walks with a stronger interference or another gyro bias),
+the step-error curve of the leg threshold and every step detector's count error, on
+simulated walks with fixed seeds.
 
     .venv/bin/python scripts/accuracy.py [--walks 20] [--laps 10] [--hard-walks 10]
                                          [--out docs/accuracy.md]
@@ -48,7 +50,8 @@ TRUE = "true heading"    # the route along the simulator's true heading: the str
 
 
 def loop_table(seeds, laps, tmp, extra=None, thresholds=False):
-    """{stride mode: {method: [per walk]}}, step counts and the threshold curve."""
+    """({stride mode, "rms", "pos": {method: [per walk]}}, the detectors' count errors,
+    (each walk's |miscount| per threshold, each walk's true steps))."""
     from sims_core.analysis.sweep import threshold_counts
     loop = {mode: {m: [] for m in (*METHODS, TRUE)} for mode in ("unit", "swing")}
     loop["rms"] = {m: [] for m in METHODS}

@@ -12,16 +12,19 @@ it whole.
 """
 from __future__ import annotations
 
-from PySide6.QtCore import QRect, QSize, Qt
+from PySide6.QtCore import QEvent, QRect, QSize, Qt
 from PySide6.QtGui import QPainter, QPalette
 from PySide6.QtWidgets import QSizePolicy, QWidget
 
 
 class SteadyText(QWidget):
-    """Text that repaints itself on change and never asks for another size.
+    """Text that repaints itself on change and never asks for another size (unless its
+    font changes).
 
     lines: how many lines it shows (word-wrapped from 2 on); sample: the text whose width
     is its preferred width (a typical value); align: the horizontal alignment."""
+
+    MARGIN = 2      # px on every side
 
     def __init__(self, text: str = "", *, lines: int = 1, sample: str = "",
                  align: Qt.AlignmentFlag = Qt.AlignmentFlag.AlignLeft, parent=None):
@@ -47,17 +50,18 @@ class SteadyText(QWidget):
         self.update()
 
     # --- size: fixed by construction -----------------------------------------------------
-    def _margin(self) -> int:
-        return 2
-
     def sizeHint(self) -> QSize:
         fm = self.fontMetrics()
         w = fm.horizontalAdvance(self._sample) if self._sample else 0
-        return QSize(w + 2 * self._margin(), self._lines * fm.lineSpacing() + 2 * self._margin())
+        return QSize(w + 2 * self.MARGIN, self._lines * fm.lineSpacing() + 2 * self.MARGIN)
 
     def minimumSizeHint(self) -> QSize:
-        fm = self.fontMetrics()
-        return QSize(0, self._lines * fm.lineSpacing() + 2 * self._margin())
+        return QSize(0, self.sizeHint().height())
+
+    def changeEvent(self, ev) -> None:
+        super().changeEvent(ev)
+        if ev.type() == QEvent.Type.FontChange:     # the one change of size it asks for
+            self.updateGeometry()
 
     # --- paint -------------------------------------------------------------------------
     def paintEvent(self, ev) -> None:
@@ -65,7 +69,7 @@ class SteadyText(QWidget):
             return
         p = QPainter(self)
         p.setPen(self.palette().color(QPalette.ColorRole.WindowText))
-        m = self._margin()
+        m = self.MARGIN
         r = self.rect().adjusted(m, m, -m, -m)
         fm = self.fontMetrics()
         v = Qt.AlignmentFlag.AlignVCenter if self._lines == 1 else Qt.AlignmentFlag.AlignTop

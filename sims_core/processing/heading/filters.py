@@ -249,9 +249,10 @@ NEEDS = {"compass": ("compass_heading",), "gyro": ("compass_heading", "gyro_rate
                           "acc_x", "acc_y", "acc_z"),
          "adaptive": ("compass_heading", "gyro_rate", "mag_x", "mag_y", "mag_z",
                       "acc_x", "acc_y", "acc_z")}
+#: the record fields the methods read; gyro_angle_raw when given (no method needs it: the
+#: adaptive method bridges the rig's logging gaps with it)
 FIELDS = ("compass_heading", "gyro_rate", "mag_x", "mag_y", "mag_z", "acc_x", "acc_y", "acc_z",
           "gyro_angle_raw")
-#: read when given, not needed: the adaptive method bridges the rig's logging gaps with it
 
 
 def load_calibration(settings) -> MagCalibration | None:
