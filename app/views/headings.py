@@ -63,6 +63,61 @@ def _series_job(job, walk, settings, methods, given=None):
     return out, errors, drawn
 
 
+class _Continued:
+    """One method's heading of a streamed walk so far, and the filter that continues it.
+
+    The methods are causal: a record's heading depends on the records before it alone, so
+    while the rig streams each refresh runs the filter over the new records only (the whole
+    walk's series, eight methods twice a second, held the interpreter long enough to stall
+    the window). Used only from the worker, one task at a time."""
+
+    def __init__(self, key, method, settings):
+        from sims_core.processing import heading
+        self.key = key
+        self.filter = heading.HeadingFilter(method, settings,
+                                            bias=float(settings.gyro_bias))
+        self.n = 0
+        self.h = np.zeros(0)
+        self.drawn = np.zeros(0)
+        self.last = np.nan          # the previous record's heading in [0, 360)
+
+    def extend(self, walk) -> None:
+        recs, dt = walk.records[self.n:], walk.dt_s[self.n:]
+        if not len(recs):
+            return
+        out = np.asarray(self.filter.run(recs, dt), dtype=np.float64)
+        w = np.mod(out, 360.0)
+        jump = np.abs(np.diff(np.r_[self.last, w])) > 180.0   # NaN (no heading yet): none
+        drawn = w.copy()
+        drawn[jump] = np.nan
+        self.h = np.concatenate((self.h, out))
+        self.drawn = np.concatenate((self.drawn, drawn))
+        self.last = float(w[-1])
+        self.n += len(recs)
+
+
+def _live_series_job(job, walk, settings, methods, continued, session, given=None):
+    """`_series_job` for a streamed walk: each method continued from where it stopped."""
+    from sims_core.errors import SimsError
+    out, errors = dict(given or {}), {}
+    drawn = {m: wrapped_with_breaks(h) for m, h in out.items()}
+    for m in methods:
+        job.check()
+        key = (session, _heading_key(settings, m))
+        c = continued.get(m)
+        try:
+            if (c is None or c.key[1] != key[1] or c.key[0] is not session
+                    or c.n > len(walk)):
+                c = _Continued(key, m, settings)
+            c.extend(walk)
+        except SimsError as e:
+            errors[m] = str(e)
+            continue
+        continued[m] = c
+        out[m], drawn[m] = c.h, c.drawn
+    return out, errors, drawn
+
+
 #: constants that belong to one method alone: changing them recomputes no other method
 OWN = {"kalman": ("kalman_",), "complementary": ("comp_z",),
        "compensating": ("comp_field", "comp_c"), "toggle": ("toggle_",),
@@ -190,6 +245,7 @@ class HeadingView(QWidget):
         self.glw.scene().sigMouseMoved.connect(self._mouse)
 
         self._series: dict = {}       # method → unwrapped heading drawn (or about to be)
+        self._continued: dict = {}    # method → _Continued, while the rig streams
         self._keys: dict = {}         # method → (walk, settings) its series was computed at
         self._wrapped: dict = {}      # method → its series as drawn (wrapped, breaks as NaN)
         self._drawn: dict = {}        # (curve set, method) → the series it was last given
@@ -197,8 +253,8 @@ class HeadingView(QWidget):
         self._stale = True
         self.computed = 0             # series computed (tests: a step change computes none)
         doc.loaded.connect(self._changed)
-        # while streaming, every method's whole series is recomputed at most LIVE_PLOT_HZ a
-        # second (the route follows the records ten times a second)
+        # while streaming, every method's series is continued over the new records at most
+        # LIVE_PLOT_HZ a second (the route follows the records ten times a second)
         from .throttle import Throttle
         self._live_changed = Throttle(self, self._changed, lambda: doc.live is not None)
         doc.routeChanged.connect(self._live_changed)
@@ -252,7 +308,13 @@ class HeadingView(QWidget):
             given[m] = doc.processed.heading
             want.remove(m)
         if want or given:
+            # a streamed walk with a set bias: each method continues from where it stopped
+            # (one task at a time: the filters carry on from their state; the throttle
+            # calls again within half a second)
+            live = doc.live is not None and doc.settings.gyro_bias != "auto"
             if self._task is not None and self._task.running:
+                if live:
+                    return
                 self._task.cancel()
             asked = {m: key_for(m) for m in (*want, *given)}
 
@@ -265,8 +327,14 @@ class HeadingView(QWidget):
                     self._wrapped[m] = drawn[m]
                     self._keys[m] = asked[m]
                 self._draw(errors)
-            self._task = doc.run(_series_job, doc.walk, doc.settings, want, given, done=done,
-                                 name="computing the heading series")
+            if live:
+                self._task = doc.run(_live_series_job, doc.walk, doc.settings, want,
+                                     self._continued, doc.live, given, done=done,
+                                     name="computing the heading series")
+            else:
+                self._continued.clear()
+                self._task = doc.run(_series_job, doc.walk, doc.settings, want, given,
+                                     done=done, name="computing the heading series")
         self._draw({})
 
     def _draw(self, errors: dict) -> None:

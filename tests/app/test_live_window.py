@@ -137,6 +137,39 @@ def test_closing_the_window_while_streaming_stops_the_reader_and_keeps_the_captu
     assert len(got) > 0 and open(LOG, "rb").read().startswith(got)
 
 
+def test_the_heading_plots_continue_each_method_while_streaming(qtbot, rig, tmp_path):
+    """While the rig streams, each shown method's heading is continued over the new records
+    only (the filters are causal), and equals the whole series of the walk so far."""
+    from app.automation import open_window
+    from PySide6.QtWidgets import QApplication
+    from sims_core.processing import heading as core_heading
+    from sims_core.processing.walk import Walk
+    win = open_window(None, show=True)
+    try:
+        v = win.window.headings
+        win.window.docks["headings"].raise_()
+        v.set_method_shown("gyro", True)
+        win.start_live(rig, capture=str(tmp_path / "live.dat"))
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and not (
+                len(v._continued) >= 3 and min(c.n for c in v._continued.values()) > 1500):
+            QApplication.processEvents()
+            time.sleep(0.02)
+        assert {"compass", "gyro", "compass2d"} <= set(v._continued)
+        s = win.doc.settings
+        for m, c in list(v._continued.items()):
+            n = c.n
+            so_far = Walk(win.doc.walk.records[:n].copy())
+            np.testing.assert_allclose(c.h[:n], core_heading.heading_series(so_far, s, m),
+                                       rtol=0, atol=1e-9, err_msg=m)
+            assert len(c.h) == len(c.drawn) == n
+        win.stop_live()
+        win.wait()
+        assert v._continued == {}       # the capture opened as a walk: whole series again
+    finally:
+        win.close()
+
+
 def _guide(qtbot):
     from app.document import Document
     from app.views.coverage import CoverageView
