@@ -24,9 +24,11 @@ STEP_METHODS = ("threshold", "zero_crossing")
 STRIDE_MODES = ("unit", "metres", "swing")
 
 
-def _f(default, doc, unit="", lo=-math.inf, hi=math.inf, lo_open=False, ref=""):
+def _f(default, doc, unit="", lo=-math.inf, hi=math.inf, lo_open=False, ref="", own=False):
+    """A number setting; ref: the thesis's section; own: the default is SIMS's, not the
+    thesis's (which gives the equation, not a value)."""
     return field(default=default, metadata=dict(doc=doc, unit=unit, lo=lo, hi=hi,
-                                                lo_open=lo_open, ref=ref))
+                                                lo_open=lo_open, ref=ref, own=own))
 
 
 def _r(doc, unit, lo, hi):
@@ -73,7 +75,7 @@ class Settings:
     leg_length_m: float = _f(0.22, "stride_mode=swing: stride = the shank's inclination "
                              "range over the swing (rad) times this (Eq. 6.38); calibrate it "
                              "per walker with sims calibrate", "m", 0, 3, lo_open=True,
-                             ref="§6.4.1")
+                             ref="§6.4.1", own=True)
     # --- heading (SPEC §2.2, thesis §4.6.2, §6.3, §7.4-7.5) -----------------------------
     method: str = _c("kalman", METHODS, "heading method", "§6.3")
     gyro_bias: float | str = field(default=-5.2, metadata=dict(

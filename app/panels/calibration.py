@@ -64,7 +64,8 @@ def tooltip(f: dataclasses.Field) -> str:
             rng += f" or {md['keyword']}"
         parts.append(f"range {rng}")
     default = f.default
-    whose = "thesis default" if md.get("ref") else "default"    # adaptive: beyond the thesis
+    # SIMS's own defaults (the adaptive method's, the leg length of Eq. 6.38) say so
+    whose = "thesis default" if md.get("ref") and not md.get("own") else "default"
     parts.append(f"{whose}: {default:g}" if isinstance(default, (int, float))
                  else f"{whose}: {default or '(none)'}")
     if md.get("ref"):

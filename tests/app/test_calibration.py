@@ -88,6 +88,9 @@ def test_panels_hold_their_fields_with_ranges_units_and_tooltips(win, qtbot):
     tau = heading.widget("adaptive_rest_corr_tau_s")
     assert tau.value() == 10 and tau.suffix() == " s"
     assert "default: 10" in tau.toolTip() and "thesis default" not in tau.toolTip()
+    leg = steps.widget("leg_length_m").toolTip()          # Eq. 6.38 gives no value
+    assert "default: 0.22" in leg and "thesis default" not in leg and "§6.4.1" in leg
+    assert "thesis default: 110" in thr.toolTip()
 
 
 def test_a_kalman_constant_typed_in_recomputes_the_route(win, qtbot, walk):
