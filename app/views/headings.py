@@ -34,11 +34,12 @@ CURSOR_PEN = pg.mkPen("#CC79A7", width=1.5)
 REPLAY_PEN = pg.mkPen("#0072B2", width=2)
 
 
-def wrapped_with_breaks(h: np.ndarray) -> np.ndarray:
-    """An unwrapped heading as [0, 360) with NaN where it wraps (no line across the plot)."""
+def wrapped_with_breaks(h: np.ndarray, before: float = np.nan) -> np.ndarray:
+    """An unwrapped heading as [0, 360) with NaN where it wraps (no line across the plot);
+    before: the wrapped heading of the record ahead of h[0], when h continues a series."""
     w = np.mod(h, 360.0)               # a new array: the NaN go into it
-    jump = np.abs(np.diff(w)) > 180.0
-    w[1:][jump] = np.nan
+    jump = np.abs(np.diff(np.r_[before, w])) > 180.0     # NaN (none before): no jump
+    w[jump] = np.nan
     return w
 
 
@@ -71,29 +72,35 @@ class _Continued:
     walk's series, eight methods twice a second, held the interpreter long enough to stall
     the window). Used only from the worker, one task at a time."""
 
-    def __init__(self, key, method, settings):
+    def __init__(self, session, key, method, settings):
         from sims_core.processing import heading
-        self.key = key
+        from sims_core.processing.pipeline import Growing
+        self.session, self.key = session, key
         self.filter = heading.HeadingFilter(method, settings,
                                             bias=float(settings.gyro_bias))
-        self.n = 0
-        self.h = np.zeros(0)
-        self.drawn = np.zeros(0)
+        self._h, self._drawn = Growing(np.float64), Growing(np.float64)
         self.last = np.nan          # the previous record's heading in [0, 360)
+
+    @property
+    def n(self) -> int:
+        return self._h.n
+
+    @property
+    def h(self) -> np.ndarray:
+        return self._h.view()
+
+    @property
+    def drawn(self) -> np.ndarray:
+        return self._drawn.view()
 
     def extend(self, walk) -> None:
         recs, dt = walk.records[self.n:], walk.dt_s[self.n:]
         if not len(recs):
             return
         out = np.asarray(self.filter.run(recs, dt), dtype=np.float64)
-        w = np.mod(out, 360.0)
-        jump = np.abs(np.diff(np.r_[self.last, w])) > 180.0   # NaN (no heading yet): none
-        drawn = w.copy()
-        drawn[jump] = np.nan
-        self.h = np.concatenate((self.h, out))
-        self.drawn = np.concatenate((self.drawn, drawn))
-        self.last = float(w[-1])
-        self.n += len(recs)
+        self._h.append(out)
+        self._drawn.append(wrapped_with_breaks(out, self.last))
+        self.last = float(np.mod(out[-1], 360.0))
 
 
 def _live_series_job(job, walk, settings, methods, continued, session, given=None):
@@ -103,12 +110,11 @@ def _live_series_job(job, walk, settings, methods, continued, session, given=Non
     drawn = {m: wrapped_with_breaks(h) for m, h in out.items()}
     for m in methods:
         job.check()
-        key = (session, _heading_key(settings, m))
+        key = _heading_key(settings, m)
         c = continued.get(m)
         try:
-            if (c is None or c.key[1] != key[1] or c.key[0] is not session
-                    or c.n > len(walk)):
-                c = _Continued(key, m, settings)
+            if c is None or c.session is not session or c.key != key or c.n > len(walk):
+                c = _Continued(session, key, m, settings)
             c.extend(walk)
         except SimsError as e:
             errors[m] = str(e)

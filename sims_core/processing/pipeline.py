@@ -62,14 +62,14 @@ class LiveProcessor:
         self.settings = settings or Settings()
         self.method = method or self.settings.method
         self.source = source
-        self._records = _Growing(walklog.RECORD_DTYPE)
-        self._elapsed = _Growing(np.int64)
+        self._records = Growing(walklog.RECORD_DTYPE)
+        self._elapsed = Growing(np.int64)
         self._last_tick = None
         self._steps = StepDetector(self.settings)
         self._auto = self.settings.gyro_bias == "auto"
         self._filter = None if self._auto else headings.HeadingFilter(
             self.method, self.settings, bias=float(self.settings.gyro_bias))
-        self._heading = _Growing(np.float64)
+        self._heading = Growing(np.float64)
 
     def feed(self, records: np.ndarray) -> None:
         if len(records) == 0:
@@ -109,7 +109,7 @@ class LiveProcessor:
                          route, [])
 
 
-class _Growing:
+class Growing:
     """An array that grows at its end (the live walk): an append copies only the new items
     (the capacity doubles), and `view()` is the filled part, read-only — a prefix that
     later appends never change, so a route handed to a view stays as it was. Concatenating
