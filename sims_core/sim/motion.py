@@ -254,12 +254,13 @@ class Motion:
             heel = -0.3 * np.exp(-0.5 * ((d - 0.03) / 0.035) ** 2)
             toe = -0.2 * np.exp(-0.5 * ((d + tsw[c] + 0.02) / 0.05) ** 2)
             out += np.where(inside, A[c] * (lobe + heel + toe), 0.0)
-        for stand in self.stands:
+        for stand in self.stands:                       # (t is in time order)
             for mid, foot, peak, dur in stand.shuffles:
                 if foot != leg:
                     continue
-                m = np.abs(t - mid) < 0.5 * dur
-                out[m] += peak * np.cos(np.pi * (t[m] - mid) / dur)
+                a = np.searchsorted(t, mid - 0.5 * dur, "right")
+                b = np.searchsorted(t, mid + 0.5 * dur, "left")
+                out[a:b] += peak * np.cos(np.pi * (t[a:b] - mid) / dur)
         return out
 
     def category_at(self, t) -> np.ndarray:
