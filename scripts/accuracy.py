@@ -99,9 +99,9 @@ def ms(v):
     return f"{v.mean():.1f} ± {v.std(ddof=1):.1f}"
 
 
-def adaptive_check(loop):
-    """(walks where adaptive <= min(compass, gyro), walks, worst excess pp, max adaptive %)."""
-    a = np.array(loop["adaptive"])
+def adaptive_check(loop, method="adaptive"):
+    """(walks where `method` <= min(compass, gyro), walks, worst excess pp, max of it %)."""
+    a = np.array(loop[method])
     best = np.minimum(loop["compass"], loop["gyro"])
     return int(np.sum(a <= best + 1e-9)), len(a), float(np.max(a - best)), float(a.max())
 
@@ -183,8 +183,8 @@ def main():
         "",
         "| walks | strides | adaptive ≤ min(compass, gyro) | worst excess (pp) | "
         "adaptive mean (%) | adaptive worst (%) | compass mean | gyro mean | "
-        "true heading mean |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "true heading mean | true heading ≤ min(compass, gyro) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     sets = [(f"accuracy set ({a.walks})", loop)] + [(f"{name} ({a.hard_walks})", lp)
                                                      for name, lp in hard]
@@ -195,7 +195,8 @@ def main():
                          f"{np.mean(lp[mode]['adaptive']):.2f} | {worst:.2f} | "
                          f"{np.mean(lp[mode]['compass']):.2f} | "
                          f"{np.mean(lp[mode]['gyro']):.2f} | "
-                         f"{np.mean(lp[mode][TRUE]):.2f} |")
+                         f"{np.mean(lp[mode][TRUE]):.2f} | "
+                         f"{adaptive_check(lp[mode], TRUE)[0]}/{n} |")
     for key, what, unit in (("rms", "heading error (rms over every record)", "°"),
                             ("pos", "position error of the steps from the heading (rms "
                              "distance to the same steps along the true heading, swing "
@@ -275,6 +276,13 @@ def main():
         f"method's {means['swing']['adaptive']:.2f} % and the gyro's "
         f"{means['swing']['gyro']:.2f} % are within a point of it, and which of the two is "
         "lower on a walk is decided by a few tenths.",
+        "- The goal's \"on every walk\" asks more than a perfect heading gives: the true "
+        "heading itself, with no heading error at all, closes no worse than the better of "
+        "compass and gyro on "
+        f"{adaptive_check(loop['unit'], TRUE)[0]} of {a.walks} walks with unit strides and "
+        f"{adaptive_check(loop['swing'], TRUE)[0]} of {a.walks} with swing strides (last "
+        "column of the walk-by-walk table). On the others the compass's or the gyro's error "
+        "happens to cancel part of the strides' own.",
         f"- The adaptive method has the lowest heading error on "
         f"{adaptive_check(loop['rms'])[0]} of {a.walks} walks of the accuracy set "
         f"({np.mean(loop['rms']['adaptive']):.1f}° rms against the compass's "
