@@ -155,7 +155,9 @@ class MainWindow(QMainWindow):
         self.summary = SteadyText(sample="sample_walk: 8,103 records, 297 s · kalman · 179 "
                                          "steps · path 179.0 steps · 20 viewpoints")
         self.summary.setObjectName("statusSummary")
-        self.busy_label = QLabel("")
+        # a steady text: a QLabel here re-laid out the whole window at every task while the
+        # rig streams (the heading series continue twice a second)
+        self.busy_label = SteadyText(sample="working…", align=Qt.AlignmentFlag.AlignRight)
         self.statusBar().addWidget(self.summary, 1)
         self.statusBar().addPermanentWidget(self.busy_label)
         self.progress: QProgressDialog | None = None

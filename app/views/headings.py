@@ -217,8 +217,11 @@ class HeadingView(QWidget):
             # one pixel wide: a wider antialiased pen leaves Qt's fast path for hairlines,
             # and 4,000 samples of a noisy heading then cost 600 ms a paint, not 2 ms
             # (measured offscreen, 700 x 220 px)
+            # no dynamic range limit: headings lie in 0-360 by construction, and the limit
+            # had every new series' bounds found over the whole walk (2 ms a curve at
+            # 120,000 records, twice a second while streaming)
             c = pg.PlotDataItem(pen=pg.mkPen(METHOD_COLOURS.get(m, "#404040"), width=1),
-                                name=m, connect="finite")
+                                name=m, connect="finite", dynamicRangeLimit=None)
             c.setClipToView(True)
             c.setVisible(False)
             self.upper.addItem(c)
@@ -226,7 +229,7 @@ class HeadingView(QWidget):
         self.raw = {}
         for m, label in RAW:
             c = pg.PlotDataItem(pen=pg.mkPen(METHOD_COLOURS[m], width=1), name=label,
-                                connect="finite")
+                                connect="finite", dynamicRangeLimit=None)
             c.setClipToView(True)
             self.lower.addItem(c)
             self.raw[m] = c

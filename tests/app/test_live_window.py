@@ -275,8 +275,8 @@ class _LayoutRequests:
 
 
 def test_text_that_changes_while_streaming_does_not_lay_the_window_out(win, qtbot):
-    """The statistics, the status line and the plots' captions change with every batch of
-    a stream: a QLabel there re-laid out the whole window each time (1,400 times a minute),
+    """The statistics, the status line, its "working…" and the plots' captions change with
+    every batch of a stream: a QLabel there re-laid out the whole window each time (1,400 times a minute),
     and one that grew by a digit resized its dock and repainted everything."""
     from PySide6.QtWidgets import QApplication, QLabel
     w = win.window
@@ -288,8 +288,10 @@ def test_text_that_changes_while_streaming_does_not_lay_the_window_out(win, qtbo
     for k in range(30):
         for t in texts:
             t.setText(f"{10 ** (k % 7):,} records · {k} s ago\ncapture: /tmp/live-{k}.dat")
+        w.doc.busyChanged.emit(k % 2 == 0)   # the worker's tasks: "working…" on and off
         QApplication.processEvents()
     assert count.n == before
+    assert w.busy_label.text() == ""
     assert w.summary.text() == "10 records · 29 s ago\ncapture: /tmp/live-29.dat"
     assert w.summary.toolTip() == w.summary.text()        # the whole text, if cut short
     # the control: a QLabel in the same place asks for a new layout every time
@@ -301,3 +303,14 @@ def test_text_that_changes_while_streaming_does_not_lay_the_window_out(win, qtbo
         label.setText(f"{10 ** (k % 7):,} records")
         QApplication.processEvents()
     assert count.n - before >= 10
+
+
+def test_the_window_keeps_its_worker_threads(win, qtbot):
+    """Qt ends a pool thread idle for 30 s, and starting the next task's thread waits for
+    the interpreter lock while the reader is busy (86 ms once in a stream): the window's
+    tasks run on threads that stay."""
+    from PySide6.QtCore import QThreadPool
+    got = []
+    win.doc.run(lambda job: 42, done=got.append, name="a task")
+    qtbot.waitUntil(lambda: got == [42], timeout=5000)
+    assert QThreadPool.globalInstance().expiryTimeout() == -1
