@@ -275,6 +275,33 @@ def test_no_dock_tab_bar_is_left_over_the_window(win):
         again.close()
 
 
+def test_docks_moved_by_hand_leave_no_tab_bar_over_the_window(win):
+    """The stale bars come from the tabifying while the window is built; moving docks to
+    another side, into another group, floating and back, leaves none over the window."""
+    from PySide6.QtCore import Qt
+    mw, d = win.window, win.window.docks
+    mw.resize(1500, 900)
+    win.wait()
+    mw.removeDockWidget(d["problems"])
+    d["problems"].show()
+    mw.addDockWidget(Qt.DockWidgetArea.RightDockWidgetArea, d["problems"])
+    win.wait()
+    assert _stray_tab_bars(mw) == []
+    mw.tabifyDockWidget(d["composite"], d["problems"])
+    mw.removeDockWidget(d["signals"])
+    d["signals"].show()
+    mw.addDockWidget(Qt.DockWidgetArea.LeftDockWidgetArea, d["signals"])
+    mw.tabifyDockWidget(d["signals"], d["headings"])
+    win.wait()
+    assert _stray_tab_bars(mw) == []
+    d["headings"].setFloating(True)
+    win.wait()
+    d["headings"].setFloating(False)
+    win.wait()
+    assert _stray_tab_bars(mw) == []
+    assert d["problems"].isVisible() and d["signals"].isVisible()
+
+
 @pytest.mark.parametrize("kept", [(2,), (2, 16), (1, 10, 19, 28)])
 def test_a_few_photos_that_could_line_up_by_chance_are_flagged(sample_copy, kept):
     """One photo left of the sample's 31 is too few; two pair as well at another offset
