@@ -38,6 +38,8 @@ bench: setup
 	$(BIN)/python benchmarks/sweep.py
 	$(BIN)/python benchmarks/startup.py
 	$(BIN)/python benchmarks/window.py
+	$(BIN)/python benchmarks/live.py
+	$(BIN)/python benchmarks/live.py --window --walk
 
 accuracy: setup
 	$(BIN)/python scripts/accuracy.py --walks 20 --laps 10

@@ -1,9 +1,11 @@
 """Live capture at a high record rate over a pseudo-terminal: loss and latency.
 
-    .venv/bin/python benchmarks/live.py [--rate 2000] [--seconds 60]
+    .venv/bin/python benchmarks/live.py [--rate 2000] [--seconds 60] [--window [--lab]]
+                                        [--walk]
 
 The emulator runs in another process (`multiprocessing`), streaming a synthetic log of
-`--rate` records a second for `--seconds` at its recorded pace and noting when it wrote
+`--rate` records a second for `--seconds` (random sensor values with a walker's rhythm, or
+with `--walk` a simulated walk) at its recorded pace and noting when it wrote
 each piece; the reader (`sims_core.live.reader.LiveReader`) runs here. Latency is, per
 record, the time from the emulator's write of its last byte to the record being fed to the
 incremental processor; the route itself is rebuilt 20 times a second as the window does,
@@ -143,6 +145,46 @@ def window(log, n, seconds, lab=False):
                                   for a, (b, d), t in zip(g[long], c[long], at[long])))
 
 
+def rhythm_records(n, rate):
+    """Random sensor values (a heading that jumps anywhere from one record to the next: the
+    plots' hardest paint) with a walker's rhythm: the legs at rest but for a swing every
+    half second (alternating legs), a photo every 3 s."""
+    recs = random_records(n, seed=1, jitter=0.0)
+    recs["timestamp"] = T0 + (np.arange(n) * (1e7 / rate)).astype(np.int64)  # exact rate
+    k = np.arange(n)
+    swing = (k % int(rate / 2)) < max(int(rate / 20), 1)
+    left = swing & ((k // int(rate / 2)) % 2 == 0)
+    recs["left_leg_gyro"] = np.where(left, 950, 765)
+    recs["right_leg_gyro"] = np.where(swing & ~left, 950, 765)
+    recs["snapshot"][:, 0] = (k % int(rate * 3)) == int(rate)
+    return recs
+
+
+#: the simulator's highest sampling rate (Hz); a faster stream sends each record again
+SIM_RATE = 200.0
+
+
+def walk_records(n, rate, tmp):
+    """A simulated walk (laps around the table) as the rig would log it at `SIM_RATE`,
+    each record sent rate / SIM_RATE times at the exact rate (a snapshot only once): the
+    sensors, steps and photo stands of a walk, at the record rate of the benchmark."""
+    from sims_core.formats.walklog import decode_file
+    from sims_core.sim import SimOptions, simulate
+    rep = max(1, int(round(rate / SIM_RATE)))
+    laps = int(np.ceil(n / rep / SIM_RATE / 25.0)) + 1         # a lap takes about 30 s
+    out = os.path.join(tmp, "sim")
+    simulate(out, SimOptions(seed=1, laps=laps, rate=SIM_RATE, photos=False))
+    src = decode_file(os.path.join(out, "walk.dat")).records
+    recs = np.repeat(src, rep)[:n].copy()
+    if len(recs) < n:
+        raise SystemExit(f"the simulated walk has {len(recs)} records, {n} wanted")
+    again = np.ones(len(recs), bool)
+    again[::rep] = False
+    recs["snapshot"][again] = 0
+    recs["timestamp"] = T0 + (np.arange(n) * (1e7 / rate)).astype(np.int64)
+    return recs
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--rate", type=float, default=2000)
@@ -151,19 +193,13 @@ def main():
                     help="stream into the window instead and measure its event loop")
     ap.add_argument("--lab", action="store_true",
                     help="with --window: the step signal and heading plots shown too")
+    ap.add_argument("--walk", action="store_true",
+                    help="stream a simulated walk (its sensors as a rig gives them) instead "
+                         "of random sensor values with a walker's rhythm")
     a = ap.parse_args()
     n = int(a.rate * a.seconds)
-    recs = random_records(n, seed=1, jitter=0.0)
-    recs["timestamp"] = T0 + (np.arange(n) * (1e7 / a.rate)).astype(np.int64)  # exact rate
-    # a walker's rhythm, not noise: the legs at rest but for a swing every half second
-    # (alternating legs), a photo every few seconds
-    k = np.arange(n)
-    swing = (k % int(a.rate / 2)) < max(int(a.rate / 20), 1)
-    left = swing & ((k // int(a.rate / 2)) % 2 == 0)
-    recs["left_leg_gyro"] = np.where(left, 950, 765)
-    recs["right_leg_gyro"] = np.where(swing & ~left, 950, 765)
-    recs["snapshot"][:, 0] = (k % int(a.rate * 3)) == int(a.rate)
     with tempfile.TemporaryDirectory() as d:
+        recs = walk_records(n, a.rate, d) if a.walk else rhythm_records(n, a.rate)
         log = os.path.join(d, "fast.dat")
         with open(log, "wb") as f:
             f.write(encode_records(recs))
