@@ -385,9 +385,12 @@ class MainWindow(QMainWindow):
             self.progress.setMinimumDuration(400)
             self.progress.setWindowModality(Qt.WindowModality.WindowModal)
             self.progress.canceled.connect(self._cancel_open)
-        self.progress.setMaximum(n)
-        self.progress.setValue(i)
-        self.progress.setLabelText(text)
+        # the value last: a window-modal dialog's setValue processes events, in which the
+        # opening may end and take the dialog away (self.progress is None after it)
+        dialog = self.progress
+        dialog.setMaximum(n)
+        dialog.setLabelText(text)
+        dialog.setValue(i)
 
     def _cancel_open(self):
         self.doc.cancel_open()

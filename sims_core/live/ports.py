@@ -51,15 +51,30 @@ def list_ports() -> list:
     return out
 
 
+def pty_stamp(path: str) -> int | None:
+    """For a pseudo-terminal named by the kernel (`/dev/pts/N`, not a link to one): when
+    its node was made (st_ctime, ns), which reading and writing leave alone. The kernel
+    gives a closed pseudo-terminal's name to the next one any program opens, so the name
+    alone does not say it is the same one. None for any other port."""
+    if "://" in path or os.path.islink(path) or not path.startswith("/dev/pts/"):
+        return None
+    try:
+        return os.stat(path).st_ctime_ns
+    except OSError:
+        return None
+
+
 @dataclass(frozen=True)
 class PortIdentity:
     """What makes a port the same device: USB ids and serial number where it has them,
-    else its path (a pseudo-terminal, a link, a built-in port)."""
+    else its path (a link, a built-in port; a pseudo-terminal's kernel name with the time
+    its node was made)."""
 
     path: str
     vid: int | None = None
     pid: int | None = None
     serial_number: str | None = None
+    pty: int | None = None          # pty_stamp of a pseudo-terminal's kernel name
 
     @classmethod
     def of(cls, path: str, ports=None) -> "PortIdentity":
@@ -68,7 +83,15 @@ class PortIdentity:
         for p in (ports if ports is not None else list_ports()):
             if p["device"] in (path, real) and p.get("vid") is not None:
                 return cls(path, p["vid"], p["pid"], p.get("serial_number"))
-        return cls(path)
+        return cls(path, pty=pty_stamp(path))
+
+    def replaced(self) -> bool:
+        """A pseudo-terminal's name now belongs to another one (the rig's closed; a
+        program opened a new one): never the same device again."""
+        if self.pty is None:
+            return False
+        now = pty_stamp(self.path)
+        return now is not None and now != self.pty
 
     @property
     def by_usb(self) -> bool:
@@ -78,6 +101,8 @@ class PortIdentity:
         """Where the device is now: the listed port with the same USB identity (never one
         with another serial number), or the path when identity is the path; None while
         it is away."""
+        if self.pty is not None:        # the same pseudo-terminal, or none
+            return self.path if pty_stamp(self.path) == self.pty else None
         if not self.by_usb:
             return self.path if ("://" in self.path or os.path.exists(self.path)) else None
         same = [p for p in (ports if ports is not None else list_ports())

@@ -182,6 +182,12 @@ class LiveReader:
                 if not self.reconnect:
                     break
                 dev = self.identity.resolve()
+                if dev is None and not waiting_noted and self.identity.replaced():
+                    self._note(f"{self.identity.path}: that pseudo-terminal closed and its "
+                               f"name now belongs to a new one, not the rig's: SIMS does not "
+                               f"reconnect to it (the emulator's --link gives a name that "
+                               f"follows the rig)")
+                    waiting_noted = True
                 if dev is not None:
                     try:
                         self._serial = open_port(dev, self.baud, self.read_timeout_s)

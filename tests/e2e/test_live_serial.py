@@ -228,3 +228,51 @@ def test_bytes_read_before_the_port_fails_mid_batch_are_kept(tmp_path, monkeypat
     assert out.read_bytes() == src
     assert r.stats()["records"] == len(decode_bytes(src).records)
     assert any("disconnected" in m for _, m in r.events())
+
+
+def test_a_pseudo_terminal_name_taken_by_another_is_not_reconnected(tmp_path):
+    """The kernel gives a closed pseudo-terminal's name to the next one opened: after the
+    rig's closed, a reader that reopened the name captured another program's bytes and
+    locked its port. The name is the same device only while its node is the same."""
+    import tty
+    from sims_core.live.reader import LiveReader
+    src = open(LOG, "rb").read()[:30_000]
+    master, slave = os.openpty()
+    tty.setraw(slave)
+    path = os.ttyname(slave)
+    ident = PortIdentity.of(path, [])
+    assert ident.pty is not None and ident.resolve([]) == path and not ident.replaced()
+    assert PortIdentity(path, pty=ident.pty - 1).resolve([]) is None      # another node
+    out = tmp_path / "cap.dat"
+    r = LiveReader(path, out, route_hz=0)
+    r.start()
+    os.close(slave)
+    try:
+        os.write(master, src)
+        deadline = time.monotonic() + 10
+        while r.stats()["bytes"] < len(src) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        os.close(master)                  # the rig's end closes: its name is free
+        time.sleep(0.5)
+        held = []                         # open pseudo-terminals until one takes the name
+        try:
+            for _ in range(64):
+                m, s = os.openpty()
+                held.append((m, s))
+                if os.ttyname(s) == path:
+                    break
+            else:
+                pytest.skip(f"no new pseudo-terminal was named {path}")
+            assert ident.replaced() and ident.resolve([]) is None
+            os.write(held[-1][0], b"\xa5\x5a another program's bytes " * 200)
+            time.sleep(1.0)
+            notes = [m for _, m in r.events()]
+            assert any("does not reconnect" in m for m in notes), notes
+            assert not any(m.startswith("reconnected") for m in notes), notes
+        finally:
+            for m, s in held:
+                os.close(m)
+                os.close(s)
+    finally:
+        r.stop()
+    assert out.read_bytes() == src
