@@ -340,3 +340,22 @@ def test_a_few_photos_that_could_line_up_by_chance_are_flagged(sample_copy, kept
             assert any(r.startswith("nearly ambiguous") for r in rows), rows
     finally:
         w.close()
+
+
+def test_progress_whose_dialog_goes_while_it_updates_is_no_error(win):
+    """A window-modal progress dialog's setValue processes events, in which the opening may
+    end and take the dialog away: the rest of that update must not use it (it raised
+    AttributeError on None, printed in the middle of a user's session)."""
+    w = win.window
+    w.quiet = False
+    w._progress(0, 3, "Reading walk.dat")
+    dialog = w.progress
+    real = dialog.setValue
+
+    def value_then_gone(v):
+        real(v)
+        w.progress = None               # as the opening's end does, inside setValue
+    dialog.setValue = value_then_gone
+    w._progress(1, 3, "Decoding")       # no AttributeError
+    assert dialog.labelText() == "Decoding"
+    dialog.close()
