@@ -635,11 +635,25 @@ class Document(QObject):
         return self.live
 
     def stop_live(self) -> str | None:
-        """Stop streaming; the capture then opens as an ordinary walk. Returns its path."""
+        """Stop streaming; the capture then opens as an ordinary walk. Returns its path.
+
+        A stream that brought no record (the wrong port or baud rate) does not replace the
+        walk shown: the capture is kept if any byte came (every byte is kept), and None is
+        returned when nothing came at all and the empty file made for it is removed."""
         session, self.live = self.live, None
         if session is None:
             return None
         path = session.stop()
+        st = session.stats()
+        if st["records"] == 0:
+            if st["bytes"] == 0:
+                try:
+                    if os.path.getsize(path) == 0:
+                        os.remove(path)
+                        return None
+                except OSError:
+                    pass
+            return path
         self.open(path, None, self.settings)
         return path
 

@@ -64,7 +64,8 @@ class LiveSession(QObject):
         self.statsChanged.emit(st)
         # the reader's thread rebuilds the route; the window only takes the latest one
         p = self.reader.processed(final=True) if final else self.reader.latest()
-        if p is None or (len(p.walk) == self._shown_records and not final):
+        # the walk shown stays until the stream brings a record (a wrong port brings none)
+        if p is None or not len(p.walk) or (len(p.walk) == self._shown_records and not final):
             return
         self._shown_records = len(p.walk)
         self.doc.live_update(p, self.capture)

@@ -10,13 +10,16 @@ from __future__ import annotations
 import os
 import time
 
+from PySide6.QtCore import Qt
 from PySide6.QtWidgets import (QComboBox, QFileDialog, QFormLayout, QHBoxLayout,
-                               QLineEdit, QListWidget, QPushButton, QVBoxLayout, QWidget)
+                               QLineEdit, QListView, QListWidget, QPushButton, QVBoxLayout,
+                               QWidget)
 
 from sims_core.errors import SimsError
 
 from ..views.steady import SteadyText
 
+NOT_CONNECTED = "Not connected."
 BAUDS = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)
 
 
@@ -66,24 +69,37 @@ class LivePanel(QWidget):
         brow = QHBoxLayout()
         self.connect_btn = QPushButton("Connect")
         self.connect_btn.clicked.connect(lambda: self.connect_to(
-            self.port.currentData() or self.port.currentText().strip(),
-            int(self.baud.currentData()), self.capture.text().strip()))
+            self.chosen_port(), int(self.baud.currentData()), self.capture.text().strip()))
         self.disconnect_btn = QPushButton("Disconnect")
         self.disconnect_btn.setEnabled(False)
         self.disconnect_btn.clicked.connect(self.disconnect)
         brow.addWidget(self.connect_btn)
         brow.addWidget(self.disconnect_btn)
         lay.addLayout(brow)
-        self.stats = SteadyText("Not connected.", lines=4)
+        self.stats = SteadyText(NOT_CONNECTED, lines=5)   # 4 facts; a long capture path
         lay.addWidget(self.stats)
         from .port_help import help_link
         self.port_help_link = help_link(self)   # permissions (dialout) and port names
         lay.addWidget(self.port_help_link)
         self.log = QListWidget()
+        # whole messages, wrapped to the panel's width (not cut at its edge)
+        self.log.setWordWrap(True)
+        self.log.setResizeMode(QListView.ResizeMode.Adjust)
+        self.log.setHorizontalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAlwaysOff)
         lay.addWidget(self.log, 1)
         self.refresh_ports()
 
     # --- actions --------------------------------------------------------------------------
+    def chosen_port(self) -> str:
+        """The port to connect to: the listed port chosen, or the path typed in (the
+        emulator's pseudo-terminal) — typing keeps the list's last choice as the current
+        item, so its device must not win over the text."""
+        text = self.port.currentText().strip()
+        k = self.port.findText(text)
+        if k >= 0:
+            return self.port.itemData(k) or text
+        return text
+
     def refresh_ports(self) -> None:
         from sims_core.live.ports import list_ports
         typed = self.port.currentText()
@@ -141,24 +157,45 @@ class LivePanel(QWidget):
         self.window.statusBar().clearMessage()   # the hint to connect; the walk's line shows
 
     def disconnect(self) -> str | None:
+        live = self.doc.live
         path = self.doc.stop_live()
         self.connect_btn.setEnabled(True)
         self.disconnect_btn.setEnabled(False)
-        if path:
+        if live is None:
+            return path
+        st = live.stats()               # with the records of the stream's end
+        port = st.get("port", "the port")
+        if path and st["records"]:
             self._message(f"capture closed: {path}; it opens as a walk (add its photos "
                           f"with Photos ▸ Open photo folder)")
+            self.stats.setText(f"Not connected. Last capture: {st['records']:,} records "
+                               f"from {port}\n{path}")
+        elif path:
+            self._message(f"no record in the {st['bytes']:,} bytes from {port} (the wrong "
+                          f"port or baud rate?): they are kept in {path}, which is not "
+                          f"opened; the walk shown stays")
+            self.stats.setText(f"Not connected. {st['bytes']:,} bytes from {port}, no "
+                               f"record.\n{path}")
+        else:
+            self._message(f"nothing came from {port} (the wrong port, or the rig is "
+                          f"off?): no capture is kept; the walk shown stays")
+            self.stats.setText(f"Not connected. Nothing came from {port}.")
+        if path:
             self.capture.setText(default_capture(os.path.dirname(path)))
         return path
 
     # --- what the stream says ---------------------------------------------------------------
     def _stats(self, st: dict) -> None:
+        if self.doc.live is None:       # a last report after Disconnect: the panel says so
+            return
         state = "connected" if st["connected"] else "disconnected — waiting for the device"
         since = st.get("since_last_record_s")
+        # one fact a line: the panel is narrow, and a wrapped line broke mid-phrase
         self.stats.setText(
-            f"{state} · {st['bytes']:,} bytes · {st['records']:,} records "
-            f"({st['records_per_s']:g}/s) · {st['skipped_bytes']:,} bytes skipped"
-            + (f" · last record {since:.1f} s ago" if since is not None else "")
-            + f"\ncapture: {st['capture']}")
+            state + (f" · last record {since:.1f} s ago" if since is not None else "")
+            + f"\n{st['records']:,} records ({st['records_per_s']:g}/s)\n"
+            f"{st['bytes']:,} bytes · {st['skipped_bytes']:,} skipped\n"
+            f"capture: {st['capture']}")
 
     def _message(self, msg: str) -> None:
         self.log.addItem(msg)

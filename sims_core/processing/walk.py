@@ -168,7 +168,8 @@ def damage_notes(path: str, result: walklog.DecodeResult) -> list:
                      f"every intact record was kept")
     if result.partial_bytes:
         notes.append(f"{path}: the last block is incomplete ({result.partial_bytes} of "
-                     f"{walklog.RECORD_SIZE} bytes; the rig was switched off mid-write)")
+                     f"{walklog.RECORD_SIZE} bytes: the rig was switched off, or a live capture "
+                     f"stopped, mid-record)")
     return notes
 
 

@@ -314,3 +314,60 @@ def test_the_window_keeps_its_worker_threads(win, qtbot):
     win.doc.run(lambda job: 42, done=got.append, name="a task")
     qtbot.waitUntil(lambda: got == [42], timeout=5000)
     assert QThreadPool.globalInstance().expiryTimeout() == -1
+
+
+def test_a_typed_port_is_the_one_connected_and_the_panel_says_when_it_stops(win, qtbot, rig,
+                                                                           tmp_path):
+    """Typing the emulator's path over a listed port and pressing Connect used to connect
+    to the listed port (the combo box's current item); after Disconnect the statistics
+    still read "connected"."""
+    from PySide6.QtCore import Qt
+    panel = win.window.live_panel
+    panel.port.clear()
+    panel.port.addItem("/dev/ttyS0 — a built-in port", "/dev/ttyS0")
+    panel.port.setCurrentIndex(0)
+    panel.port.lineEdit().selectAll()
+    qtbot.keyClicks(panel.port.lineEdit(), rig)          # as a user types it
+    panel.capture.setText(str(tmp_path / "typed.dat"))
+    qtbot.mouseClick(panel.connect_btn, Qt.MouseButton.LeftButton)
+    qtbot.waitUntil(lambda: win.doc.live is not None, timeout=20_000)
+    assert win.doc.live.stats()["port"] == rig
+    qtbot.waitUntil(lambda: win.live_stats()["records"] > 100, timeout=20_000)
+    assert panel.stats.text().startswith("connected")
+    qtbot.mouseClick(panel.disconnect_btn, Qt.MouseButton.LeftButton)
+    win.wait()
+    assert panel.stats.text().startswith("Not connected. Last capture:")
+    assert win.doc.log_path == str(tmp_path / "typed.dat")
+
+
+@pytest.mark.parametrize("sent", [b"", b"\x00\x13 not a record \xff" * 50])
+def test_a_stream_that_brings_no_record_leaves_the_walk_shown(win, qtbot, tmp_path, sent):
+    """The wrong port (nothing comes, or bytes that are no record): Disconnect used to open
+    the capture, fail on it ("the file is empty") and leave the window without a walk, and
+    an empty capture file behind."""
+    import tty
+    master, slave = os.openpty()
+    tty.setraw(slave)
+    port = os.ttyname(slave)
+    shown = win.doc.log_path
+    cap = tmp_path / "wrong.dat"
+    try:
+        win.start_live(port, capture=str(cap))
+        os.close(slave)
+        if sent:
+            os.write(master, sent)
+            qtbot.waitUntil(lambda: win.live_stats()["bytes"] == len(sent), timeout=10_000)
+        path = win.stop_live()
+    finally:
+        os.close(master)
+    assert win.doc.log_path == shown and win.doc.walk is not None
+    assert not win.window.messages or "empty" not in win.window.messages[-1]
+    log = [win.window.live_panel.log.item(k).text()
+           for k in range(win.window.live_panel.log.count())]
+    if sent:
+        assert path == str(cap) and cap.read_bytes() == sent       # every byte kept
+        assert "no record in the" in log[-1] and "not opened" in log[-1]
+    else:
+        assert path is None and not cap.exists()
+        assert "nothing came from" in log[-1]
+    assert win.window.live_panel.stats.text().startswith("Not connected.")
