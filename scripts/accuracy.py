@@ -99,7 +99,7 @@ def ms(v):
     return f"{v.mean():.1f} ± {v.std(ddof=1):.1f}"
 
 
-def adaptive_check(loop, method="adaptive"):
+def no_worse_than_best(loop, method="adaptive"):
     """(walks where `method` <= min(compass, gyro), walks, worst excess pp, max of it %)."""
     a = np.array(loop[method])
     best = np.minimum(loop["compass"], loop["gyro"])
@@ -190,13 +190,13 @@ def main():
                                                      for name, lp in hard]
     for name, lp in sets:
         for mode in ("unit", "swing"):
-            k, n, excess, worst = adaptive_check(lp[mode])
+            k, n, excess, worst = no_worse_than_best(lp[mode])
             lines.append(f"| {name} | {mode} | {k}/{n} | {excess:+.2f} | "
                          f"{np.mean(lp[mode]['adaptive']):.2f} | {worst:.2f} | "
                          f"{np.mean(lp[mode]['compass']):.2f} | "
                          f"{np.mean(lp[mode]['gyro']):.2f} | "
                          f"{np.mean(lp[mode][TRUE]):.2f} | "
-                         f"{adaptive_check(lp[mode], TRUE)[0]}/{n} |")
+                         f"{no_worse_than_best(lp[mode], TRUE)[0]}/{n} |")
     for key, what, unit in (("rms", "heading error (rms over every record)", "°"),
                             ("pos", "position error of the steps from the heading (rms "
                              "distance to the same steps along the true heading, swing "
@@ -210,7 +210,7 @@ def main():
             "|---|---|---|---|---|---|---|",
         ]
         for name, lp in sets:
-            k, n, excess, worst = adaptive_check(lp[key])
+            k, n, excess, worst = no_worse_than_best(lp[key])
             lines.append(f"| {name} | {k}/{n} | {excess:+.2f} | "
                          f"{np.mean(lp[key]['adaptive']):.2f} | {worst:.2f} | "
                          f"{np.mean(lp[key]['compass']):.2f} | "
@@ -279,18 +279,18 @@ def main():
         "- The goal's \"on every walk\" asks more than a perfect heading gives: the true "
         "heading itself, with no heading error at all, closes no worse than the better of "
         "compass and gyro on "
-        f"{adaptive_check(loop['unit'], TRUE)[0]} of {a.walks} walks with unit strides and "
-        f"{adaptive_check(loop['swing'], TRUE)[0]} of {a.walks} with swing strides (last "
+        f"{no_worse_than_best(loop['unit'], TRUE)[0]} of {a.walks} walks with unit strides and "
+        f"{no_worse_than_best(loop['swing'], TRUE)[0]} of {a.walks} with swing strides (last "
         "column of the walk-by-walk table). On the others the compass's or the gyro's error "
         "happens to cancel part of the strides' own.",
         f"- The adaptive method has the lowest heading error on "
-        f"{adaptive_check(loop['rms'])[0]} of {a.walks} walks of the accuracy set "
+        f"{no_worse_than_best(loop['rms'])[0]} of {a.walks} walks of the accuracy set "
         f"({np.mean(loop['rms']['adaptive']):.1f}° rms against the compass's "
         f"{np.mean(loop['rms']['compass']):.1f}° and the gyro's "
         f"{np.mean(loop['rms']['gyro']):.1f}°), which places every viewpoint: the position "
         f"error it leaves is {np.mean(loop['pos']['adaptive']):.2f} % of the path against the "
         f"gyro's {np.mean(loop['pos']['gyro']):.2f} %. Its loop closure is no worse than the "
-        f"better of compass and gyro on {adaptive_check(loop['swing'])[0]} of {a.walks} "
+        f"better of compass and gyro on {no_worse_than_best(loop['swing'])[0]} of {a.walks} "
         "walks with swing strides: what error it has left is tied to places (it takes the "
         "compass at each photo spot, where the rig's iron turns it by a few degrees), and a "
         "lap walk repeats those places every lap.",
