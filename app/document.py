@@ -1170,14 +1170,10 @@ class Document(QObject):
 
     def process_json(self) -> dict:
         """The `sims process --json` dict for this walk, photos and settings."""
-        from sims_core.cli.main import process_json
+        from sims_core.analysis.walk_json import process_json
         if self.processed is None:
             raise SimsError("no walk is open")
-        out = process_json(self.processed, None)
-        if self.match is not None:
-            from sims_core.photos.matching import apply_to_process_json
-            apply_to_process_json(out, self.match, self.photos_dir)
-        return out
+        return process_json(self.processed, None, self.match, self.photos_dir)
 
     def summary(self) -> str:
         if self.processed is None:

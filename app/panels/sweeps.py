@@ -2,7 +2,7 @@
 range of values on a set of walks, the metric's mean ± one standard deviation per value as
 error bars, the best value marked, "apply best" to take it.
 
-The sweep is `sims_core.cli.calibrate.sweep_walks`, the very call behind `sims calibrate`,
+The sweep is `sims_core.analysis.walk_sweep.sweep_walks`, the very call behind `sims calibrate`,
 so the panel's result is the dict `sims calibrate --json` writes for the same arguments. It
 runs on the thread pool with progress per walk and a cancel that stops it after the walk in
 hand; the window stays live meanwhile. Results export as CSV (value, mean, sd, n, then one
@@ -36,7 +36,7 @@ BIG = 1e9
 
 def sweep_job(job, walks, setting, values, metric, settings, method):
     """The sweep, stopping after the current walk when cancelled."""
-    from sims_core.cli.calibrate import sweep_walks
+    from sims_core.analysis.walk_sweep import sweep_walks
     job.progress(0, len(walks), f"sweeping {setting} over {len(values)} values")
 
     def progress(i, n, name):
@@ -210,7 +210,7 @@ class SweepsPanel(QWidget):
         self.method.setCurrentIndex(max(0, self.method.findData(method)))
 
     def values(self):
-        from sims_core.cli.calibrate import parse_range
+        from sims_core.analysis.walk_sweep import parse_range
         return parse_range(f"{self.start.value():.12g}:{self.stop.value():.12g}:"
                            f"{self.step.value():.12g}")
 

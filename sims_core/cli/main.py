@@ -76,48 +76,8 @@ def _settings_from(args):
     return s
 
 
-def process_json(p, evaluation=None) -> dict:
-    """The `sims process` JSON of SPEC §4 for a Processed walk."""
-    walk, route = p.walk, p.route
-    rec = walk.records
-    dec = walk.decode.summary() if walk.decode is not None else {
-        "records": len(walk), "partial_bytes": 0, "skipped_bytes": 0}
-    steps = [{"t_s": round(float(t), 4), "x": round(float(x), 4), "y": round(float(y), 4)}
-             for t, x, y in zip(route.steps.t_s, route.x, route.y)]
-    vps = []
-    for vp in route.viewpoints:
-        photos = []
-        for r in vp.records.tolist():
-            photos.append({"record": int(r), "t_s": round(float(walk.t_s[r]), 4), "file": None,
-                           "yaw": round(float(rec["camera_yaw"][r]), 3),
-                           "pitch": round(float(rec["camera_pitch"][r]), 3),
-                           "roll": round(float(rec["camera_roll"][r]), 3),
-                           "range_in": int(rec["sonar_range"][r]),
-                           "category": int(rec["category"][r]),
-                           "focal_mm": None, "hfov": None, "vfov": None})
-        vps.append({"x": round(vp.x, 4), "y": round(vp.y, 4), "t_s": round(vp.t_s, 4),
-                    "after_step": vp.after_step, "photos": photos})
-    out = {
-        "source": walk.source, "records": int(dec["records"]),
-        "partial_bytes": int(dec["partial_bytes"]), "skipped_bytes": int(dec["skipped_bytes"]),
-        "duration_s": round(walk.duration_s, 3), "method": p.method,
-        "settings": p.settings.to_dict(), "gyro_bias_applied": round(p.gyro_bias, 4),
-        "step_count": len(route.steps), "steps": steps,
-        "path_length": round(route.path_length, 4),
-        "loop_closure": {"error": round(route.loop_closure_error, 4),
-                         "percent_of_path": round(route.loop_closure_percent, 3)},
-        "viewpoints": vps,
-        "photo_match": {"offset_s": None, "matched": 0, "unmatched_photos": [],
-                        "unmatched_snapshots": [int(r) for vp in route.viewpoints
-                                                for r in vp.records.tolist()]},
-        "notes": p.notes,
-    }
-    if evaluation is not None:
-        out["evaluation"] = evaluation
-    return out
-
-
 def cmd_process(args) -> int:
+    from ..analysis.walk_json import process_json
     from ..processing.pipeline import process
     from ..processing.walk import Walk
 
@@ -144,10 +104,7 @@ def cmd_process(args) -> int:
             _warn(note)
     for note in p.notes:
         _warn(note)
-    out = process_json(p, evaluation)
-    if match is not None:
-        from ..photos.matching import apply_to_process_json
-        apply_to_process_json(out, match, args.photos)
+    out = process_json(p, evaluation, match, args.photos)
     _write_json(out, args.json, out_guard)
     if args.json not in (None, "-"):
         r = p.route

@@ -30,7 +30,7 @@ def _json(win):
 
 
 def _core_json(settings):
-    from sims_core.cli.main import process_json
+    from sims_core.analysis.walk_json import process_json
     out = process_json(process(Walk.load(os.path.join(SAMPLE, "walk.dat")), settings), None)
     return out["steps"], out["loop_closure"], out["step_count"]
 

@@ -137,7 +137,7 @@ def test_photos_of_another_walk_match_nothing(walks, walk_name, photos_name):
 
 
 def test_sample_walk_matches_and_fills_the_process_json(tmp_path):
-    from sims_core.cli.main import process_json
+    from sims_core.analysis.walk_json import process_json
     from sims_core.processing.pipeline import process
     from sims_core.settings import Settings
 
@@ -175,7 +175,7 @@ def test_sample_walk_matches_and_fills_the_process_json(tmp_path):
 
 
 def test_unmatched_viewpoint_photos_keep_their_nulls(walks):
-    from sims_core.cli.main import process_json
+    from sims_core.analysis.walk_json import process_json
     from sims_core.processing.pipeline import process
     from sims_core.settings import Settings
 

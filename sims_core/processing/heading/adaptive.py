@@ -61,9 +61,9 @@ import numpy as np
 
 from ..._jit import kernel
 from .compass import nearest_branch, wrap180_scalar
-from .filters import EST, INIT, NAN, PREV_RATE, _begin, _interval, _ok, _skip
+from .state import EST, INIT, NAN, PREV_RATE, _begin, _interval, _ok, _skip
 
-# state layout (INIT, CARRY, EST, PREV_RATE as in `filters`)
+# state layout (INIT, CARRY, EST, PREV_RATE as in `state`)
 A_BIAS = 4        # online bias correction added to the rate, °/s
 A_RUN_T = 5       # length of the current steady run, s
 A_RUN_INT = 6     # integral of the rate over the run (deg) — its mean rate × its length
