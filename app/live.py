@@ -75,7 +75,7 @@ def _prepare(processed) -> None:
     """On the reader's thread, with each route: the viewpoints' categories, and (once) the
     reference's reader, which the window's first batch would otherwise import on its own
     thread (20-30 ms) to look for a reference beside the capture."""
-    from .document import marker_categories
+    from .document.categories import marker_categories
     try:
         import sims_core.analysis.evaluation  # noqa: F401
     except Exception:     # the window imports it itself then; the categories still come

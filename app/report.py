@@ -166,7 +166,7 @@ def gather(doc) -> dict:
     elif m.offset_s is None:
         offset = "not found (no photo matches a snapshot)"
     else:
-        from .document import offset_words
+        from .document.problems import offset_words
         offset = f"camera − rig = {offset_words(m.offset_s)} ({m.offset_s:.3f} s)"
         matching = (f"offset {m.method}; {m.matched} photo(s) matched" + (
             "" if m.residual_s is None else f", median residual {m.residual_s:.3f} s"))
@@ -200,7 +200,7 @@ def gather(doc) -> dict:
 def _job(job, info, route_img, processed, match, options, outputs, path):
     from sims_core.photos import photowalk
     from sims_core.photos.composite import layout, render_report
-    from .document import _pil_to_qimage
+    from .document.images import pil_to_qimage
     with outputs.replace(path) as tmp:
         writer = QPdfWriter(tmp)
         writer.setResolution(DPI)
@@ -238,7 +238,7 @@ def _job(job, info, route_img, processed, match, options, outputs, path):
                         items = photowalk.viewpoint_items(processed, match, vp["index"])
                         lay = layout(items, options)
                         pil, drawn, notes = render_report(lay, options, cancel=job.cancelled)
-                        img = _pil_to_qimage(pil) if drawn else None
+                        img = pil_to_qimage(pil) if drawn else None
                         for note in lay.notes + notes:
                             pg.text(note, 8, colour="#a00000")
                     except SimsError as e:

@@ -158,7 +158,7 @@ def read(path: str) -> Session:
 def restore(doc, s: Session) -> None:
     """Apply what the walk itself does not carry, once the walk is loaded (doc.open's
     `after`)."""
-    from .document import valid_colour
+    from .document.categories import valid_colour
     for c in s.categories:
         cat = doc.categories.get(c["number"])
         if cat is None:

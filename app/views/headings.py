@@ -141,7 +141,7 @@ def _owned_by(name: str) -> str | None:
 def _heading_key(settings, method: str) -> tuple:
     """The settings `method`'s series depends on: every heading setting except the
     constants of the other methods (a step threshold changes none of them)."""
-    from ..document import setting_kind
+    from ..document.changes import setting_kind
     return tuple(sorted((k, v) for k, v in settings.to_dict().items()
                         if setting_kind(k) == "heading" and k != "method"
                         and _owned_by(k) in (None, method)))

@@ -178,8 +178,8 @@ def test_a_turned_photos_thumbnail_is_upright_in_its_own_shape_by_either_route(t
     import numpy as np
     import piexif
     from PIL import Image, ImageOps
-    from app import document
     from app.automation import open_window
+    from app.document import images
     from tests.conftest import SAMPLE
     walk = tmp_path / "walk"
     shutil.copytree(SAMPLE, walk)
@@ -208,7 +208,7 @@ def test_a_turned_photos_thumbnail_is_upright_in_its_own_shape_by_either_route(t
         class Job:
             def check(self):
                 pass
-        own = document._thumbnails_job(Job(), [path], (120, 90))[0]
+        own = images.thumbnails_job(Job(), [path], (120, 90))[0]
         assert (own.width(), own.height()) == (size.width(), size.height())
         assert np.abs(_qimage_rgb(own) - ref).mean() < 12
     finally:
@@ -394,18 +394,18 @@ def test_a_turned_photo_is_shown_upright_in_the_photo_dialog(tmp_path, qtbot):
 
 def test_a_full_resolution_decode_that_fails_says_so_in_the_dialog(big_photo_walk, qtbot,
                                                                    monkeypatch):
-    from app import document
     from app.automation import open_window
+    from app.document import images
     from sims_core.errors import SimsError
     walk, i = big_photo_walk
     win = open_window(str(walk), photos=str(walk / "photos"), show=True)
-    real = document._photo_job
+    real = images.photo_job
 
     def job(j, path, max_side):
         if max_side <= 0:
             raise SimsError(f"{path}: cannot show it (not enough memory)")
         return real(j, path, max_side)
-    monkeypatch.setattr(document, "_photo_job", job)
+    monkeypatch.setattr(images, "photo_job", job)
     d, ph = _photo_dialog(win, qtbot, i)
     try:
         before = list(win.window.messages)
@@ -424,7 +424,7 @@ def test_a_full_resolution_decode_that_fails_says_so_in_the_dialog(big_photo_wal
 
 def test_closing_the_photo_dialog_cancels_its_decode(win, qtbot, monkeypatch):
     import threading
-    from app import document
+    from app.document import images
     started, release = threading.Event(), threading.Event()
     seen = []
 
@@ -434,7 +434,7 @@ def test_closing_the_photo_dialog_cancels_its_decode(win, qtbot, monkeypatch):
         seen.append(j.cancelled())
         j.check()
         raise AssertionError("not cancelled")
-    monkeypatch.setattr(document, "_photo_job", job)
+    monkeypatch.setattr(images, "photo_job", job)
     i = _vp_with_photos(win.doc, 1)
     rec = [r for r, ph in win.doc.viewpoint_photos(i) if ph is not None][0]
     d = win.window.composite.open_photo(rec)

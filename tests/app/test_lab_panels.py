@@ -72,7 +72,7 @@ def test_a_photo_setting_keeps_the_route_and_a_method_change_recomputes_it(win):
 
 
 def test_a_setting_of_no_known_group_recomputes_everything():
-    from app.document import setting_kind
+    from app.document.changes import setting_kind
     assert setting_kind("kalman_q_yaw") == "heading" and setting_kind("method") == "heading"
     assert setting_kind("leg_threshold") == "steps" and setting_kind("stride_m") == "steps"
     assert setting_kind("photo_offset_s") == "photos"

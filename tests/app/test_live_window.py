@@ -30,17 +30,17 @@ def rig():
 def test_the_route_grows_while_streaming_and_equals_sims_process_at_the_end(qtbot, rig,
                                                                           tmp_path,
                                                                           monkeypatch):
-    from app import document
+    from app.document import categories
     from app.automation import open_window
     from PySide6.QtWidgets import QApplication
     computed = set()            # the threads that worked out viewpoint categories
-    real = document.marker_categories
+    real = categories.marker_categories
 
     def spy(processed):
         if getattr(processed, "_sims_marker_cats", None) is None:
             computed.add(threading.get_ident())
         return real(processed)
-    monkeypatch.setattr(document, "marker_categories", spy)
+    monkeypatch.setattr(categories, "marker_categories", spy)
     win = open_window(None)
     try:
         win.window.welcome.buttons["live"].click()          # the welcome page's third way in

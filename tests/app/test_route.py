@@ -243,7 +243,7 @@ def test_angles_are_compass_bearings(win):
 
 
 def test_the_clock_offset_reads_as_years_and_days():
-    from app.document import offset_words
+    from app.document.problems import offset_words
     assert offset_words(51583556546.089) == "+1634 y 225 d 15:49:38.1"
     assert offset_words(-123.5) == "−2 min 03.5 s"
     assert offset_words(90000) == "+1 d 01:00:00.0"
@@ -380,7 +380,7 @@ def test_the_kernels_load_with_the_collector_paused_and_numba_is_frozen_after(qt
     over them while a walk streamed in cost up to 35 ms each."""
     import gc
     from PySide6.QtCore import QThreadPool
-    from app.document import _warm_job
+    from app.document.jobs import warm_job
     QThreadPool.globalInstance().waitForDone(30000)   # no earlier job holds the collector
     seen = []
 
@@ -389,7 +389,7 @@ def test_the_kernels_load_with_the_collector_paused_and_numba_is_frozen_after(qt
         seen.append(gc.isenabled())
         return numba.njit
     assert gc.isenabled()
-    njit = _warm_job(None, warm_up)
+    njit = warm_job(None, warm_up)
     assert seen == [False] and gc.isenabled()
     assert gc.is_tracked(njit) and not any(o is njit for o in gc.get_objects())
 

@@ -262,7 +262,7 @@ def test_the_walk_report(win, tmp_path):
     text = subprocess.run(["pdftotext", str(out), "-"], capture_output=True, text=True,
                           check=True).stdout
     assert "Viewpoint 20" in text and "SAM_0031.JPG" in text and "leg_threshold" in text
-    from app.document import offset_words
+    from app.document.problems import offset_words
     off = win.doc.match.offset_s
     assert f"{off:.3f} s" in text                      # the clock offset used, in seconds
     assert offset_words(off) in text.replace("\n", " ")   # and as years, days and time

@@ -100,18 +100,18 @@ def test_without_a_path_the_kernels_load_soon_after_the_window_shows(window, qtb
 def test_overlapping_jobs_hold_the_collector_paused_until_the_last_ends():
     """The load and the kernels' warm-up can overlap: the first to end must not switch the
     collector back on under the other; what they made is frozen out of full passes."""
-    from app.document import _collector_paused
+    from app.document.jobs import collector_paused
     assert gc.isenabled()
     first_in, second_in, first_out = threading.Event(), threading.Event(), threading.Event()
     seen, made = [], []
 
     def second():
-        with _collector_paused():
+        with collector_paused():
             second_in.set()
             first_out.wait(5)
             seen.append(gc.isenabled())         # the first job has ended meanwhile
             made.append([object()])
-    with _collector_paused():
+    with collector_paused():
         first_in.set()
         t = threading.Thread(target=second)
         t.start()
@@ -124,18 +124,18 @@ def test_overlapping_jobs_hold_the_collector_paused_until_the_last_ends():
 
 
 def test_a_failing_job_gives_the_collector_back():
-    from app.document import _collector_paused
+    from app.document.jobs import collector_paused
     with pytest.raises(RuntimeError):
-        with _collector_paused():
+        with collector_paused():
             raise RuntimeError("damaged")
     assert gc.isenabled()
 
 
 def test_the_load_job_runs_with_the_collector_paused(monkeypatch):
-    from app import document
+    from app.document import jobs
     seen = []
-    monkeypatch.setattr(document, "_load", lambda *a: seen.append(gc.isenabled()) or "in")
-    assert document._load_job(None, "walk.dat", None, None) == "in"
+    monkeypatch.setattr(jobs, "load", lambda *a: seen.append(gc.isenabled()) or "in")
+    assert jobs.load_job(None, "walk.dat", None, None) == "in"
     assert seen == [False] and gc.isenabled()
 
 

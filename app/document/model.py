@@ -1,437 +1,33 @@
-"""One open walk: the core's objects and every request the views make of them.
+"""The document: one open walk, the core's objects and every request the views make of them.
 
-The document is the only place in `app/` that runs the core's processing (loading, the
-pipeline, photo matching, composites): views and panels listen to its signals and send it
-requests, and never talk to each other. Work over a few milliseconds runs in a `Task` on the
-thread pool; results come back here (the GUI thread) and are announced with signals.
+It is the only place in `app/` that runs the core's processing (loading, the pipeline, photo
+matching, composites): views and panels listen to its signals and send it requests, and never
+talk to each other. Work over a few milliseconds runs in a `Task` on the thread pool (the jobs
+of `jobs`, `images` and `floorplan`); results come back here (the GUI thread) and are
+announced with signals.
 
 Settings changes go through a QUndoStack of whole `Settings` objects, so the calibration
 panels, the method chooser, the automation surface and undo/redo all drive the one object.
 """
 from __future__ import annotations
 
-import contextlib
-import dataclasses
-import functools
 import os
-import threading
-from dataclasses import dataclass, field
 
 import numpy as np
 from PySide6.QtCore import QObject, Signal
-from PySide6.QtGui import QImage, QUndoCommand, QUndoStack
+from PySide6.QtGui import QUndoStack
 
 from sims_core.errors import SimsError
 from sims_core.settings import Settings
 
-from . import prefs
-from .workers import Task
-
-#: Okabe & Ito's colour-blind-safe palette, in the order categories 1, 2, 3, 4, ... take it
-OKABE_ITO = ["#D55E00", "#0072B2", "#009E73", "#E69F00", "#CC79A7", "#56B4E9", "#F0E442",
-             "#000000"]
-#: settings that change how photos are matched (the others only change the route)
-PHOTO_SETTINGS = ("photo_offset_s", "photo_tolerance_s", "sensor_width_mm", "sensor_height_mm")
-#: what each group of settings changes (the rest of the route is kept when only one does)
-HEADING_PREFIXES = ("method", "gyro_bias", "still_", "declination", "mag_", "comp_",
-                    "kalman_", "toggle_", "adaptive_")
-
-
-STEP_PREFIXES = ("step_", "leg_", "accnorm_", "accz_", "zc_", "min_step_", "stride_")
-
-
-@functools.lru_cache(maxsize=None)
-def setting_kind(name: str) -> str:
-    """"photos", "heading", "steps" or "all": what a change of the setting `name`
-    recomputes. A setting of no known group recomputes everything."""
-    def of(prefixes):
-        return any(name == p or (p.endswith("_") and name.startswith(p)) for p in prefixes)
-    if name in PHOTO_SETTINGS:
-        return "photos"
-    if of(HEADING_PREFIXES):
-        return "heading"
-    if of(STEP_PREFIXES):
-        return "steps"
-    return "all"
-
-
-#: the composite's width on screen, px (photos are decoded at this scale)
-SCREEN_COMPOSITE_WIDTH = 1600
-THUMB_SIZE = (120, 90)              # the photo strip's thumbnails
-
-
-def default_colour(cat: int) -> str:
-    return OKABE_ITO[(int(cat) - 1) % len(OKABE_ITO)] if cat >= 1 else "#999999"
-
-
-def hex_to_rgb(colour: str) -> tuple:
-    c = colour.lstrip("#")
-    return tuple(int(c[i:i + 2], 16) for i in (0, 2, 4))
-
-
-def valid_colour(colour) -> str:
-    if not (isinstance(colour, str) and len(colour) == 7 and colour[0] == "#"):
-        raise SimsError(f"colour {colour!r}: expected #rrggbb")
-    try:
-        hex_to_rgb(colour)
-    except ValueError:
-        raise SimsError(f"colour {colour!r}: expected #rrggbb") from None
-    return colour.lower()
-
-
-@dataclass
-class Category:
-    number: int
-    name: str
-    colour: str                 # #rrggbb
-    visible: bool = True
-
-
-@dataclass
-class Problem:
-    kind: str                   # damaged bytes | photo file | unmatched photo | ...
-    subject: str                # the file (or record) it is about
-    text: str
-
-
-@dataclass
-class Shown:
-    """The composite in the side panel."""
-    viewpoint: int
-    layout: object              # sims_core.photos.composite.Layout
-    image: QImage
-    drawn: list                 # Placements that made it onto the canvas
-    items: list                 # CompositeItems of the viewpoint
-    notes: list = field(default_factory=list)
-    thumbs: dict = field(default_factory=dict)   # photo path → QImage for the strip
-
-    def placements_json(self) -> dict:
-        from sims_core.photos.composite import centre_yaw
-        images = [{**p.to_json(), "z": z} for z, p in enumerate(self.drawn)]
-        return {"canvas": self.layout.canvas_json(), "images": images,
-                "notes": list(self.notes), "centre_yaw": centre_yaw(self.layout)}
-
-
-@dataclass
-class FloorPlan:
-    """A plan image under the route, placed by two pixel ↔ route correspondences.
-
-    Pixel (u, v) has v growing downwards; the route has y north (up). The map is the
-    similarity w = a·z + b with z = u − i·v and w = x + i·y (complex numbers), so a plan can
-    be turned, scaled and moved but never sheared.
-    """
-    path: str
-    image: np.ndarray           # (h, w, 3 or 4) uint8
-    p0: tuple                   # plan pixel ...
-    q0: tuple                   # ... at this route point
-    p1: tuple
-    q1: tuple
-    opacity: float = 0.6
-
-    @property
-    def size(self) -> tuple:
-        return int(self.image.shape[1]), int(self.image.shape[0])
-
-    def coefficients(self) -> tuple:
-        z0, z1 = complex(self.p0[0], -self.p0[1]), complex(self.p1[0], -self.p1[1])
-        w0, w1 = complex(*self.q0), complex(*self.q1)
-        if z1 == z0:
-            raise SimsError("floor plan: the two alignment points are the same pixel")
-        a = (w1 - w0) / (z1 - z0)
-        return a, w0 - a * z0
-
-    def to_route(self, u, v) -> tuple:
-        a, b = self.coefficients()
-        w = a * complex(u, -v) + b
-        return w.real, w.imag
-
-    def to_pixel(self, x, y) -> tuple:
-        a, b = self.coefficients()
-        z = (complex(x, y) - b) / a
-        return z.real, -z.imag
-
-    def scale(self) -> float:
-        """Route units per plan pixel."""
-        return abs(self.coefficients()[0])
-
-    def rotation_deg(self) -> float:
-        return float(np.degrees(np.angle(self.coefficients()[0])))
-
-    def to_json(self) -> dict:
-        return {"image": self.path, "p0": list(self.p0), "q0": list(self.q0),
-                "p1": list(self.p1), "q1": list(self.q1), "opacity": self.opacity}
-
-
-def _pil_to_qimage(img) -> QImage:
-    img = img.convert("RGB") if img.mode != "RGB" else img
-    data = img.tobytes()
-    q = QImage(data, img.width, img.height, 3 * img.width, QImage.Format.Format_RGB888)
-    return q.copy()          # own the pixels (data is freed with this frame)
-
-
-# --- the work done on the thread pool (plain functions of core objects) -------------------
-
-def offset_words(seconds: float) -> str:
-    """A clock offset a person can read: '+1634 y 183 d 05:29:06.1', '−2 min 03.5 s'."""
-    sign = "−" if seconds < 0 else "+"
-    s = abs(float(seconds))
-    years, s = divmod(s, 365.2425 * 86400)
-    days, s = divmod(s, 86400)
-    h, s = divmod(s, 3600)
-    mnt, s = divmod(s, 60)
-    if years or days:
-        return (f"{sign}{int(years)} y " if years else sign) + f"{int(days)} d " \
-            f"{int(h):02d}:{int(mnt):02d}:{s:04.1f}"
-    if h:
-        return f"{sign}{int(h)} h {int(mnt):02d} min {s:04.1f} s"
-    if mnt:
-        return f"{sign}{int(mnt)} min {s:04.1f} s"
-    return f"{sign}{s:.1f} s"
-
-
-def marker_categories(processed) -> list:
-    """The categories present at each viewpoint, as tuples: computed once per route (in
-    the worker that made it, when it can) and kept with it."""
-    cached = getattr(processed, "_sims_marker_cats", None)
-    if cached is not None:
-        return cached
-    vps = processed.route.viewpoints
-    if not vps:
-        out = []
-    else:   # vectorised: a long walk has thousands of viewpoints
-        cat = processed.walk.records["category"]
-        lengths = np.array([len(vp.records) for vp in vps])
-        recs = np.concatenate([vp.records for vp in vps])
-        owner = np.repeat(np.arange(len(vps)), lengths)
-        pairs = np.unique(owner.astype(np.int64) * 256 + cat[recs].astype(np.int64))
-        by_vp = np.split(pairs % 256, np.searchsorted(pairs // 256, np.arange(1, len(vps))))
-        out = [tuple(a.tolist()) for a in by_vp]
-    processed._sims_marker_cats = out
-    return out
-
-
-_gc_lock = threading.Lock()
-_gc_pauses = [0, False]      # jobs holding the collector paused; whether it was enabled
-
-
-@contextlib.contextmanager
-def _collector_paused():
-    """The cyclic collector paused while a job imports modules and loads kernels (shared by
-    jobs that overlap), what they made frozen out of its full passes after. Imports make
-    tens of thousands of objects: a full pass they set off while a walk loaded held every
-    thread, the window's too, for 60-80 ms; numba's modules (some 80,000 objects) cost
-    17-35 ms a pass later, in the same turn as a streamed batch's update. The price: the
-    reference cycles a job leaves as garbage are frozen too and never freed (on the
-    10-hour walk's load, 772 objects; collecting them first cost 54 ms with every thread
-    held)."""
-    import gc
-    with _gc_lock:
-        if _gc_pauses[0] == 0:
-            _gc_pauses[1] = gc.isenabled()
-            gc.disable()
-        _gc_pauses[0] += 1
-    try:
-        yield
-    finally:
-        with _gc_lock:
-            _gc_pauses[0] -= 1
-            if _gc_pauses[0] == 0:
-                gc.freeze()
-                if _gc_pauses[1]:
-                    gc.enable()
-
-
-def _load_job(job, log, photos, settings):
-    with _collector_paused():
-        return _load(job, log, photos, settings)
-
-
-def _load(job, log, photos, settings):
-    from sims_core.processing.pipeline import process
-    from sims_core.processing.walk import Walk
-    job.progress(0, 3, f"Reading {os.path.basename(log) or log}")
-    walk = Walk.load(log)
-    job.check()
-    job.progress(1, 3, f"Processing {len(walk):,} records")
-    processed = process(walk, settings)
-    job.check()
-    match = None
-    if photos:
-        job.progress(2, 3, f"Reading the photos in {os.path.basename(photos.rstrip(os.sep))}")
-        from sims_core.photos import photowalk
-        match = photowalk.match_folder(walk, photos, settings)
-    marker_categories(processed)
-    # the reference's reader is imported here, so the window never pays for it when the
-    # walk arrives (the folder's reference.txt is looked for then)
-    import sims_core.analysis.evaluation  # noqa: F401
-    job.progress(3, 3, "Drawing")
-    return walk, processed, match
-
-
-def _recompute_job(job, walk, photos, settings, rematch, old=None, changed=()):
-    """The route at new settings, recomputing only what the changed settings affect: a
-    heading constant keeps the detected steps, a step constant keeps the heading, a photo
-    setting keeps the route (`old` is the processed walk before the change)."""
-    from sims_core.processing.pipeline import process
-    kinds = {setting_kind(k) for k in changed}
-    if old is not None and kinds <= {"photos"}:
-        processed = dataclasses.replace(old, settings=settings)
-    elif old is not None and kinds <= {"heading"}:
-        processed = process(walk, settings, steps=old.steps)
-    elif old is not None and kinds <= {"steps"} and old.method == settings.method:
-        from sims_core.processing.route import build_route
-        from sims_core.processing.steps import detect_steps
-        steps = detect_steps(walk, settings)
-        notes = [n for n in old.notes if "no steps detected" not in n]
-        if len(walk) and len(steps) == 0 and walk.kind != "snapshots":
-            notes.append(f"{walk.source}: no steps detected with {settings.step_sensor} "
-                         f"{settings.step_method}; the route stays at the start")
-        processed = dataclasses.replace(old, settings=settings,
-                                        route=build_route(walk, steps, old.heading),
-                                        notes=notes)
-    else:
-        processed = process(walk, settings)
-    marker_categories(processed)
-    match = None
-    if rematch and photos:
-        job.check()
-        from sims_core.photos import photowalk
-        match = photowalk.match_folder(walk, photos, settings)
-    return processed, match, rematch
-
-
-#: EXIF Orientation → the turn that shows the stored pixels upright (as exif_transpose)
-_UPRIGHT = {2: "FLIP_LEFT_RIGHT", 3: "ROTATE_180", 4: "FLIP_TOP_BOTTOM", 5: "TRANSPOSE",
-            6: "ROTATE_270", 7: "TRANSVERSE", 8: "ROTATE_90"}
-#: the orientations whose upright picture is the stored one turned a quarter
-_TURNED = (5, 6, 7, 8)
-
-
-def _exif_orientation(im) -> int:
-    """An open image's EXIF Orientation (1 when it has none)."""
-    return int(im.getexif().get(0x0112, 1) or 1)
-
-
-def _upright(img, orientation: int):
-    """The stored pixels `img` turned as the EXIF `orientation` says."""
-    from PIL import Image
-    if orientation in _UPRIGHT:
-        return img.transpose(getattr(Image.Transpose, _UPRIGHT[orientation]))
-    return img
-
-
-def _thumbnail(img, size, aspect=None, orientation: int = 1) -> QImage:
-    """A thumbnail fitted into `size`, upright as the camera's EXIF `orientation` says.
-    `img` holds the photo's stored pixels, perhaps resized out of their shape (the
-    composite's decode is at its angles of view): `aspect` (w/h of the stored pixels,
-    default img's) gives them their shape back."""
-    from PIL import Image
-    aspect = aspect or img.width / img.height
-    turned = orientation in _TURNED
-    bw, bh = (size[1], size[0]) if turned else size      # the box, in stored pixels
-    w, h = (bw, bw / aspect) if aspect >= bw / bh else (bh * aspect, bh)
-    small = img.resize((max(1, round(w)), max(1, round(h))), Image.Resampling.BILINEAR,
-                       reducing_gap=2.0)
-    return _pil_to_qimage(_upright(small, orientation))
-
-
-def _composite_job(job, processed, match, n, options, thumb_size):
-    from sims_core.photos import photowalk
-    from sims_core.photos.composite import layout, render_report
-    items = photowalk.viewpoint_items(processed, match, n)
-    lay = layout(items, options)
-    job.check()
-    thumbs = {}
-    # PhotoInfo's sizes are as displayed: the stored pixels' shape is theirs turned back
-    shape = {ph.path: ((ph.height / ph.width) if ph.orientation in _TURNED
-                       else (ph.width / ph.height), ph.orientation)
-             for _, ph in match.pairs if ph.height and ph.width}
-
-    def decoded(p, img):   # the strip's thumbnails from the composite's own decode
-        if img.width >= thumb_size[0] or img.height >= thumb_size[1]:
-            aspect, orientation = shape.get(p.item.path, (None, 1))
-            try:
-                thumbs[p.item.path] = _thumbnail(img, thumb_size, aspect, orientation)
-            except (OSError, ValueError):   # the strip then decodes that photo itself
-                pass
-    img, drawn, notes = render_report(lay, options, progress=job.progress,
-                                      cancel=job.cancelled, decoded=decoded)
-    if not drawn:
-        raise SimsError(f"viewpoint {n}: none of its photos could be read ({notes[0]})")
-    return n, lay, _pil_to_qimage(img), drawn, items, lay.notes + notes, thumbs
-
-
-def _warm_job(job, warm_up):
-    """The kernels loaded with the collector paused (see `_collector_paused`)."""
-    with _collector_paused():
-        return warm_up()
-
-
-def _thumbnails_job(job, paths, size):
-    from PIL import Image
-    out = []
-    for k, path in enumerate(paths):
-        job.check()
-        if path is None:
-            out.append(None)
-            continue
-        try:
-            with Image.open(path) as im:
-                aspect = im.width / im.height
-                orientation = _exif_orientation(im)
-                im.draft("RGB", size)
-                out.append(_thumbnail(im if im.mode == "RGB" else im.convert("RGB"), size,
-                                      aspect, orientation))
-        except (OSError, ValueError, SyntaxError, EOFError) as e:
-            out.append(str(e)[:120])
-    return out
-
-
-def _photo_job(job, path, max_side):
-    """One photo, upright as its EXIF orientation says, decoded to fit `max_side` px (0: at
-    full resolution): (path, its upright full size, QImage)."""
-    from PIL import Image
-    from sims_core.photos.composite import decode_scaled
-    try:
-        with Image.open(path) as im:
-            w, h = im.size
-            orientation = _exif_orientation(im)
-        k = 1.0 if max_side <= 0 else min(1.0, max_side / max(w, h))
-        img, _ = decode_scaled(path, (max(1, round(w * k)), max(1, round(h * k))),
-                               full_resolution=max_side <= 0)
-        job.check()
-        img = _upright(img, orientation)
-        if orientation in _TURNED:
-            w, h = h, w
-    except (OSError, ValueError, SyntaxError, EOFError, Image.DecompressionBombError) as e:
-        raise SimsError(f"{path}: cannot show it ({str(e)[:120]})") from None
-    return path, (w, h), _pil_to_qimage(img)
-
-
-def _plan_job(job, path):
-    from PIL import Image
-    try:
-        with Image.open(path) as im:
-            im.load()
-            mode = "RGBA" if im.mode in ("RGBA", "LA", "P") else "RGB"
-            arr = np.asarray(im.convert(mode)).copy()
-    except (OSError, ValueError, SyntaxError, Image.DecompressionBombError) as e:
-        raise SimsError(f"{path}: not an image SIMS can read ({str(e)[:120]})") from None
-    return path, arr
-
-
-class SettingsCommand(QUndoCommand):
-    """One change of the settings (undo puts the previous object back)."""
-
-    def __init__(self, doc: "Document", old: Settings, new: Settings, text: str):
-        super().__init__(text)
-        self.doc, self.old, self.new = doc, old, new
-
-    def redo(self):
-        self.doc._apply_settings(self.new)
-
-    def undo(self):
-        self.doc._apply_settings(self.old)
+from .. import prefs
+from ..workers import Task
+from . import categories, floorplan, images, jobs, problems
+from .categories import Category, default_colour, hex_to_rgb, valid_colour
+from .changes import PHOTO_SETTINGS, SettingsCommand
+from .floorplan import FloorPlan, initial_placement
+from .images import SCREEN_COMPOSITE_WIDTH, THUMB_SIZE, Shown
+from .problems import Problem, offset_words
 
 
 class Document(QObject):
@@ -567,7 +163,7 @@ class Document(QObject):
                 # a photo folder opened anew estimates its own (a session brings its own
                 # in its settings, pinned)
                 settings = settings.replace(photo_offset_s="auto")
-        task = Task(_load_job, log, photos, settings, name=f"opening {log}")
+        task = Task(jobs.load_job, log, photos, settings, name=f"opening {log}")
         self._load_task = task
 
         def done(result, task=task):
@@ -628,7 +224,7 @@ class Document(QObject):
     # --- live -------------------------------------------------------------------------------
     def start_live(self, port: str, capture: str, baud: int = 115200):
         """Stream from the rig into this document (SimsError with a message otherwise)."""
-        from . import live
+        from .. import live
         if self.live is not None:
             raise SimsError("the rig is already streaming: disconnect first")
         self.live = live.start(self, port, capture, baud)
@@ -683,58 +279,11 @@ class Document(QObject):
             self.categoriesChanged.emit()
 
     def _marker_cats(self):
-        self.marker_cats = marker_categories(self.processed)
+        self.marker_cats = categories.marker_categories(self.processed)
 
     def _problems(self):
-        out = []
-        walk, m = self.walk, self.match
-        for note in walk.notes:
-            kind = "damaged bytes" if "damaged" in note or "incomplete" in note else "log"
-            out.append(Problem(kind, os.path.basename(walk.source), note))
-        for note in self.processed.notes:
-            if note not in walk.notes:
-                out.append(Problem("processing", os.path.basename(walk.source), note))
-        if self.reference_error:
-            subject, _, text = self.reference_error.partition(": ")
-            out.append(Problem("reference", os.path.basename(subject), text or subject))
-        if self.log_path is not None and self.photos_dir is None and len(walk.snapshot_idx):
-            out.append(Problem("photos", "", f"no photo folder: the {len(walk.snapshot_idx)} "
-                               f"snapshot(s) show no photos (File ▸ Open photo folder)"))
-        if m is not None:
-            found = m.offset_s is not None
-            if not found:
-                # first, why the photos' times settle no offset (too few pairs, chance, a
-                # tie): every photo and snapshot is unmatched for that one reason
-                out.append(Problem("clock offset", "", "not found: " + (
-                    m.refused or "no photo matches a snapshot")
-                    + "; give the offset (Photos ▸ Clock offset)"))
-            for p in m.problems:
-                subject, _, text = p.partition(": ")
-                out.append(Problem("photo file", os.path.basename(subject), text or p))
-            for name in m.unmatched_photos:
-                out.append(Problem("unmatched photo", name,
-                                   "no snapshot of the walk at its time (taken with the rig "
-                                   "off, or from another walk)" if found
-                                   else "not matched: no clock offset"))
-            if found:
-                for r in m.unmatched_snapshots:
-                    out.append(Problem("unmatched snapshot", f"record {int(r)}",
-                                       f"no photo at {walk.t_s[int(r)]:.1f} s (deleted from "
-                                       f"the camera?)"))
-                how = "given" if m.method == "manual" else "estimated"
-                resid = "" if m.residual_s is None else f", median residual {m.residual_s:.3f} s"
-                out.append(Problem("clock offset", "", f"{how}: camera − rig = "
-                                   f"{m.offset_s:.3f} s ({offset_words(m.offset_s)}); "
-                                   f"{m.matched} photo(s) matched{resid}"))
-            elif m.unmatched_snapshots:
-                n = len(m.unmatched_snapshots)
-                out.append(Problem("unmatched snapshot", f"{n} record(s)",
-                                   f"no photo matched to the walk's {n} snapshot(s): no "
-                                   f"clock offset"))
-            for note in m.notes:
-                if note.startswith(("nearly ambiguous", "weak match")):
-                    out.append(Problem("clock offset", "", note.replace(
-                        "(offset_s)", "(Photos ▸ Clock offset)")))
+        out = problems.find(self.walk, self.processed, self.match, self.log_path,
+                            self.photos_dir, self.reference_error)
         if out != self.problems:         # a route recomputed while dragging: usually the same
             self.problems = out
             self.problemsChanged.emit()
@@ -761,7 +310,7 @@ class Document(QObject):
         changed = [k for k in old.to_dict() if getattr(old, k) != getattr(new, k)]
         self._route_gen += 1
         gen = self._route_gen
-        task = Task(_recompute_job, self.walk, self.photos_dir, new, rematch,
+        task = Task(jobs.recompute_job, self.walk, self.photos_dir, new, rematch,
                     self.processed, changed, name="recomputing the route")
 
         def done(result, gen=gen):
@@ -999,7 +548,7 @@ class Document(QObject):
             self.compositeChanged.emit()
             self.arrowChanged.emit()
             return
-        task = Task(_composite_job, self.processed, self.match, n, self.composite_options(),
+        task = Task(images.composite_job, self.processed, self.match, n, self.composite_options(),
                     THUMB_SIZE, name=f"composite of viewpoint {n}")
         self._composite_task = task
 
@@ -1063,14 +612,14 @@ class Document(QObject):
     def thumbnails(self, i: int, size, done) -> Task:
         """Small images of viewpoint i's photos (None where it has none): done(list)."""
         paths = [ph.path if ph is not None else None for _, ph in self.viewpoint_photos(i)]
-        return self._start(Task(_thumbnails_job, paths, tuple(size), name="thumbnails"), done)
+        return self._start(Task(images.thumbnails_job, paths, tuple(size), name="thumbnails"), done)
 
     def photo_image(self, path: str, max_side: int, done, failed=None) -> Task:
         """One photo upright, decoded to fit max_side px (0: full resolution):
         done((path, its upright (w, h), QImage)), or failed(message) instead of the
         window's error message."""
-        return self._start(Task(_photo_job, path, int(max_side), name=f"showing {path}"), done,
-                           failed=failed)
+        return self._start(Task(images.photo_job, path, int(max_side), name=f"showing {path}"),
+                           done, failed=failed)
 
     # --- the step detector's signal (the signal plot) -------------------------------------
     def step_signals(self) -> list:
@@ -1083,7 +632,7 @@ class Document(QObject):
 
     # --- the floor plan -------------------------------------------------------------------
     def load_plan(self, path: str, alignment: dict | None = None) -> Task:
-        task = Task(_plan_job, os.fspath(path), name=f"reading the plan {path}")
+        task = Task(floorplan.plan_job, os.fspath(path), name=f"reading the plan {path}")
 
         def done(result):
             p, arr = result
@@ -1106,12 +655,8 @@ class Document(QObject):
         return self._start(task, done)
 
     def _initial_placement(self, w, h):
-        """The plan over the route's extent, unturned (a start for the alignment)."""
         xs, ys = self.route_xy() if self.processed else (np.zeros(1), np.zeros(1))
-        cx, cy = (xs.min() + xs.max()) / 2, (ys.min() + ys.max()) / 2
-        extent = max(xs.max() - xs.min(), ys.max() - ys.min(), 1.0) * 1.2
-        s = extent / max(w, h)
-        return (w / 2, h / 2), (cx, cy), (w / 2 + w / 4, h / 2), (cx + s * w / 4, cy)
+        return initial_placement(xs, ys, w, h)
 
     def set_plan_alignment(self, p0, q0, p1, q1) -> None:
         if self.plan is None:
@@ -1149,7 +694,7 @@ class Document(QObject):
         from sims_core.processing.pipeline import warm_up
         # not a task the window waits for (it is not busy meanwhile); a walk opened now
         # simply shares the load
-        self._warm_task = Task(_warm_job, warm_up, name="loading the kernels")
+        self._warm_task = Task(jobs.warm_job, warm_up, name="loading the kernels")
         return self._warm_task.start()
 
     def run(self, fn, *args, done, name="", progress=None, failed=None,
