@@ -13,7 +13,6 @@ Set QT_QPA_PLATFORM=offscreen to run it without a screen.
 from __future__ import annotations
 
 import os
-import time
 
 from sims_core.errors import SimsError
 
@@ -21,7 +20,7 @@ TIMEOUT_S = 300
 
 
 def _app():
-    from .main import application
+    from .qapp import application
     return application()
 
 
@@ -36,19 +35,8 @@ class Window:
     # --- waiting --------------------------------------------------------------------------
     def wait(self):
         """Return when no background work is left and the events it caused are handled."""
-        from PySide6.QtCore import QEventLoop
         app = _app()
-        deadline = time.monotonic() + self.timeout
-        idle = 0
-        while idle < 3:
-            app.processEvents(QEventLoop.ProcessEventsFlag.AllEvents, 20)
-            if self.doc.busy:
-                idle = 0
-                time.sleep(0.001)
-            else:
-                idle += 1
-            if time.monotonic() > deadline:
-                raise TimeoutError(f"the window was still busy after {self.timeout} s")
+        self.doc.wait_idle(self.timeout)
         if self.window.isVisible():
             self.window.route.plot.viewport().repaint()
             self.window.composite.view.viewport().repaint()

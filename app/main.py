@@ -17,30 +17,10 @@ def display_problem() -> str | None:
             "run it on a desktop, or without a screen with QT_QPA_PLATFORM=offscreen")
 
 
-def application(argv=None):
-    """The QApplication (made once), with the look the window expects."""
-    from PySide6.QtCore import Qt
-    from PySide6.QtGui import QGuiApplication
-    from PySide6.QtWidgets import QApplication
-    app = QApplication.instance()
-    if app is None:
-        QGuiApplication.setHighDpiScaleFactorRoundingPolicy(
-            Qt.HighDpiScaleFactorRoundingPolicy.PassThrough)
-        app = QApplication(list(argv or ["sims"]))
-        app.setApplicationName("SIMS")
-        app.setOrganizationName("SIMS")
-        from sims_core import __version__
-        app.setApplicationVersion(__version__)
-        from .window import apply_palette
-        apply_palette(app, False)
-    import pyqtgraph as pg
-    pg.setConfigOptions(antialias=True, background="#fbfbf8", foreground="#404040")
-    return app
-
-
 def run(path=None, photos=None, first_viewpoint=False) -> int:
     """Open the window (on `path` if given) and run until it is closed; with
     `first_viewpoint` (the demo) the first viewpoint's composite is shown at once."""
+    from .qapp import application
     app = application(sys.argv[:1])
     from .window import MainWindow
     win = MainWindow()

@@ -1,18 +1,23 @@
-"""The walk report: a printable PDF made with Qt's own PDF writer.
+"""The walk report: a printable PDF made with Qt's own PDF writer, from the document alone.
 
 Page one: the walk, its route (on the floor plan when one is aligned), and the figures of
 the route. Then the settings and the clock offset used. Then every viewpoint of the ticked
 categories (all of them unless some are unticked): its composite and its photos (file,
-time, heading, pitch, category). The route image is drawn by the
-route view on the GUI thread; the composites and the PDF itself are made on the thread
-pool (painting on a QPdfWriter is allowed off the GUI thread), and the file goes through
-the core's `Outputs` like every other.
+time, heading, pitch, category). `gather` takes what the report says from the document and
+`route_image` draws its route with a `RouteFigure` of its own (light, the whole route, the
+markers of the categories shown): nothing of what the user's view shows at the time (zoom,
+theme, selection, replay) reaches the record. `export` is the one path the window's export
+and `sims report` (`make_report`, with a document and no window) both take: the route is
+drawn on the GUI thread, the composites and the PDF itself on the thread pool (painting on
+a QPdfWriter is allowed off the GUI thread), and the file goes through the core's `Outputs`
+like every other.
 """
 from __future__ import annotations
 
 import datetime as _dt
 import os
 
+import numpy as np
 from PySide6.QtCore import QMarginsF, QRectF, Qt
 from PySide6.QtGui import QColor, QFont, QPageLayout, QPageSize, QPainter, QPdfWriter, QPen
 
@@ -260,24 +265,56 @@ def _job(job, info, route_img, processed, match, options, outputs, path):
     return path
 
 
-def export(doc, route_view, path: str, done, progress=None):
-    """Make the report at `path`; `done(path)` once it is in place."""
-    from .exports import route_image
-    from .views.route import LIGHT
+#: the route's image on the page, px wide; the figure's own width (as on a screen: markers,
+#: labels and lines keep their screen sizes in proportion) and its shape's limits (h / w)
+ROUTE_WIDTH = 1800
+FIGURE_WIDTH = 640
+ROUTE_SHAPE = (0.6, 1.25)
+
+
+def route_image(doc, width: int = ROUTE_WIDTH):
+    """The route of `doc` as the report prints it, `width` px wide: a figure of its own,
+    light, fitted to the whole route, with the markers of the categories shown and the
+    floor plan beneath; no selection, no replay. On the GUI thread."""
+    from PySide6.QtCore import Qt
+    from .views.route_figure import RouteFigure
+    if doc.processed is None:
+        raise SimsError("no walk is open: nothing to report")
+    xs, ys = doc.route_xy()
+    vps = doc.processed.route.viewpoints
+    mx = np.array([vp.x for vp in vps], float)
+    my = np.array([vp.y for vp in vps], float)
+    ax, ay = np.concatenate((xs, mx)), np.concatenate((ys, my))
+    span_x, span_y = float(np.ptp(ax)) or 1.0, float(np.ptp(ay)) or 1.0
+    shape = min(max(span_y / span_x, ROUTE_SHAPE[0]), ROUTE_SHAPE[1])
+    fig = RouteFigure()
+    plot = fig.plot
+    # laid out at its own size, never on the screen (a hidden widget keeps Qt's default)
+    plot.setAttribute(Qt.WidgetAttribute.WA_DontShowOnScreen)
+    plot.resize(FIGURE_WIDTH, int(FIGURE_WIDTH * shape))
+    try:
+        plot.show()
+        brushes = {c: fig.brush(k.colour) for c, k in doc.categories.items()}
+        fig.set_route(xs, ys, mx, my, doc.marker_cats, doc.categories_shown(), brushes, -1,
+                      "m" if doc.settings.stride_mode != "unit" else "steps")
+        fig.set_plan(doc.plan)
+        fig.fit()
+        img = fig.image(width)
+    finally:
+        plot.close()
+        plot.deleteLater()
+    if img is None or img.isNull():
+        raise SimsError("the route could not be drawn")
+    return img
+
+
+def export(doc, path: str, done, progress=None):
+    """Make the report of `doc` at `path` in the background; `done(path)` once it is in
+    place (failures reach the document's `failed`)."""
     outputs = doc.outputs()
     outputs.check(path)
     info = gather(doc)
-    was_dark = route_view.colours.get("background") != LIGHT["background"]
-    view_range = route_view.vb.viewRange()
-    if was_dark:
-        route_view.set_dark(False)
-    try:
-        route_view.fit()              # the whole route (and the plan under it)
-        img = route_image(route_view, 1800)
-    finally:
-        route_view.vb.setRange(xRange=view_range[0], yRange=view_range[1], padding=0)
-        if was_dark:
-            route_view.set_dark(True)
+    img = route_image(doc)
     options = doc.composite_options()
     options.canvas_width = COMPOSITE_WIDTH
     options.border_px = max(3, COMPOSITE_WIDTH // 160) if doc.border else 0
@@ -285,23 +322,45 @@ def export(doc, route_view, path: str, done, progress=None):
                    done=done, name=f"the report {path}", progress=progress)
 
 
+#: how long `sims report` waits for the walk to open and the report to be made
+TIMEOUT_S = 3600
+
+
 def make_report(log, photos, output, session_path=None, settings=None, progress=None) -> dict:
-    """`sims report`: the report of a walk made by the window's own views (offscreen)."""
+    """`sims report`: the report of the walk at `log` with the photos in `photos` (and the
+    session's categories, floor plan and settings), at `output`: a document of its own,
+    opened and reported as the window does, with no window."""
     from . import session
-    from .automation import open_window
+    from .document import Document
+    from .qapp import application
     s = session.read(session_path) if session_path else None
     if s is not None and settings is None:
         settings = s.settings
-    w = open_window(None, show=True)
+    application()
+    doc = Document()
+    messages = []
+    doc.failed.connect(messages.append)
+
+    def wait():
+        doc.wait_idle(TIMEOUT_S)
+        if messages:
+            raise SimsError(messages[0])
     try:
-        doc = w.doc
-        w._call(doc.open, os.fspath(log), os.fspath(photos), settings,
-                (lambda d: session.restore(d, s)) if s is not None else None)
-        w._call(export, doc, w.window.route, os.fspath(output), lambda path: None, progress)
+        doc.open(os.fspath(log), os.fspath(photos), settings,
+                 (lambda d: session.restore(d, s)) if s is not None else None)
+        wait()
+        if doc.processed is None:
+            raise SimsError(f"{os.fspath(log)}: the walk did not open")
+        made = []
+        export(doc, os.fspath(output), made.append, progress)
+        wait()
+        if not made:
+            raise SimsError(f"{os.fspath(output)}: the report was not made")
         return {"output": os.fspath(output), "viewpoints": len(doc.marker_cats),
                 "photos_matched": 0 if doc.match is None else doc.match.matched,
                 "clock_offset_s": None if doc.match is None else doc.match.offset_s,
                 "method": doc.processed.method,
                 "floor_plan": None if doc.plan is None else doc.plan.path}
     finally:
-        w.close()
+        doc.end_live()
+        doc.deleteLater()

@@ -6,7 +6,7 @@ from __future__ import annotations
 import os
 
 from PySide6.QtCore import QByteArray, Qt, QTimer
-from PySide6.QtGui import QAction, QKeySequence, QPalette, QColor
+from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import (QApplication, QComboBox, QDockWidget, QFileDialog,
                                QInputDialog, QLabel, QMainWindow, QMessageBox,
                                QProgressDialog, QToolBar)
@@ -16,6 +16,7 @@ from sims_core.errors import SimsError
 from sims_core.settings import METHODS
 
 from . import discover, exports, prefs, report, session
+from .qapp import apply_palette
 from .document import Document
 from .panels.categories import CategoriesPanel
 from .panels.calibration import CalibrationPanel, TITLES as CALIBRATION_TITLES
@@ -27,33 +28,6 @@ from .views.steady import SteadyText
 
 LOG_FILTER = "Walks and sessions (*.dat *.DAT *.csv *.CSV *.json);;Walk logs (*.dat *.DAT);;" \
              "CSV (*.csv *.CSV);;Sessions (*.sims.json *.json);;All files (*)"
-
-
-def apply_palette(app: QApplication, dark: bool) -> None:
-    """Fusion with a light or a dark palette (the same look on every platform)."""
-    app.setStyle("Fusion")
-    if not dark:
-        app.setPalette(app.style().standardPalette())
-        return
-    p = QPalette()
-    base, window, text = QColor("#232629"), QColor("#2d3034"), QColor("#e8e8e8")
-    p.setColor(QPalette.ColorRole.Window, window)
-    p.setColor(QPalette.ColorRole.WindowText, text)
-    p.setColor(QPalette.ColorRole.Base, base)
-    p.setColor(QPalette.ColorRole.AlternateBase, window)
-    p.setColor(QPalette.ColorRole.ToolTipBase, QColor("#3a3d41"))
-    p.setColor(QPalette.ColorRole.ToolTipText, text)
-    p.setColor(QPalette.ColorRole.Text, text)
-    p.setColor(QPalette.ColorRole.Button, window)
-    p.setColor(QPalette.ColorRole.ButtonText, text)
-    p.setColor(QPalette.ColorRole.BrightText, QColor("#ff6f6f"))
-    p.setColor(QPalette.ColorRole.Highlight, QColor("#3d8ee6"))
-    p.setColor(QPalette.ColorRole.HighlightedText, QColor("#ffffff"))
-    p.setColor(QPalette.ColorRole.Link, QColor("#6fb3ff"))
-    for role in (QPalette.ColorRole.Text, QPalette.ColorRole.ButtonText,
-                 QPalette.ColorRole.WindowText):
-        p.setColor(QPalette.ColorGroup.Disabled, role, QColor("#7f7f7f"))
-    app.setPalette(p)
 
 
 #: bumped when the default arrangement of the docks changes, so a layout saved with the
@@ -622,7 +596,7 @@ class MainWindow(QMainWindow):
             elif kind == "tagged":
                 exports.tagged(self.doc, path, finished)
             elif kind == "report":
-                report.export(self.doc, self.route, path, finished)
+                report.export(self.doc, path, finished)
             else:
                 raise SimsError(f"unknown export {kind!r}")
         except SimsError as e:

@@ -138,6 +138,25 @@ class Document(QObject):
         if not was:
             self.busyChanged.emit(True)
 
+    def wait_idle(self, timeout_s: float) -> None:
+        """Handle events until no background work of this document is left and the events
+        it caused are handled: for the command line (`sims report`) and the automation
+        surface; the window itself never waits. TimeoutError after `timeout_s`."""
+        import time
+        from PySide6.QtCore import QCoreApplication, QEventLoop
+        deadline = time.monotonic() + timeout_s
+        idle = 0
+        while idle < 3:
+            QCoreApplication.processEvents(QEventLoop.ProcessEventsFlag.AllEvents, 20)
+            if self.busy:
+                idle = 0
+                time.sleep(0.001)
+            else:
+                idle += 1
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"{self.name or 'the document'} was still busy after "
+                                   f"{timeout_s} s")
+
     def _fail(self, message: str):
         self.last_error = message
         self.failed.emit(message)

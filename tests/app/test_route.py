@@ -275,7 +275,7 @@ def test_crowded_markers_on_one_pixel_show_the_last_drawn_on_top(win, top):
     """Thousands of markers on the same pixels are drawn once per kind, the last of each:
     what is on top is what drawing them all in order would leave there."""
     from PySide6.QtGui import QBrush
-    from app.views.route import LONG_DOTS
+    from app.views.route_figure import LONG_DOTS
     route = win.window.route
     n = LONG_DOTS + 50
     m = win.markers()[0]

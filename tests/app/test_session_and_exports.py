@@ -275,6 +275,40 @@ def test_the_walk_report(win, tmp_path):
     assert len(colours) > 30
 
 
+def test_the_reports_route_is_the_documents_not_what_the_view_shows(win):
+    """The report draws the route from the document with a figure of its own: a selected
+    viewpoint's arrow, the dark theme, a zoom or a replay on screen never reach the
+    record, and the user's view is left as it was."""
+    from app import report
+    doc, view = win.doc, win.window.route
+    plain = report.route_image(doc)
+    win.select_viewpoint(2)
+    assert win.arrow_bearing() is not None
+    view.set_dark(True)
+    view.zoom(4)
+    win.replay_to(60.0)
+    zoomed = view.vb.viewRange()
+    assert report.route_image(doc) == plain
+    assert view.vb.viewRange() == zoomed and view.colours["background"] != "#fbfbf8"
+    # and what it draws is the document's: a category unticked leaves its markers out
+    for c in doc.categories:
+        win.set_category_visible(c, c != 1)
+    assert report.route_image(doc) != plain
+
+
+def test_sims_report_makes_no_window(tmp_path, monkeypatch, qapp):
+    """`sims report` reports a document of its own: no main window is built for it."""
+    from app import report, window
+
+    def refuse(*a, **k):
+        raise AssertionError("a window was built for the report")
+    monkeypatch.setattr(window, "MainWindow", refuse)
+    out = tmp_path / "r.pdf"
+    got = report.make_report(SAMPLE, PHOTOS, out)
+    assert got["viewpoints"] == 20 and got["photos_matched"] == 30
+    assert "Viewpoint 20" in _pdf_text(out)
+
+
 def _pdf_text(path):
     return subprocess.run(["pdftotext", str(path), "-"], capture_output=True, text=True,
                           check=True).stdout

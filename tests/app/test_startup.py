@@ -7,7 +7,7 @@ import threading
 import pytest
 from PySide6.QtCore import QEvent, QObject
 
-from app import main
+from app import main, qapp
 from tests.app.conftest import PHOTOS
 from tests.conftest import SAMPLE
 
@@ -35,7 +35,7 @@ def _no_jobs_left():
 @pytest.fixture
 def window(qtbot, monkeypatch, tmp_path):
     monkeypatch.setenv("SIMS_PREFS", str(tmp_path / "prefs.ini"))
-    main.application()
+    qapp.application()
     from app.window import MainWindow
     w = MainWindow(quiet=True)
     qtbot.addWidget(w)
