@@ -331,7 +331,7 @@ def make_report(log, photos, output, session_path=None, settings=None, progress=
     session's categories, floor plan and settings), at `output`: a document of its own,
     opened and reported as the window does, with no window."""
     from . import session
-    from .document import Document
+    from .document.model import Document
     from .qapp import application
     s = session.read(session_path) if session_path else None
     if s is not None and settings is None:

@@ -17,7 +17,7 @@ from sims_core.settings import METHODS
 
 from . import discover, exports, prefs, report, session
 from .qapp import apply_palette
-from .document import Document
+from .document.model import Document
 from .panels.categories import CategoriesPanel
 from .panels.calibration import CalibrationPanel, TITLES as CALIBRATION_TITLES
 from .panels.problems import ProblemsPanel

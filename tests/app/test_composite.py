@@ -121,10 +121,10 @@ def _vp_with_photos(doc, n=2):
 
 
 def test_the_strip_takes_its_thumbnails_from_the_composites_own_decode(win, monkeypatch):
-    from app import document
+    from app.document.model import Document
     jobs = []
-    real = document.Document.thumbnails
-    monkeypatch.setattr(document.Document, "thumbnails",
+    real = Document.thumbnails
+    monkeypatch.setattr(Document, "thumbnails",
                         lambda self, *a: jobs.append(a) or real(self, *a))
     i = _vp_with_photos(win.doc)
     win.select_viewpoint(i)

@@ -171,7 +171,7 @@ def test_the_heading_plots_continue_each_method_while_streaming(qtbot, rig, tmp_
 
 
 def _guide(qtbot):
-    from app.document import Document
+    from app.document.model import Document
     from app.views.coverage import CoverageView
     view = CoverageView(Document())
     qtbot.addWidget(view)

@@ -1,4 +1,7 @@
-"""The package layout: every module imports alone, no import circles, numba only when it pays."""
+"""The package layout: every module imports alone, imports run one way (no circle, even
+counting imports inside functions and the packages an import runs), the window never takes
+from the command line, the automation surface is for tests, and numba loads only when it pays
+(docs/architecture.md)."""
 from __future__ import annotations
 
 import ast
@@ -66,8 +69,16 @@ def test_every_module_imports_alone_in_a_fresh_interpreter():
     assert json.loads(res.stdout) == {}
 
 
-def _module_level_imports(path: str, module: str, is_pkg: bool) -> set:
-    """Modules of SIMS that `module` imports when it is imported (not inside functions)."""
+def _path(module: str) -> tuple:
+    pkg = os.path.join(ROOT, *module.split("."), "__init__.py")
+    if os.path.exists(pkg):
+        return pkg, True
+    return os.path.join(ROOT, *module.split(".")) + ".py", False
+
+
+def _module_level_imports(path: str, module: str, is_pkg: bool, everywhere=False) -> set:
+    """Modules of SIMS that `module` imports when it is imported (not inside functions);
+    with `everywhere`, every import the file holds, inside functions and classes too."""
     tree = ast.parse(open(path, encoding="utf-8").read())
     package = module if is_pkg else module.rpartition(".")[0]
     known = set(_modules())
@@ -85,7 +96,7 @@ def _module_level_imports(path: str, module: str, is_pkg: bool) -> set:
                 continue
             yield node
 
-    for node in top_level(tree.body):
+    for node in (ast.walk(tree) if everywhere else top_level(tree.body)):
         if isinstance(node, ast.Import):
             for a in node.names:
                 if a.name.split(".")[0] in PACKAGES:
@@ -106,15 +117,8 @@ def _module_level_imports(path: str, module: str, is_pkg: bool) -> set:
     return {m for m in out if m != module}
 
 
-def test_no_module_level_import_circle():
-    graph = {}
-    for m in _modules():
-        is_pkg = os.path.exists(os.path.join(ROOT, *m.split("."), "__init__.py"))
-        path = (os.path.join(ROOT, *m.split("."), "__init__.py") if is_pkg
-                else os.path.join(ROOT, *m.split(".")) + ".py")
-        # a module's import of its own package (implied by importing it) is no circle
-        graph[m] = {t for t in _module_level_imports(path, m, is_pkg)
-                    if not m.startswith(t + ".")}
+def _cycles(graph: dict) -> list:
+    """The import circles of `graph` (module -> modules it imports), as paths."""
     cycles = []
     state = {}
 
@@ -130,7 +134,71 @@ def test_no_module_level_import_circle():
     for m in graph:
         if not state.get(m):
             visit(m, [m])
-    assert cycles == []
+    return cycles
+
+
+def test_no_module_level_import_circle():
+    graph = {}
+    for m in _modules():
+        path, is_pkg = _path(m)
+        # a module's import of its own package (implied by importing it) is no circle
+        graph[m] = {t for t in _module_level_imports(path, m, is_pkg)
+                    if not m.startswith(t + ".")}
+    assert _cycles(graph) == []
+
+
+def _full_graph() -> dict:
+    """Every import of every file of SIMS, inside functions too, with the packages each
+    import runs first (`a.b.c` runs `a/__init__` and `a/b/__init__`)."""
+    known = set(_modules())
+    graph = {}
+    for m in known:
+        path, is_pkg = _path(m)
+        targets = set()
+        for t in _module_level_imports(path, m, is_pkg, everywhere=True):
+            parts = t.split(".")
+            targets.update(".".join(parts[:k]) for k in range(1, len(parts) + 1))
+        graph[m] = {t for t in targets if t in known and t != m and not m.startswith(t + ".")}
+    return graph
+
+
+def test_imports_run_one_way_even_inside_functions():
+    """No circle among the files of sims_core and app even counting the imports made
+    inside functions (a module may defer an import, not make a circle of it)."""
+    assert _cycles(_full_graph()) == []
+
+
+def test_the_graph_sees_an_import_inside_a_function(tmp_path):
+    """The check above can fail: an import inside a function is an edge."""
+    f = tmp_path / "m.py"
+    f.write_text("def later():\n    from app.window import MainWindow\n")
+    assert "app.window" in _module_level_imports(str(f), "app.probe", False, everywhere=True)
+    assert "app.window" not in _module_level_imports(str(f), "app.probe", False)
+    assert _cycles({"a": {"b"}, "b": {"a"}}) == [["a", "b", "a"]]
+
+
+def test_the_window_never_imports_the_command_line():
+    """What the window and the `sims` command both need lives in the core."""
+    graph = _full_graph()
+    bad = {m: sorted(t for t in ts if t.startswith("sims_core.cli"))
+           for m, ts in graph.items() if m.startswith("app")}
+    assert {m: ts for m, ts in bad.items() if ts} == {}
+
+
+def test_only_the_gui_command_may_use_the_automation_surface():
+    """app.automation drives the real window for tests (and the tools that work like
+    them: benchmarks, screenshots, the installer's check); nothing of the product uses it
+    but the `gui` command."""
+    graph = _full_graph()
+    users = sorted(m for m, ts in graph.items() if "app.automation" in ts)
+    assert set(users) <= {"sims_core.cli.gui"}, users
+
+
+def test_the_core_never_imports_the_window():
+    graph = _full_graph()
+    bad = {m: sorted(t for t in ts if t.startswith("app"))
+           for m, ts in graph.items() if m.startswith("sims_core") and m != "sims_core.cli.gui"}
+    assert {m: ts for m, ts in bad.items() if ts} == {}
 
 
 def test_top_level_keeps_only_what_everything_shares():
@@ -146,6 +214,8 @@ def test_architecture_table_names_every_subpackage():
     for room in ("formats", "processing", "processing/heading", "photos", "analysis", "sim", "live",
                  "cli"):
         assert f"sims_core/{room}/" in doc, room
+    for room in ("document", "views", "panels"):
+        assert f"app/{room}/" in doc, room
 
 
 _PROBE = r"""
