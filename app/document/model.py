@@ -14,7 +14,7 @@ from __future__ import annotations
 import os
 
 import numpy as np
-from PySide6.QtCore import QObject, Signal
+from PySide6.QtCore import Signal
 from PySide6.QtGui import QUndoStack
 
 from sims_core.errors import SimsError
@@ -28,9 +28,10 @@ from .changes import PHOTO_SETTINGS, SettingsCommand
 from .floorplan import FloorPlan, initial_placement
 from .images import SCREEN_COMPOSITE_WIDTH, THUMB_SIZE, Shown
 from .problems import Problem, offset_words
+from .tasks import TaskHost
 
 
-class Document(QObject):
+class Document(TaskHost):
     loaded = Signal()               # a new walk is in (route, photos, categories)
     routeChanged = Signal()         # the route was recomputed (settings)
     photosChanged = Signal()        # photo matching changed
@@ -41,13 +42,11 @@ class Document(QObject):
     problemsChanged = Signal()
     settingsChanged = Signal()
     floorPlanChanged = Signal()
-    busyChanged = Signal(bool)
     cursorChanged = Signal(object)  # a time (s) hovered in a signal plot, or None
     replayChanged = Signal()        # the replay time (None: the whole walk shown)
     referenceChanged = Signal()     # reference annotations loaded, removed or re-evaluated
     labWalksChanged = Signal()      # the lab's walk folders (sweeps, method comparison)
     progress = Signal(int, int, str)   # the long import: i of n, what it is doing
-    failed = Signal(str)            # a one-line message for the user (bad input)
 
     def __init__(self, parent=None):
         super().__init__(parent)
@@ -70,8 +69,6 @@ class Document(QObject):
         self.highlight: int | None = None
         self.composite_width = SCREEN_COMPOSITE_WIDTH
         self.session_path: str | None = None
-        self.last_error: str | None = None
-        self._pending: set = set()
         self._load_task: Task | None = None
         self._route_gen = 0
         self._composite_gen = 0
@@ -87,11 +84,7 @@ class Document(QObject):
         self.routeChanged.connect(self._evaluate)
         self.lab_walks: list[str] = prefs.lab_walks()
 
-    # --- bookkeeping ----------------------------------------------------------------------
-    @property
-    def busy(self) -> bool:
-        return bool(self._pending)
-
+    # --- naming ---------------------------------------------------------------------------
     @property
     def name(self) -> str:
         if self.log_path is None:
@@ -100,66 +93,6 @@ class Document(QObject):
         if base.lower() == "walk.dat":   # the rig's name for every log: the folder says more
             return os.path.basename(os.path.dirname(os.path.abspath(self.log_path))) or base
         return base
-
-    def _start(self, task: Task, done, failed=None, progress=None) -> Task:
-        was = self.busy
-        self._pending.add(task)
-        task.signals.done.connect(done)
-        task.signals.failed.connect(failed or self._fail)
-        if progress is not None:
-            task.signals.progress.connect(progress)
-        task.signals.finished.connect(lambda t=task: self._finished(t))
-        task.start()
-        if not was:
-            self.busyChanged.emit(True)
-        return task
-
-    def _finished(self, task):
-        self._pending.discard(task)
-        if not self.busy:
-            self.busyChanged.emit(False)
-
-    def later(self, fn, delay_ms: int = 1) -> None:
-        """Run fn on the GUI thread a turn of the event loop later (the document counts as
-        busy until it has run). For views whose update and first paint together would
-        hold the window longer than one turn should: the route of a long walk is drawn
-        after the panels have had their turn, not in the same one."""
-        from PySide6.QtCore import QTimer
-        token = object()
-        was = self.busy
-        self._pending.add(token)
-
-        def run():
-            try:
-                fn()
-            finally:
-                self._finished(token)
-        QTimer.singleShot(delay_ms, self, run)
-        if not was:
-            self.busyChanged.emit(True)
-
-    def wait_idle(self, timeout_s: float) -> None:
-        """Handle events until no background work of this document is left and the events
-        it caused are handled: for the command line (`sims report`) and the automation
-        surface; the window itself never waits. TimeoutError after `timeout_s`."""
-        import time
-        from PySide6.QtCore import QCoreApplication, QEventLoop
-        deadline = time.monotonic() + timeout_s
-        idle = 0
-        while idle < 3:
-            QCoreApplication.processEvents(QEventLoop.ProcessEventsFlag.AllEvents, 20)
-            if self.busy:
-                idle = 0
-                time.sleep(0.001)
-            else:
-                idle += 1
-            if time.monotonic() > deadline:
-                raise TimeoutError(f"{self.name or 'the document'} was still busy after "
-                                   f"{timeout_s} s")
-
-    def _fail(self, message: str):
-        self.last_error = message
-        self.failed.emit(message)
 
     # --- opening --------------------------------------------------------------------------
     def open(self, log: str, photos: str | None = None, settings: Settings | None = None,
@@ -715,16 +648,6 @@ class Document(QObject):
         # simply shares the load
         self._warm_task = Task(jobs.warm_job, warm_up, name="loading the kernels")
         return self._warm_task.start()
-
-    def run(self, fn, *args, done, name="", progress=None, failed=None,
-            cancelled=None) -> Task:
-        """Any other background work of the window (exports, sweeps): fn(job, *args) →
-        done(result); `failed(message)` instead of the window's error message, and
-        `cancelled()`, when given."""
-        task = Task(fn, *args, name=name)
-        if cancelled is not None:
-            task.signals.cancelled.connect(cancelled)
-        return self._start(task, done, failed=failed, progress=progress)
 
     # --- what the window shows, in the core's terms ---------------------------------------
     def route_xy(self):
