@@ -21,6 +21,7 @@ METHODS = ("compass", "gyro", "compass2d", "complementary", "kalman", "toggle", 
 TOGGLE_READINGS = ("rate", "change")
 STEP_SENSORS = ("legs", "accnorm", "accz")
 STEP_METHODS = ("threshold", "zero_crossing")
+STEP_CALIBRATIONS = ("fixed", "auto")
 STRIDE_MODES = ("unit", "metres", "swing")
 
 
@@ -51,6 +52,11 @@ class Settings:
     step_method: str = _c("threshold", STEP_METHODS,
                           "threshold peak detection, or zero crossing of the signal minus its "
                           "moving mean", "§4.6.1")
+    step_calibration: str = _c("fixed", STEP_CALIBRATIONS,
+                               "threshold detection: 'fixed' uses the thresholds, re-arm levels "
+                               "and min_step_interval_s below; 'auto' finds them from the walk's "
+                               "own signal (a fraction of its typical step peak, re-arm near "
+                               "rest, a hold-off from its cadence)")
     leg_rest: float = _f(765.0, "leg gyroscope reading at rest", "ADC counts", 0, 1023,
                          ref="§4.8.1.1")
     leg_threshold: float = _f(110.0, "a leg step starts when the gyro rises this far above "

@@ -83,8 +83,11 @@ def recompute_job(job, walk, photos, settings, rematch, old=None, changed=()):
     elif old is not None and kinds <= {"steps"} and old.method == settings.method:
         from sims_core.processing.route import build_route
         from sims_core.processing.steps import detect_steps
+        from sims_core.processing.pipeline import step_notes
         steps = detect_steps(walk, settings)
-        notes = [n for n in old.notes if "no steps detected" not in n]
+        stale = set(step_notes(old.steps))
+        notes = [n for n in old.notes if "no steps detected" not in n and n not in stale]
+        notes.extend(step_notes(steps))
         if len(walk) and len(steps) == 0 and walk.kind != "snapshots":
             notes.append(f"{walk.source}: no steps detected with {settings.step_sensor} "
                          f"{settings.step_method}; the route stays at the start")

@@ -157,8 +157,9 @@ class _Binding:
         self.label = QLabel(f.name)
         self.label.setToolTip(tip)
         self.note = None
-        if md.get("auto"):
+        if md.get("auto") or f.name == "step_calibration":
             self.note = QLabel("")
+            self.note.setWordWrap(True)
             self.note.setObjectName(f"setting_{f.name}_estimate")
             self.note.setStyleSheet("color: gray")
 
@@ -202,6 +203,17 @@ class _Binding:
     # --- the widget → the document --------------------------------------------------------
     def _changed(self, *_):
         self.panel.request(self.name, self.value_shown())
+
+
+def found_words(cal) -> str:
+    """What step_calibration=auto found, for the panel: the levels in use per signal."""
+    unit = "counts" if cal.sensor == "legs" else "g"
+    names = {0: "left", 1: "right", -1: cal.sensor}
+    parts = [f"{names[c.leg]} {c.rest + c.threshold:.3g} (re-arm {c.rest + c.rearm:.3g}), "
+             f"hold-off {c.hold_off_s:.2f} s" for c in cal.signals]
+    return (f"in use, found from the walk ({unit}): " + "; ".join(parts)
+            + ". The thresholds, re-arm levels and min_step_interval_s below are not used; "
+            "drag the step signal's line to fix them.")
 
 
 class CalibrationPanel(QWidget):
@@ -263,6 +275,8 @@ class CalibrationPanel(QWidget):
                 continue
             if name == "gyro_bias" and p is not None and self.doc.settings.gyro_bias == "auto":
                 b.note.setText(f"estimate in use: {p.gyro_bias:+.3f} {b.f.metadata['unit']}")
+            elif name == "step_calibration" and p is not None and p.steps.calibration:
+                b.note.setText(found_words(p.steps.calibration))
             else:
                 b.note.setText("")
 

@@ -192,19 +192,38 @@ class SignalsView(QWidget):
         self.line.setVisible(threshold)
         rearm = getattr(s, self.rearm_setting)
         self.rearm_line.setVisible(threshold and rearm != "threshold")
+        found = self.found_levels()
+        if found is not None:           # the levels found from the walk (both lines shown)
+            self.rearm_line.setVisible(threshold)
         if threshold and not self._dragging:
             # not blockSignals: the line's own label follows sigPositionChanged
             self._showing = True
             try:
-                self.line.setValue(float(getattr(s, self.setting)))
-                if rearm != "threshold":
-                    self.rearm_line.setValue(float(rearm))
+                if found is not None:
+                    self.line.setValue(found[0])
+                    self.rearm_line.setValue(found[1])
+                else:
+                    self.line.setValue(float(getattr(s, self.setting)))
+                    if rearm != "threshold":
+                        self.rearm_line.setValue(float(rearm))
             finally:
                 self._showing = False
         self.line.setToolTip(f"Drag to set {self.setting} (the route recomputes)")
         self.rearm_line.setToolTip(f"Drag to set {self.rearm_setting}: the detector re-arms "
                                    f"when the signal falls below it")
         self._info()
+
+    def found_levels(self):
+        """With step_calibration=auto, the (threshold, re-arm, hold-off) the detector found
+        from the walk, in the plotted signal's level (the mean over both legs); else None."""
+        p = self.doc.processed
+        cal = None if p is None else p.steps.calibration
+        if cal is None or self.doc.settings.step_calibration != "auto" or not cal.signals:
+            return None
+        sig = cal.signals
+        return (float(np.mean([c.rest + c.threshold for c in sig])),
+                float(np.mean([c.rest + c.rearm for c in sig])),
+                float(np.mean([c.hold_off_s for c in sig])))
 
     def _curves(self) -> None:
         """The signal again if the walk (a new one, or a live one grown), the sensor or the
@@ -268,6 +287,8 @@ class SignalsView(QWidget):
             self.marks.setData([], [])
             self._info()
             return
+        if self.doc.settings.step_calibration == "auto" and not self._dragging:
+            self._settings_changed()        # the levels found with this route
         st = p.steps
         idx, leg = st.idx, st.leg
         t = self.doc.walk.t_s[idx]
@@ -341,7 +362,12 @@ class SignalsView(QWidget):
         if p is None:
             self.info.setText("No walk open")
             return
-        if s.step_method == "threshold":
+        found = self.found_levels()
+        if found is not None:
+            unit = self._meta().get("unit", "")
+            how = (f"levels found from the walk: threshold {found[0]:.3g}, re-arm "
+                   f"{found[1]:.3g} {unit}, hold-off {found[2]:.2f} s (drag a line to fix them)")
+        elif s.step_method == "threshold":
             unit = self._meta().get("unit", "")
             how = f"{self.setting} = {getattr(s, self.setting):g} {unit}"
             rearm = getattr(s, self.rearm_setting)
@@ -395,7 +421,17 @@ class SignalsView(QWidget):
         v = min(max(v, lo), md["hi"])
         self._last_sent = time.monotonic()
         try:
-            self.doc.set_setting(name, v)
+            found = self.found_levels()
+            if found is not None:
+                # an override of the levels found: fixed from now on, starting from them
+                st = self.doc.settings
+                fixed = {self.setting: round(found[0], 4), self.rearm_setting: round(found[1], 4),
+                         "min_step_interval_s": round(found[2], 3)}
+                fixed[name] = v
+                self.doc.replace_settings(st.replace(step_calibration="fixed", **fixed),
+                                          f"{name} = {v:g} (fixed)")
+            else:
+                self.doc.set_setting(name, v)
             self.sent += 1
         except SimsError as e:
             self.info.setText(str(e))

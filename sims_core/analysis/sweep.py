@@ -331,6 +331,8 @@ def plan_sweep(setting, values, metric=None, settings=None, method=None) -> Plan
             sel["step_sensor"] = sensor
         if base.step_method != "threshold" and sensor is not None:
             sel["step_method"] = "threshold"
+        if base.step_calibration != "fixed":      # the swept level is the one used
+            sel["step_calibration"] = "fixed"
     elif setting == "zc_window_s" and base.step_method != "zero_crossing":
         sel["step_method"] = "zero_crossing"
     elif setting == "leg_length_m" and base.stride_mode != "swing":

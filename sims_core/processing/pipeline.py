@@ -4,7 +4,8 @@
 (the live mode) and gives, after any prefix of the walk, exactly what `process` gives on
 that prefix: steps, heading filters and the route are all carried forward with their state.
 (With `gyro_bias=auto` the bias depends on the whole walk so far, so the live form then
-recomputes the heading from the start when asked for a result.)
+recomputes the heading from the start when asked for a result; with `step_calibration=auto`
+the step levels do too, and it finds the steps again from the start.)
 """
 from __future__ import annotations
 
@@ -17,7 +18,7 @@ from . import heading as headings
 from ..formats import walklog
 from .route import Route, build_route
 from ..settings import Settings
-from .steps import StepDetector, Steps, detect_steps
+from .steps import StepDetector, Steps, auto_calibrated, detect_steps
 from .walk import Walk, elapsed_ticks_from, intervals_s
 
 
@@ -45,6 +46,7 @@ def process(walk: Walk, settings: Settings = None, method: str = None,
     notes = list(walk.notes)
     if steps is None:
         steps = detect_steps(walk, settings)
+    notes.extend(step_notes(steps))
     bias = headings.effective_gyro_bias(walk, settings)
     notes.extend(bias.notes)
     h = headings.heading_series(walk, settings, method, bias=bias.value)
@@ -53,6 +55,12 @@ def process(walk: Walk, settings: Settings = None, method: str = None,
         notes.append(f"{walk.source}: no steps detected with {settings.step_sensor} "
                      f"{settings.step_method}; the route stays at the start")
     return Processed(walk, settings, method, h, bias.value, route, notes)
+
+
+def step_notes(steps: Steps) -> list:
+    """What the user is told of the step detector's own calibration (none when fixed)."""
+    cal = steps.calibration
+    return [] if cal is None else [cal.describe(), *cal.notes]
 
 
 class LiveProcessor:
@@ -65,7 +73,8 @@ class LiveProcessor:
         self._records = Growing(walklog.RECORD_DTYPE)
         self._elapsed = Growing(np.int64)
         self._last_tick = None
-        self._steps = StepDetector(self.settings)
+        # levels found from the walk so far change as it grows: found again at each result
+        self._steps = None if auto_calibrated(self.settings) else StepDetector(self.settings)
         self._auto = self.settings.gyro_bias == "auto"
         self._filter = None if self._auto else headings.HeadingFilter(
             self.method, self.settings, bias=float(self.settings.gyro_bias))
@@ -82,7 +91,8 @@ class LiveProcessor:
         self._last_tick = int(records["timestamp"][-1])
         self._elapsed.append(e)
         self._records.append(records)
-        self._steps.feed(records, t, dt)
+        if self._steps is not None:
+            self._steps.feed(records, t, dt)
         if self._filter is not None:
             self._heading.append(self._filter.run(records, dt))
 
@@ -98,15 +108,18 @@ class LiveProcessor:
         """What `process` gives on the records fed so far (`final`: the walk has ended, so
         the last swing lobe closes)."""
         w = self.walk()
-        if final:
-            self._steps.finish()
-        steps = self._steps.steps(w.t_s)
+        if self._steps is None:
+            steps = detect_steps(w, self.settings)
+        else:
+            if final:
+                self._steps.finish()
+            steps = self._steps.steps(w.t_s)
         if self._filter is None:
             return process(w, self.settings, self.method, steps=steps)
         h = self._heading.view()
         route = build_route(w, steps, h)
         return Processed(w, self.settings, self.method, h, float(self.settings.gyro_bias),
-                         route, [])
+                         route, step_notes(steps))
 
 
 class Growing:

@@ -8,6 +8,13 @@ events merged), the normalised torso accelerometer |a| (Eq. 4.1), or its Z axis.
 - Zero crossing: the signal minus its trailing moving mean (`zc_window_s`), a step at every
   rising crossing of zero. The mean trails so live and batch detection agree.
 - `min_step_interval_s` drops a step that follows the previous one (same leg) too soon.
+- `step_calibration=auto` (threshold detection): the threshold, re-arm level and hold-off
+  of each signal come from the walk itself (`calibrate_steps`): the signal's positive lobes
+  above its resting level, their typical peak P (the median of the lobes within reach of
+  the largest), the threshold a fraction of P, the re-arm level just above rest (a step's
+  lobe wiggles; the thesis's re-arm at the threshold counted its wiggles as steps), and a
+  hold-off of a fraction of the walk's own period between those lobes. The values found are
+  the detector's `calibration` and reach the user as a note.
 
 Stride: one unit per step, `stride_m` metres per step, or, for the leg gyroscopes, Eq. 6.38:
 the shank's inclination range over the step's swing (the gyro's rate above rest, at
@@ -37,9 +44,64 @@ class Steps:
     t_s: np.ndarray       # its time
     leg: np.ndarray       # 0 left, 1 right, -1 torso sensor
     stride: np.ndarray    # step length in the route's unit
+    calibration: "StepCalibration | None" = None   # what step_calibration=auto found
 
     def __len__(self):
         return len(self.idx)
+
+
+#: step_calibration=auto, per sensor: the threshold and the re-arm level as fractions of the
+#: typical step peak above rest, the hold-off as a fraction of the period between steps
+#: (measured on real gait trials and simulated walkers: docs/accuracy.md)
+AUTO = {"legs": (0.40, 0.05, 0.50), "accnorm": (0.30, 0.0, 0.60), "accz": (0.30, 0.0, 0.70)}
+#: a lobe within this fraction of the largest (98th percentile) counts as a step's
+AUTO_BIG = 0.4
+#: lobes shorter than this (s) are spikes, not steps (the leg gyroscopes)
+AUTO_MIN_LOBE_S = 0.05
+#: the hold-off stays within these bounds (s) whatever the period found
+AUTO_HOLD_S = (0.15, 1.5)
+
+
+@dataclass
+class SignalCalibration:
+    """What `calibrate_steps` found for one signal, in the signal's own unit and level
+    (`rest`: the level the threshold and re-arm are above)."""
+
+    leg: int
+    rest: float
+    threshold: float        # above rest
+    rearm: float            # above rest
+    hold_off_s: float
+    peak: float             # the typical step peak, above rest
+    period_s: float         # between its step lobes
+    lobes: int              # lobes taken as steps' in finding them
+
+    def to_json(self) -> dict:
+        return {k: (round(v, 4) if isinstance(v, float) else v)
+                for k, v in self.__dict__.items()}
+
+
+@dataclass
+class StepCalibration:
+    sensor: str
+    signals: list           # SignalCalibration per signal, in `_signals` order
+    notes: list
+
+    def describe(self) -> str:
+        """One line for the user: what the detector uses, per signal."""
+        unit = "counts" if self.sensor == "legs" else "g"
+        names = {0: "left leg", 1: "right leg", -1: self.sensor}
+        parts = []
+        for c in self.signals:
+            level = (f"{c.threshold:.0f} {unit} above rest (re-arm {c.rearm:.0f})"
+                     if self.sensor == "legs" else
+                     f"{c.rest + c.threshold:.3f} {unit} (re-arm {c.rest + c.rearm:.3f})")
+            parts.append(f"{names[c.leg]} {level}, hold-off {c.hold_off_s:.2f} s")
+        return "steps calibrated from the walk (step_calibration=auto): " + "; ".join(parts)
+
+    def to_json(self) -> dict:
+        return {"sensor": self.sensor, "signals": [c.to_json() for c in self.signals],
+                "notes": list(self.notes)}
 
 
 # --- kernels ------------------------------------------------------------------------------
@@ -118,17 +180,65 @@ def step_signals(records, settings: Settings) -> list:
     return [(leg, x) for leg, x, _thr, _rearm in _signals(records, settings)]
 
 
-def _signals(records, settings: Settings):
-    """[(leg id, signal, threshold, rearm)] for the chosen sensor."""
+def _signals(records, settings: Settings, calibration: "StepCalibration | None" = None):
+    """[(leg id, signal, threshold, rearm)] for the chosen sensor: the settings' levels, or
+    those of `calibration` (found by `calibrate_steps`)."""
     s = settings
     if s.step_sensor == "legs":
-        return [(leg, records[f].astype(np.float64) - s.leg_rest, s.leg_threshold,
-                 s.rearm("leg")) for leg, f in ((0, "left_leg_gyro"), (1, "right_leg_gyro"))]
-    ax, ay, az = (records[f].astype(np.float64) for f in ("acc_x", "acc_y", "acc_z"))
-    if s.step_sensor == "accnorm":
-        return [(-1, np.sqrt(ax * ax + ay * ay + az * az), s.accnorm_threshold,
-                 s.rearm("accnorm"))]
-    return [(-1, az, s.accz_threshold, s.rearm("accz"))]
+        out = [(leg, records[f].astype(np.float64) - s.leg_rest, s.leg_threshold,
+                s.rearm("leg")) for leg, f in ((0, "left_leg_gyro"), (1, "right_leg_gyro"))]
+    else:
+        ax, ay, az = (records[f].astype(np.float64) for f in ("acc_x", "acc_y", "acc_z"))
+        if s.step_sensor == "accnorm":
+            out = [(-1, np.sqrt(ax * ax + ay * ay + az * az), s.accnorm_threshold,
+                    s.rearm("accnorm"))]
+        else:
+            out = [(-1, az, s.accz_threshold, s.rearm("accz"))]
+    if calibration is not None:
+        out = [(leg, x, c.rest + c.threshold, c.rest + c.rearm)
+               for (leg, x, _t, _r), c in zip(out, calibration.signals)]
+    return out
+
+
+def _lobe_peaks(x, t, min_s):
+    """The positive lobes of x (runs above 0) at least `min_s` long: (peaks, start times)."""
+    pos = np.r_[0, (x > 0).astype(np.int8), 0]
+    d = np.diff(pos)
+    a, b = np.flatnonzero(d == 1), np.flatnonzero(d == -1)
+    if not len(a):
+        return np.zeros(0), np.zeros(0)
+    peaks = np.maximum.reduceat(x, a)
+    long = (t[np.minimum(b, len(t) - 1)] - t[a]) >= min_s
+    return peaks[long], t[a][long]
+
+
+def calibrate_steps(records, t_s, settings: Settings) -> StepCalibration:
+    """The threshold detector's levels found from the walk's own signals (the module's
+    `step_calibration=auto`). A signal with too few lobes to tell keeps the settings'
+    levels, with a note saying so."""
+    s = settings
+    sensor = s.step_sensor
+    frac_thr, frac_rearm, frac_hold = AUTO[sensor]
+    out, notes = [], []
+    for leg, x, thr, rearm in _signals(records, s):
+        x = _clean(x)
+        rest = 0.0 if sensor == "legs" else float(np.median(x)) if len(x) else 0.0
+        peaks, starts = _lobe_peaks(x - rest, t_s, AUTO_MIN_LOBE_S if sensor == "legs" else 0.0)
+        big = peaks >= AUTO_BIG * np.percentile(peaks, 98) if len(peaks) else peaks > 0
+        if int(big.sum()) < 4:
+            name = {0: "left leg", 1: "right leg"}.get(leg, sensor)
+            notes.append(f"{name}: too few step-like lobes to calibrate from "
+                         f"({int(big.sum())}); the settings' levels are used")
+            hold = s.min_step_interval_s
+            out.append(SignalCalibration(leg, 0.0, float(thr), float(rearm), float(hold),
+                                         float("nan"), float("nan"), int(big.sum())))
+            continue
+        peak = float(np.median(peaks[big]))
+        period = float(np.median(np.diff(starts[big])))
+        hold = float(min(max(frac_hold * period, AUTO_HOLD_S[0]), AUTO_HOLD_S[1]))
+        out.append(SignalCalibration(leg, rest, frac_thr * peak, frac_rearm * peak, hold, peak,
+                                     period, int(big.sum())))
+    return StepCalibration(sensor, out, notes)
 
 
 def _clean(x):
@@ -143,11 +253,12 @@ def _clean(x):
 class StepDetector:
     """Steps from records fed in chunks; `steps()` equals `detect_steps` on all of them."""
 
-    def __init__(self, settings: Settings):
+    def __init__(self, settings: Settings, calibration: StepCalibration | None = None):
         if settings.stride_mode == "swing" and settings.step_sensor != "legs":
             raise SimsError("stride_mode=swing needs step_sensor=legs (the swing is the leg "
                             "gyroscope's)")
         self.s = settings
+        self.calibration = calibration
         n_sig = 2 if settings.step_sensor == "legs" else 1
         self._armed = [True] * n_sig
         self._prev = [0.0] * n_sig            # zero crossing: the last detrended sample
@@ -169,7 +280,7 @@ class StepDetector:
         if m == 0:
             return
         t_all = np.concatenate((self._t, t_s)) if s.step_method == "zero_crossing" else None
-        for j, (leg, x, thr, rearm) in enumerate(_signals(records, s)):
+        for j, (leg, x, thr, rearm) in enumerate(_signals(records, s, self.calibration)):
             x = _clean(x)
             out = np.empty(m, dtype=np.int64)
             if s.step_method == "threshold":
@@ -210,7 +321,8 @@ class StepDetector:
         self._n += m
 
     def _hold_off(self, j, det, t_s):
-        gap = self.s.min_step_interval_s
+        gap = (self.s.min_step_interval_s if self.calibration is None
+               else self.calibration.signals[j].hold_off_s)
         if gap <= 0 or len(det) == 0:
             return det
         keep = []
@@ -242,7 +354,7 @@ class StepDetector:
         order = np.lexsort((leg, idx))          # by record, then leg (stable)
         idx, leg = idx[order], leg[order]
         return Steps(idx, t_s[idx] if len(idx) else np.zeros(0), leg,
-                     np.array(self._ev_stride, dtype=np.float64)[order])
+                     np.array(self._ev_stride, dtype=np.float64)[order], self.calibration)
 
     def _event(self, idx: int, leg: int, stride: float) -> None:
         self._ev_idx.append(int(idx))
@@ -250,9 +362,16 @@ class StepDetector:
         self._ev_stride.append(float(stride))
 
 
+def auto_calibrated(settings: Settings) -> bool:
+    """Whether the detector finds its levels from the walk (threshold detection only)."""
+    return settings.step_calibration == "auto" and settings.step_method == "threshold"
+
+
 def detect_steps(walk, settings: Settings) -> Steps:
     """All steps of a walk (the batch form of StepDetector)."""
-    d = StepDetector(settings)
+    cal = calibrate_steps(walk.records, walk.t_s, settings) if auto_calibrated(settings) \
+        else None
+    d = StepDetector(settings, cal)
     d.feed(walk.records, walk.t_s, walk.dt_s)
     d.finish()
     return d.steps(walk.t_s)

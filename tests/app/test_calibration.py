@@ -297,6 +297,39 @@ def test_the_line_follows_the_settings_and_the_sensor(win, qtbot, walk):
     assert not view.line.isVisible() and "zero crossing" in view.info.text()
 
 
+def test_levels_found_from_the_walk_are_shown_and_a_drag_fixes_them(win, qtbot, walk):
+    """step_calibration=auto: the panel says what was found, the lines stand at the found
+    levels, and dragging the threshold is the user's override: fixed from then on, from
+    the levels found, in one undoable step."""
+    view = _signals_view(win, qtbot)
+    panel = win.window.calibration["steps"]
+    combo = panel.widget("step_calibration")
+    combo.setCurrentText("auto")            # the panel's own widget, as a click would
+    win.wait()
+    s = win.doc.settings
+    assert s.step_calibration == "auto"
+    cal = detect_steps(walk, s).calibration
+    found = np.mean([c.threshold for c in cal.signals])
+    assert view.line.value() == pytest.approx(found) and view.rearm_line.isVisible()
+    assert view.rearm_line.value() == pytest.approx(np.mean([c.rearm for c in cal.signals]))
+    note = panel.bindings["step_calibration"].note.text()
+    assert f"left {cal.signals[0].threshold:.3g}" in note and "not used" in note
+    assert "levels found from the walk" in view.info.text()
+    assert len(win.doc.processed.steps) == len(detect_steps(walk, s))
+    n_undo = win.doc.undo_stack.count()
+    _drag_line(win, qtbot, view, found + 40)
+    t = win.doc.settings
+    assert t.step_calibration == "fixed" and t.leg_threshold > found + 20
+    assert t.leg_rearm == pytest.approx(np.mean([c.rearm for c in cal.signals]), abs=1e-3)
+    assert t.min_step_interval_s == pytest.approx(
+        np.mean([c.hold_off_s for c in cal.signals]), abs=1e-3)
+    assert win.doc.undo_stack.count() == n_undo + 1
+    np.testing.assert_array_equal(win.doc.processed.steps.idx, detect_steps(walk, t).idx)
+    assert panel.bindings["step_calibration"].note.text() == ""
+    win.undo()
+    assert win.doc.settings == s and view.line.value() == pytest.approx(found)
+
+
 def test_the_docks_are_in_the_window_and_the_view_menu(win, qtbot):
     view_menu = next(a.menu() for a in win.window.menuBar().actions()
                      if a.text() == "&View")

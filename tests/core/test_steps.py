@@ -118,3 +118,102 @@ def test_rearm_follows_the_threshold_unless_set(sample):
         Settings(leg_threshold=100, leg_rearm=120)
     # a lower re-arm level (more hysteresis) never finds more steps
     assert len(detect_steps(walk, Settings(leg_rearm=20))) <= len(detect_steps(walk, Settings()))
+
+
+# --- step_calibration=auto: the levels found from the walk ------------------------------
+
+def _scaled_legs(walk, k):
+    """The walk with its leg gyroscopes' swing scaled by k about rest (another walker)."""
+    r = walk.records.copy()
+    for f in ("left_leg_gyro", "right_leg_gyro"):
+        r[f] = np.clip(np.round(765 + (r[f].astype(float) - 765) * k), 0, 1023).astype(r[f].dtype)
+    return Walk(r, walk.source)
+
+
+@pytest.mark.parametrize("k", [0.45, 0.7, 1.0])   # swing peaks ~105-265 counts (the ADC ends at 258)
+def test_auto_levels_follow_the_walker(sample, k):
+    """A walker whose swing peaks lie below the fixed 110 counts loses most steps with the
+    thesis's levels; the levels found from the walk count the true steps whatever the
+    swing's size, and say what they found."""
+    walk, truth = sample
+    w = _scaled_legs(walk, k)
+    n = len(truth["steps"])
+    auto = detect_steps(w, Settings(step_calibration="auto"))
+    assert abs(len(auto) - n) <= 4
+    cal = auto.calibration
+    assert cal is not None and [c.leg for c in cal.signals] == [0, 1]
+    for c in cal.signals:
+        assert c.threshold == pytest.approx(0.40 * c.peak) and c.rearm < c.threshold
+        assert 0.3 < c.period_s < 3.0 and c.hold_off_s == pytest.approx(0.5 * c.period_s)
+    if k < 0.5:
+        assert len(detect_steps(w, Settings())) < 0.8 * n
+    assert "steps calibrated from the walk" in cal.describe()
+
+
+def test_auto_rearms_near_rest_so_a_wiggling_lobe_is_one_step():
+    """One swing lobe that dips below the found threshold and rises again (as a foot's
+    gyro does) is one step: the re-arm level is near rest, not at the threshold."""
+    from tests.conftest import make_records
+    n = 40 * 30
+    r = make_records(n)
+    t = np.arange(n) / 30.0
+    lobe = np.zeros(n)
+    for k, start in enumerate(np.arange(1.0, 39.0, 1.1)):
+        i = (t >= start) & (t < start + 0.4)
+        phase = (t[i] - start) / 0.4
+        lobe[i] = 150 * np.sin(np.pi * phase) * (1 - 0.75 * np.exp(-((phase - 0.5) / 0.08) ** 2))
+    for f in ("left_leg_gyro", "right_leg_gyro"):
+        r[f] = (765 + lobe).astype(r[f].dtype)
+    w = Walk(r)
+    auto = detect_steps(w, Settings(step_calibration="auto", step_sensor="legs"))
+    lobes = int(np.sum(np.diff((lobe > 0).astype(int)) == 1))
+    assert len(auto) == 2 * lobes                       # each leg: one step per lobe
+    fixed = detect_steps(w, Settings(leg_threshold=60))    # re-arm at the threshold
+    assert len(fixed) > len(auto)
+
+
+def test_auto_on_the_torso_accelerometer(sample):
+    walk, truth = sample
+    got = detect_steps(walk, Settings(step_sensor="accnorm", step_calibration="auto"))
+    assert abs(len(got) - len(truth["steps"])) <= 8
+    (c,) = got.calibration.signals
+    assert c.leg == -1 and 0.9 < c.rest < 1.1 and c.rearm == 0.0
+
+
+def test_too_few_lobes_keep_the_settings_levels_and_say_so():
+    from tests.conftest import make_records
+    r = make_records(60)
+    r["left_leg_gyro"] = r["right_leg_gyro"] = 765
+    got = detect_steps(Walk(r), Settings(step_calibration="auto"))
+    assert len(got) == 0
+    assert all("too few step-like lobes" in n for n in got.calibration.notes)
+    assert len(got.calibration.notes) == 2
+    assert got.calibration.signals[0].threshold == Settings().leg_threshold
+
+
+def test_auto_applies_to_threshold_detection_only(sample):
+    walk, _ = sample
+    zc = Settings(step_method="zero_crossing")
+    assert detect_steps(walk, zc.replace(step_calibration="auto")).calibration is None
+    np.testing.assert_array_equal(detect_steps(walk, zc.replace(step_calibration="auto")).idx,
+                                  detect_steps(walk, zc).idx)
+    with pytest.raises(SimsError):
+        Settings().with_assignments(["step_calibration=sometimes"])
+
+
+@pytest.mark.parametrize("cuts", [[1500, 4000], [3000], [100, 200, 7000]])
+def test_live_with_auto_levels_equals_process_on_each_prefix(sample, cuts):
+    """The live form finds the levels from the walk so far: after any prefix it gives what
+    the batch gives on that prefix."""
+    from sims_core.processing.pipeline import LiveProcessor, process
+    walk, _ = sample
+    s = Settings(step_calibration="auto")
+    live = LiveProcessor(s)
+    bounds = sorted(set([0] + cuts + [len(walk)]))
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        live.feed(walk.records[a:b])
+        got = live.result(final=b == len(walk))
+        want = process(Walk(walk.records[:b], walk.source), s)
+        np.testing.assert_array_equal(got.route.steps.idx, want.route.steps.idx)
+        assert [n for n in got.notes if "calibrated" in n] == \
+            [n for n in want.notes if "calibrated" in n]
