@@ -130,7 +130,8 @@ def _scaled_legs(walk, k):
     return Walk(r, walk.source)
 
 
-@pytest.mark.parametrize("k", [0.45, 0.7, 1.0])   # swing peaks ~105-265 counts (the ADC ends at 258)
+# swing peaks of about 105-265 counts (the ADC ends 258 above rest)
+@pytest.mark.parametrize("k", [0.45, 0.7, 1.0])
 def test_auto_levels_follow_the_walker(sample, k):
     """A walker whose swing peaks lie below the fixed 110 counts loses most steps with the
     thesis's levels; the levels found from the walk count the true steps whatever the
