@@ -45,16 +45,43 @@ def process(walk: Walk, settings: Settings = None, method: str = None,
     method = method or settings.method
     notes = list(walk.notes)
     if steps is None:
-        steps = detect_steps(walk, settings)
+        steps, why = detect_steps(walk, settings), dead_legs(walk, settings)
+        if why is not None:
+            torso = settings.replace(step_sensor="accnorm", step_calibration="auto",
+                                     stride_mode="unit" if settings.stride_mode == "swing"
+                                     else settings.stride_mode)
+            steps = detect_steps(walk, torso)
+            notes.append(f"{walk.source}: {why}: steps from the torso accelerometer instead "
+                         f"(step_sensor=accnorm, levels found from the walk)"
+                         + (", one unit a stride" if settings.stride_mode == "swing" else ""))
     notes.extend(step_notes(steps))
     bias = headings.effective_gyro_bias(walk, settings)
     notes.extend(bias.notes)
+    if method != "gyro":
+        problem = headings.compass_problem(walk)
+        if problem is not None:
+            notes.append(f"{walk.source}: {problem}: the heading is the gyro's alone "
+                         f"(instead of {method}), starting at 0° with north unknown")
+            method = "gyro"
     h = headings.heading_series(walk, settings, method, bias=bias.value)
     route = build_route(walk, steps, h)
     if len(walk) and len(steps) == 0 and walk.kind != "snapshots":
         notes.append(f"{walk.source}: no steps detected with {settings.step_sensor} "
                      f"{settings.step_method}; the route stays at the start")
     return Processed(walk, settings, method, h, bias.value, route, notes)
+
+
+def dead_legs(walk: Walk, settings: Settings) -> str | None:
+    """Why the leg gyroscopes cannot give steps (both read one value throughout: dead or
+    absent), when they are the step sensor; else None."""
+    r = walk.records
+    if settings.step_sensor != "legs" or len(r) < 2:
+        return None
+    flat = [np.ptp(r[f].astype(np.float64)) == 0 for f in ("left_leg_gyro", "right_leg_gyro")]
+    if not all(flat):
+        return None
+    return (f"the leg gyroscopes read {int(r['left_leg_gyro'][0])} and "
+            f"{int(r['right_leg_gyro'][0])} throughout (dead or not fitted)")
 
 
 def step_notes(steps: Steps) -> list:
@@ -108,13 +135,14 @@ class LiveProcessor:
         """What `process` gives on the records fed so far (`final`: the walk has ended, so
         the last swing lobe closes)."""
         w = self.walk()
-        if self._steps is None:
-            steps = detect_steps(w, self.settings)
+        if self._steps is None or dead_legs(w, self.settings) is not None:
+            steps = None                # found again from the walk so far, as `process` does
         else:
             if final:
                 self._steps.finish()
             steps = self._steps.steps(w.t_s)
-        if self._filter is None:
+        if steps is None or self._filter is None or (
+                self.method != "gyro" and headings.compass_problem(w) is not None):
             return process(w, self.settings, self.method, steps=steps)
         h = self._heading.view()
         route = build_route(w, steps, h)

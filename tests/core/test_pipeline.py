@@ -163,3 +163,72 @@ def test_a_reference_from_another_walk_is_flagged(tmp_path):
     r = sims("process", tmp_path / "short", "--reference", os.path.join(SAMPLE, "reference.txt"),
              "--json", tmp_path / "p.json")
     assert r.returncode == 0 and "outside the recording" in r.stderr
+
+
+# --- a log without what a method needs: a note and a route, never a refusal -------------
+
+def _without(walk, **fields):
+    r = walk.records.copy()
+    for f, v in fields.items():
+        r[f] = v
+    return Walk(r, walk.source)
+
+
+@pytest.mark.parametrize("method", [m for m in METHODS if m != "gyro"])
+def test_no_magnetometer_falls_back_to_the_gyro_with_a_note(walk, method):
+    """A rig (or a converted recording) with no magnetometer writes zeros: every method
+    that needs the compass gives the gyro's heading, says so, and draws the route."""
+    w = _without(walk, mag_x=0, mag_y=0, mag_z=0, compass_heading=0)
+    got = process(w, Settings(), method)
+    gyro = process(w, Settings(), "gyro")
+    assert got.method == "gyro"
+    np.testing.assert_array_equal(got.heading, gyro.heading)
+    np.testing.assert_array_equal(got.route.x, gyro.route.x)
+    assert any("no magnetometer readings" in n and f"instead of {method}" in n
+               for n in got.notes)
+    # the walk's own compass is usable: nothing changes
+    assert process(walk, Settings(), method).method == method
+
+
+def test_a_compass_stuck_at_one_value_while_the_gyro_turns_is_not_followed(walk):
+    w = _without(walk, compass_heading=123.0)
+    got = process(w, Settings(), "kalman")
+    assert got.method == "gyro" and any("reads 123° throughout" in n for n in got.notes)
+
+
+def test_live_without_a_magnetometer_equals_the_batch(walk):
+    w = _without(walk, mag_x=0, mag_y=0, mag_z=0, compass_heading=0)
+    live = LiveProcessor(Settings(), "kalman")
+    for a, b in ((0, 2000), (2000, len(w))):
+        live.feed(w.records[a:b])
+        got = live.result(final=b == len(w))
+        want = process(Walk(w.records[:b], w.source), Settings(), "kalman")
+        assert got.method == want.method == "gyro"
+        np.testing.assert_array_equal(got.heading, want.heading)
+        np.testing.assert_array_equal(got.route.x, want.route.x)
+
+
+def test_dead_leg_gyroscopes_take_the_steps_from_the_torso(walk):
+    truth = json.load(open(os.path.join(SAMPLE, "truth.json")))
+    w = _without(walk, left_leg_gyro=765, right_leg_gyro=765)
+    got = process(w, Settings())
+    assert abs(len(got.steps) - len(truth["steps"])) <= 8
+    assert any("leg gyroscopes read 765 and 765 throughout" in n and "accnorm" in n
+               for n in got.notes)
+    live = LiveProcessor(Settings())
+    live.feed(w.records)
+    np.testing.assert_array_equal(live.result(final=True).steps.idx, got.steps.idx)
+
+
+def test_sims_process_of_a_log_without_magnetometer_exits_0(tmp_path, walk):
+    from sims_core.formats.records import encode_records
+    w = _without(walk, mag_x=0, mag_y=0, mag_z=0, compass_heading=0)
+    log = tmp_path / "walk.dat"
+    log.write_bytes(encode_records(w.records))
+    for method in ("adaptive", "kalman"):
+        r = subprocess.run([SIMS, "process", str(log), "--method", method, "--json",
+                            str(tmp_path / "p.json")], capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        assert "no magnetometer readings" in r.stderr
+        out = json.loads((tmp_path / "p.json").read_text())
+        assert out["method"] == "gyro" and out["step_count"] > 100

@@ -32,7 +32,7 @@ __all__ = [
     "gyro_bias_note", "GyroBias", "DEFAULT_GYRO_BIAS", "HeadingFilter", "CompassHeading",
     "GyroHeading", "Compass2DHeading", "ComplementaryHeading", "KalmanHeading",
     "ToggleHeading", "CompensatingHeading", "AdaptiveHeading", "MagCalibration", "wrap180", "wrap360",
-    "unwrap_deg", "compass2d_raw", "prepare",
+    "unwrap_deg", "compass2d_raw", "prepare", "compass_problem",
 ]
 
 
@@ -45,6 +45,30 @@ def prepare(walk, settings, bias=None) -> Prepared:
         bias = effective_gyro_bias(walk, settings)
     return Prepared(arrays, walk.dt_s, float(bias), load_calibration(settings),
                     settings.declination)
+
+
+#: a compass that never moves while the gyro turns this far in all (degrees) is dead
+DEAD_COMPASS_TURN_DEG = 90.0
+
+
+def compass_problem(walk) -> str | None:
+    """Why the walk's compass cannot steer a heading, or None when it can: a log with no
+    magnetometer (every reading zero, as a rig or a converter without one writes it), or
+    a compass that never moves while the gyro turns."""
+    r = walk.records
+    if not len(r):
+        return None
+    m = [r[f].astype(np.float64) for f in ("mag_x", "mag_y", "mag_z")]
+    if all(np.all(np.nan_to_num(x) == 0.0) for x in m):
+        return "the log has no magnetometer readings (every one is zero)"
+    c = r["compass_heading"].astype(np.float64)
+    c = c[np.isfinite(c)]
+    w = r["gyro_rate"].astype(np.float64)
+    turned = float(np.nansum(np.abs(w) * walk.dt_s))
+    if len(c) and np.ptp(c) == 0.0 and turned > DEAD_COMPASS_TURN_DEG:
+        return (f"the compass reads {c[0]:g}° throughout while the gyro turns "
+                f"{turned:.0f}° in all")
+    return None
 
 
 def _series(method, p, settings, source) -> np.ndarray:
