@@ -334,8 +334,9 @@ def _plan_bout(path, s_a, s_b, t0, bout, o, rng, walker):
 
 
 def _schedule_stand(stop, idx, t_arrive, travel_heading, rng, shots_out, presses, category,
-                    walker):
-    """Times of one stand; appends its shots and button presses. Returns (Stand, category)."""
+                    walker, rest=0.0):
+    """Times of one stand (`rest` s more than its own hold); appends its shots and button
+    presses. Returns (Stand, category)."""
     stand = Stand(t_arrive, t_arrive, stop.s, idx)
     t = t_arrive
     pace = walker["pace"]
@@ -364,7 +365,7 @@ def _schedule_stand(stop, idx, t_arrive, travel_heading, rng, shots_out, presses
         l0 = shots_out[-1].t + rng.uniform(0.2, 0.4) * pace
         stand.lower = (l0, l0 + 0.6)
         t = l0 + 0.6 + rng.uniform(0.3, 0.7) * pace
-    t += stop.hold
+    t += stop.hold + rest
     if t - t_arrive < 2.0:
         t = t_arrive + 2.0
     stand.t1 = float(t)
@@ -390,12 +391,23 @@ def walker_traits(o, rng: np.random.Generator) -> dict:
     """The walker of one seed (module docstring): cadence, pace and lingering at the photo
     spots, starting leg, swing peak A and the length l_w of Eq. 6.38."""
     first_leg = int(rng.integers(0, 2))
-    cadence = float(o.cadence * rng.uniform(0.88, 1.12))
+    base_cadence = o.cadence
+    swing_peak = o.swing_peak
+    if o.population:        # its own stream: the draws below stay those of the seed
+        pop = np.random.default_rng([int(o.seed) & 0xFFFFFFFF, 0x504F50])
+        swing_peak = float(pop.uniform(90.0, 250.0))
+        base_cadence = float(pop.uniform(1.4, 2.2))
+    cadence = float(base_cadence * rng.uniform(0.88, 1.12))
     pace = float(rng.uniform(0.8, 1.5))
     linger = float(rng.uniform(0.0, 2.5))
     peak = float(rng.uniform(235, 265))
     look = float(rng.uniform(1.0, 5.0))
     shuffle = float(rng.uniform(75.0, 108.0))
+    if swing_peak is not None:      # another walker's swing; the shuffles in proportion
+        k = float(swing_peak) / 250.0
+        peak, shuffle = peak * k, shuffle * k
+    if o.population:
+        cadence = float(np.clip(cadence, 1.4, 2.2))
     # l_w such that a full stride's half-sine lobe of duration SWING_FRACTION / cadence
     # peaks at `peak` counts
     range_rad = np.radians(peak * LEG_DPS_PER_COUNT * 2.0 * SWING_FRACTION / cadence / np.pi)
@@ -413,7 +425,8 @@ def build_motion(route: Route, o, rng: np.random.Generator) -> Motion:
     for i, stop in enumerate(stops):
         _, _, head, _ = route.path.at(np.array([stop.s]))
         stand, category = _schedule_stand(stop, i, t, float(head[0]), rng, shots, presses,
-                                          category, walker)
+                                          category, walker,
+                                          o.steel_rest if i == o.steel_stop else 0.0)
         stands.append(stand)
         t = stand.t1
         if i + 1 < len(stops):

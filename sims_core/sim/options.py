@@ -36,6 +36,19 @@ class SimOptions:
     gyro_bias_spread: float = 0.15   # the walk's own bias departs from gyro_bias by N(0, this), °/s
     gyro_bias_walk: float = 0.003    # bias random walk, °/s per √s
     gyro_noise: float = 0.5          # rate noise, °/s (1 σ)
+    gyro_scale: float = 0.0          # scale-factor error of the rate (0.02: reads 2 % high)
+    gyro_range: float = 0.0          # the rate saturates at ± this, °/s (0: never)
+    gyro_bias_drift: float = 0.0     # the bias drifts by this much over the walk, °/s (linear)
+    steel_turn: float = 0.0          # a steel object at a photo spot turns the field by this
+    #                                  much at its centre (degrees), |m| and dip unchanged
+    steel_stop: int = 1              # ... at this stop of the route (0: the start)
+    steel_rest: float = 0.0          # a rest of this many seconds more at that stop
+    acc_chatter: float = 0.0         # trunk accelerometer chatter while walking, g (1 σ)
+    fidget: float = 0.0              # ... and while standing too: the walker never rests
+    swing_peak: float | None = None  # the walker's full-stride leg swing peak, counts
+    #                                  (None: 235-265 by seed); its shuffles scale with it
+    population: bool = False         # draw the walker from the population by seed: swing
+    #                                  peak 90-250 counts, cadence 1.4-2.2 steps/s
     interference: float = 0.12       # peak field of the magnetic interference zone, gauss (0: none)
     hard_iron: tuple | None = None   # torso magnetometer offset (x, y, z) gauss; None: see below
     soft_iron: float | None = None   # soft-iron size (0.1: ±10 % axis scale); None: see below
@@ -107,6 +120,19 @@ def validate(o: SimOptions) -> SimOptions:
     need(0 <= o.gyro_bias_walk <= 1, f"--gyro-bias-walk must be 0..1 (got {o.gyro_bias_walk})")
     need(0 <= o.gyro_noise <= 20, f"--gyro-noise must be 0..20 °/s (got {o.gyro_noise})")
     need(0 <= o.interference <= 2, f"--interference must be 0..2 gauss (got {o.interference})")
+    need(abs(o.gyro_scale) <= 0.2, f"--gyro-scale must be within ±0.2 (got {o.gyro_scale})")
+    need(o.gyro_range == 0 or 50 <= o.gyro_range <= 5000,
+         f"--gyro-range must be 0 or 50..5000 °/s (got {o.gyro_range})")
+    need(abs(o.gyro_bias_drift) <= 50,
+         f"--gyro-bias-drift must be within ±50 °/s (got {o.gyro_bias_drift})")
+    need(abs(o.steel_turn) <= 180, f"--steel-turn must be within ±180° (got {o.steel_turn})")
+    need(0 <= o.steel_stop <= 500, f"--steel-stop must be 0..500 (got {o.steel_stop})")
+    need(0 <= o.steel_rest <= 3600, f"--steel-rest must be 0..3600 s (got {o.steel_rest})")
+    need(0 <= o.acc_chatter <= 2, f"--acc-chatter must be 0..2 g (got {o.acc_chatter})")
+    need(0 <= o.fidget <= 2, f"--fidget must be 0..2 g (got {o.fidget})")
+    if o.swing_peak is not None:
+        need(40 <= o.swing_peak <= 255,
+             f"--swing-peak must be 40..255 counts (got {o.swing_peak})")
     if o.hard_iron is not None:
         need(len(o.hard_iron) == 3 and all(abs(v) <= 2 for v in o.hard_iron),
              f"--hard-iron must be three values within ±2 gauss (got {o.hard_iron})")
@@ -181,6 +207,31 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     a("--gyro-bias-walk", type=float, default=d.gyro_bias_walk,
       help="random walk of the gyro bias, °/s per √s")
     a("--gyro-noise", type=float, default=d.gyro_noise, help="torso gyro rate noise, °/s")
+    a("--gyro-scale", type=float, default=d.gyro_scale,
+      help="scale-factor error of the gyro rate (0.02: every rate reads 2 %% high)")
+    a("--gyro-range", type=float, default=d.gyro_range,
+      help="the gyro rate saturates at ± this many °/s (0: never)")
+    a("--gyro-bias-drift", type=float, default=d.gyro_bias_drift,
+      help="the gyro bias drifts by this many °/s over the walk, linearly")
+    a("--steel-turn", type=float, default=d.steel_turn,
+      help="a steel object at a photo spot (--steel-stop) turns the magnetic field by this "
+           "many degrees at its centre, fading over about a metre, |m| and dip unchanged "
+           "(so no field-strength test sees it)")
+    a("--steel-stop", type=int, default=d.steel_stop,
+      help="the stop of the route the steel object stands at (0: the start)")
+    a("--steel-rest", type=float, default=d.steel_rest,
+      help="the walker rests this many seconds more at that stop, inside the disturbance")
+    a("--acc-chatter", type=float, default=d.acc_chatter,
+      help="trunk accelerometer chatter while walking, g (1 σ, on each axis)")
+    a("--fidget", type=float, default=d.fidget,
+      help="trunk accelerometer chatter while standing too, g (1 σ): the walker never rests, "
+           "so no still period shows the gyro's bias")
+    a("--swing-peak", type=float, default=d.swing_peak,
+      help="the walker's full-stride leg-gyro swing peak, counts above rest (default: "
+           "235-265 by seed); the turning shuffles scale with it")
+    a("--population", action="store_true",
+      help="the walker drawn from a population by the seed: swing peak 90-250 counts, "
+           "cadence 1.4-2.2 steps/s (overrides --swing-peak and --cadence)")
     a("--interference", type=float, default=d.interference,
       help="peak field of the magnetic interference zone near one corner, gauss; 0: none")
     a("--hard-iron", type=_triple, default=d.hard_iron, metavar="X,Y,Z",

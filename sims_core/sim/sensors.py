@@ -92,6 +92,8 @@ class MagModel:
     zone_vector: np.ndarray        # (east, north, up) gauss at the centre
     hard_iron: np.ndarray          # body (x, y, z) gauss
     soft_iron: np.ndarray          # 3 × 3, body
+    steel_center: np.ndarray = None  # (x, y) m of the steel object (`steel_turn`)
+    steel_turn: float = 0.0          # degrees the field turns at its centre
 
     def earth(self) -> np.ndarray:
         d = np.radians(DIP_DEG)
@@ -100,7 +102,14 @@ class MagModel:
     def world_field(self, x, y) -> np.ndarray:
         r2 = (x - self.zone_center[0]) ** 2 + (y - self.zone_center[1]) ** 2
         fall = np.exp(-0.5 * r2 / ZONE_SIGMA ** 2)
-        return self.earth()[None, :] + fall[:, None] * self.zone_vector[None, :]
+        earth = np.repeat(self.earth()[None, :], len(np.atleast_1d(x)), axis=0)
+        if self.steel_turn:
+            # the horizontal field turned about the vertical: |m| and dip as they were
+            s2 = (x - self.steel_center[0]) ** 2 + (y - self.steel_center[1]) ** 2
+            a = np.radians(self.steel_turn) * np.exp(-0.5 * s2 / ZONE_SIGMA ** 2)
+            h = earth[:, 1].copy()
+            earth[:, 0], earth[:, 1] = -h * np.sin(a), h * np.cos(a)
+        return earth + fall[:, None] * self.zone_vector[None, :]
 
     def to_json(self) -> dict:
         return {"field_g": FIELD_G, "dip_deg": DIP_DEG, "declination_deg": DECLINATION_DEG,
@@ -109,6 +118,9 @@ class MagModel:
                                  "sigma_m": ZONE_SIGMA,
                                  "vector_g": [float(v) for v in self.zone_vector],
                                  "peak_g": float(np.linalg.norm(self.zone_vector))},
+                "steel": None if not self.steel_turn else {
+                    "center": [float(v) for v in self.steel_center], "sigma_m": ZONE_SIGMA,
+                    "turn_deg": float(self.steel_turn)},
                 "hard_iron_g": [float(v) for v in self.hard_iron],
                 "soft_iron": [[float(v) for v in row] for row in self.soft_iron]}
 
@@ -122,7 +134,14 @@ def make_mag_model(o, route, rng: np.random.Generator, distortion) -> MagModel:
     along = rng.choice([-1.0, 1.0]) * earth
     vec = o.interference * (0.6 * along + 0.8 * across)
     hard, soft = distortion
-    return MagModel(np.array(route.interference_center), vec, hard, soft)
+    steel = None
+    if o.steel_turn:
+        stops = route.stops
+        stop = stops[min(o.steel_stop, len(stops) - 1)]
+        x, y, _, _ = route.path.at(np.array([stop.s]))
+        steel = np.array([float(x[0]), float(y[0])])
+    return MagModel(np.array(route.interference_center), vec, hard, soft, steel,
+                    float(o.steel_turn))
 
 
 def tilt_compensated_heading(acc, mag):
@@ -170,6 +189,10 @@ def torso_readings(motion, times, o, mag: MagModel, rng: np.random.Generator):
     g_w = np.array([0.0, 0.0, -9.80665])
     acc = to_body((g_w[None, :] - st["acc"]) / 9.80665, axes)
     acc = acc + rng.normal(0, 0.01, acc.shape)
+    if o.acc_chatter or o.fidget:   # its own stream: the rest of the walk stays as it was
+        chat = np.random.default_rng([int(o.seed) & 0xFFFFFFFF, 0xC4A7])
+        sd = np.where(st["walking"] > 0, max(o.acc_chatter, o.fidget), o.fidget)
+        acc = acc + chat.normal(0, 1.0, acc.shape) * sd[:, None]
     b_body = to_body(mag.world_field(st["x"], st["y"]), axes)
     b_soft = b_body @ mag.soft_iron.T
     mag_noise = rng.normal(0, 0.002, b_soft.shape)
@@ -186,7 +209,12 @@ def gyro_readings(state, times, o, rng: np.random.Generator):
     """gyro_rate (°/s, quantised) and gyro_angle_raw (int16) at `times`; and the truth."""
     bias0 = o.gyro_bias + (rng.normal(0.0, o.gyro_bias_spread) if o.gyro_bias_spread else 0.0)
     bias = bias0 + random_walk(rng, times, o.gyro_bias_walk)
-    rate = state["yaw_rate"] + bias + rng.normal(0, o.gyro_noise, len(times))
+    if o.gyro_bias_drift and len(times) > 1:
+        bias = bias + o.gyro_bias_drift * (times - times[0]) / (times[-1] - times[0])
+    rate = state["yaw_rate"] * (1.0 + o.gyro_scale) + bias + rng.normal(0, o.gyro_noise,
+                                                                        len(times))
+    if o.gyro_range:
+        rate = np.clip(rate, -o.gyro_range, o.gyro_range)
     rate = np.round(rate / GYRO_LSB) * GYRO_LSB
     start = float(rng.uniform(0, 360))
     drift = float(rng.choice([-1, 1]) * rng.uniform(0.02, 0.05))
@@ -198,6 +226,8 @@ def gyro_readings(state, times, o, rng: np.random.Generator):
                        "bias_end_dps": float(bias[-1]),
                        "bias_mean_dps": float(bias.mean()), "bias_walk": float(o.gyro_bias_walk),
                        "noise_dps": float(o.gyro_noise), "lsb_dps": GYRO_LSB,
+                       "scale_error": float(o.gyro_scale), "range_dps": float(o.gyro_range),
+                       "bias_drift_dps": float(o.gyro_bias_drift),
                        "angle_start_deg": start, "angle_drift_dps": drift}
 
 
