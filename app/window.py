@@ -13,10 +13,11 @@ from PySide6.QtWidgets import (QApplication, QComboBox, QDockWidget, QFileDialog
 
 from sims_core import __version__
 from sims_core.errors import SimsError
-from sims_core.settings import METHODS
+from sims_core.settings import METHODS, Settings, differences, nearest_preset, preset_of
 
 from . import discover, exports, prefs, report, session
 from .qapp import apply_palette
+from .document.changes import PHOTO_SETTINGS
 from .document.model import Document
 from .panels.categories import CategoriesPanel
 from .panels.calibration import CalibrationPanel, TITLES as CALIBRATION_TITLES
@@ -134,8 +135,13 @@ class MainWindow(QMainWindow):
         self.busy_label = SteadyText(sample="working…", align=Qt.AlignmentFlag.AlignRight)
         self.statusBar().addWidget(self.summary, 1)
         self.statusBar().addPermanentWidget(self.busy_label)
+        # which preset is in force, and what differs from it (Settings menu)
+        self.preset_label = QLabel("")
+        self.preset_label.setObjectName("presetLabel")
+        self.statusBar().addPermanentWidget(self.preset_label)
         self.progress: QProgressDialog | None = None
         self._build_actions()
+        self._preset_shown()
         self.setAcceptDrops(True)
         self.resize(*default_size())
 
@@ -230,6 +236,15 @@ class MainWindow(QMainWindow):
         self.a_unplan = A("&Remove floor plan", self.doc.remove_plan, name="removePlan")
         self.a_offset = A("&Clock offset…", self.ask_offset, None,
                           "Give the camera − rig clock offset by hand, or 'auto'", "clockOffset")
+        self.presets = {
+            "default": A("Preset: &Default", lambda: self.apply_preset("default"), None,
+                         "SIMS's defaults: what measured best (the adaptive heading, swing "
+                         "strides, the gyro bias and the step levels found from the walk)",
+                         "presetDefault", checkable=True),
+            "thesis": A("Preset: &Thesis", lambda: self.apply_preset("thesis"), None,
+                        "The thesis's own constants (Kalman heading, unit strides, the "
+                        "−5.2 °/s gyro offset, fixed step thresholds)", "presetThesis",
+                        checkable=True)}
         self.a_about = A("&About SIMS", self.about, name="about")
         self.a_keys = A("&Keyboard shortcuts", self.shortcuts_help, "F1", name="shortcuts")
 
@@ -272,6 +287,10 @@ class MainWindow(QMainWindow):
         op = pl.addMenu("Plan &opacity")
         for pct in (25, 50, 60, 75, 100):
             op.addAction(f"{pct} %", lambda p=pct: self.doc.set_plan_opacity(p / 100))
+        st = mb.addMenu("&Settings")
+        st.setObjectName("settingsMenu")
+        for a in self.presets.values():
+            st.addAction(a)
         h = mb.addMenu("&Help")
         h.addAction(self.a_keys)
         h.addAction(self.a_about)
@@ -340,6 +359,32 @@ class MainWindow(QMainWindow):
         self.method.blockSignals(True)
         self.method.setCurrentText(self.doc.settings.method)
         self.method.blockSignals(False)
+        self._preset_shown()
+
+    def _preset_shown(self):
+        """The Settings menu's tick and the status bar's word on the preset in force."""
+        s = self.doc.settings
+        name = preset_of(s.replace(**{k: getattr(Settings(), k) for k in PHOTO_SETTINGS}))
+        for k, a in self.presets.items():
+            a.setChecked(k == name)
+        if name is not None:
+            self.preset_label.setText(f"Settings: {name}")
+            self.preset_label.setToolTip(f"The {name} preset (Settings menu)")
+            return
+        near = nearest_preset(s)
+        diff = {k: v for k, v in differences(s, near).items() if k not in PHOTO_SETTINGS}
+        self.preset_label.setText(f"Settings: {near}, {len(diff)} changed")
+        self.preset_label.setToolTip(f"Changed from the {near} preset: " + ", ".join(
+            f"{k} = {v}" for k, v in diff.items()))
+
+    def apply_preset(self, name: str):
+        """Settings ▸ Preset: every processing setting of `name` (one undoable step; the
+        photos' clock offset and sensor size stay, they belong to the walk's camera)."""
+        try:
+            self.doc.apply_preset(name)
+        except SimsError as e:
+            self.show_error(str(e))
+        self._preset_shown()
 
     def _method_chosen(self, m):
         if self.doc.walk is None:

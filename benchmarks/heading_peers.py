@@ -14,8 +14,10 @@ How the peers are fed: the rig has one torso gyro axis (vertical), so their gyro
 (0, 0, −rate) in °/s (x forward, y left, z up; the rig's rate is clockwise), with the
 settings' gyro offset applied as SIMS's methods get it; the accelerometer as specific force
 (the rig writes gravity: (0, 0, −1) g at rest, so its negation); the magnetometer as
-logged, and on simulated walks with the simulator's own hard and soft iron taken out (an
-ideal calibration, which only the peers get: the rig's compass has its own). The rig samples at an irregular ~30 Hz: Fusion is given each interval as its sample period; VQF runs at
+logged (`--peer-mag logged`, the default: the same records), or on simulated walks with the
+hard iron taken out that the rig's HMC6343 takes out for its own heading (`--peer-mag chip`:
+a calibration the log does not hold, so the peers' best case; its soft iron stays, as in the
+compass's). The rig samples at an irregular ~30 Hz: Fusion is given each interval as its sample period; VQF runs at
 the mean interval with each gyro sample scaled by its own interval over that mean, so its
 integrated angle is the same. Heading: clockwise from north, from each quaternion.
 """
@@ -123,10 +125,12 @@ def rms_about_mean(err):
     return float(np.sqrt(np.mean(d * d)))
 
 
-def simulated(seeds, laps, tmp):
-    settings = Settings()
+def simulated(seeds, laps, tmp, settings=None, kinds=None, peer_mag="logged"):
+    settings = settings or Settings()
     table = {}
     for kind, extra in KINDS.items():
+        if kinds and kind not in kinds:
+            continue
         for seed in seeds:
             d = os.path.join(tmp, f"{len(table)}-{seed}")
             sim.simulate(d, sim.SimOptions(seed=seed, laps=laps, photos=False, **extra))
@@ -137,7 +141,9 @@ def simulated(seeds, laps, tmp):
                                                                 period=360))
             at = detect_steps(walk, settings).idx
             mg = truth["magnetic"]
-            ideal = (np.array(mg["hard_iron_g"]), np.array(mg["soft_iron"]))
+            # peer_mag "chip": the hard iron the HMC6343 removes for its own heading (its
+            # soft iron stays); "logged": the magnetometer as the log has it
+            ideal = (np.array(mg["hard_iron_g"]), np.eye(3)) if peer_mag == "chip" else None
             for m, h in headings(walk, settings, ideal).items():
                 err = (h[at] - true_h[at] + 180.0) % 360.0 - 180.0
                 table.setdefault(kind, {}).setdefault(m, []).append(rms_about_mean(err))
@@ -147,8 +153,8 @@ def simulated(seeds, laps, tmp):
     return table
 
 
-def real(folders):
-    settings = Settings(gyro_bias="auto")
+def real(folders, settings):
+    settings = settings.replace(gyro_bias="auto")
     rows = []
     for d in folders:
         truth = json.load(open(os.path.join(d, "truth.json")))
@@ -170,19 +176,29 @@ def main():
     ap.add_argument("real", nargs="*", help="real walk folders with truth.json u_turn_s")
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--laps", type=int, default=4)
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a setting of SIMS's methods (repeatable)")
+    ap.add_argument("--peer-mag", choices=("logged", "chip"), default="logged",
+                    help="the peers' magnetometer: as logged, or with the chip's hard iron "
+                         "taken out (simulated walks)")
+    ap.add_argument("--kind", action="append", default=[], choices=list(KINDS),
+                    help="only these stress kinds (repeatable)")
     args = ap.parse_args()
+    settings = Settings().with_assignments(args.set)
     print(f"machine: {platform.machine()}, {os.cpu_count()} CPUs, Python "
           f"{platform.python_version()}")
     with tempfile.TemporaryDirectory() as tmp:
-        table = simulated(list(range(200, 200 + args.seeds)), args.laps, tmp)
+        table = simulated(list(range(200, 200 + args.seeds)), args.laps, tmp, settings,
+                          args.kind, args.peer_mag)
     methods = list(next(iter(table.values())))
     print("\nheading error at the steps, rms about its mean, degrees (median of "
-          f"{args.seeds} walks of {args.laps} laps)\n")
+          f"{args.seeds} walks of {args.laps} laps; the peers' magnetometer: "
+          f"{args.peer_mag})\n")
     print("| kind | " + " | ".join(methods) + " |")
     print("|---|" + "---|" * len(methods))
     for kind, per in table.items():
         print(f"| {kind} | " + " | ".join(f"{np.median(per[m]):.1f}" for m in methods) + " |")
-    rows = real(args.real)
+    rows = real(args.real, settings)
     if rows:
         print("\nreal U-turns: |turn − 180°| from 1 s before to 1 s after, degrees "
               "(gyro_bias=auto)\n")

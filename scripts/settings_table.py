@@ -9,7 +9,7 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from sims_core.settings import describe  # noqa: E402
+from sims_core.settings import THESIS, describe  # noqa: E402
 
 BEGIN, END = "<!-- settings:begin -->", "<!-- settings:end -->"
 
@@ -19,6 +19,8 @@ def table() -> str:
     rows = ["| name | default | unit | range | meaning | thesis |", "|---|---|---|---|---|---|"]
     for name, default, unit, rng, doc, ref in describe():
         d = f"`{default}`" if default != "" else "(none)"
+        if name in THESIS:          # SIMS's own default: the thesis's value beside it
+            d += f" (thesis: `{THESIS[name]}`)"
         rows.append(f"| `{name}` | {d} | {esc(unit)} | {esc(rng)} | {esc(doc)} | {ref} |")
     return "\n".join(rows)
 

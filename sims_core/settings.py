@@ -1,9 +1,11 @@
 """Every processing constant of SPEC §2, in one typed, validated, serialisable object.
 
 The CLI's `--set NAME=VALUE`, the calibration panels, saved sessions and the README all use
-these names. Defaults are the thesis's calibrated values; each field carries its unit, the
-thesis section it comes from and its valid range, and `validate` is the only place that
-checks them.
+these names. Defaults are the thesis's calibrated values where nothing measured better, and
+SIMS's own where something did (the adaptive heading, swing strides, the gyro bias and the
+step levels found from the walk: `THESIS` holds the thesis's values, the "thesis" preset puts
+them back); each field carries its unit, the thesis section it comes from and its valid
+range, and `validate` is the only place that checks them.
 """
 from __future__ import annotations
 
@@ -52,7 +54,7 @@ class Settings:
     step_method: str = _c("threshold", STEP_METHODS,
                           "threshold peak detection, or zero crossing of the signal minus its "
                           "moving mean", "§4.6.1")
-    step_calibration: str = _c("fixed", STEP_CALIBRATIONS,
+    step_calibration: str = _c("auto", STEP_CALIBRATIONS,
                                "threshold detection: 'fixed' uses the thresholds, re-arm levels "
                                "and min_step_interval_s below; 'auto' finds them from the walk's "
                                "own signal (a fraction of its typical step peak, re-arm near "
@@ -73,7 +75,7 @@ class Settings:
                             0, 600, lo_open=True)
     min_step_interval_s: float = _f(0.0, "ignore a step this soon after the previous one "
                                     "(0: the thesis's detector, no hold-off)", "s", 0, 10)
-    stride_mode: str = _c("unit", STRIDE_MODES,
+    stride_mode: str = _c("swing", STRIDE_MODES,
                           "step length: one unit per step, stride_m metres per step, or "
                           "scaled by the leg-gyro swing (Eq. 6.38)", "§6.4.1")
     stride_m: float = _f(0.65, "metres per step for stride_mode=metres", "m", 0, 5,
@@ -83,8 +85,8 @@ class Settings:
                              "per walker with sims calibrate", "m", 0, 3, lo_open=True,
                              ref="§6.4.1", own=True)
     # --- heading (SPEC §2.2, thesis §4.6.2, §6.3, §7.4-7.5) -----------------------------
-    method: str = _c("kalman", METHODS, "heading method", "§6.3")
-    gyro_bias: float | str = field(default=-5.2, metadata=dict(
+    method: str = _c("adaptive", METHODS, "heading method", "§6.3")
+    gyro_bias: float | str = field(default="auto", metadata=dict(
         doc="offset added to every gyro rate before integrating, or 'auto' to estimate it "
             "from the walk's still periods", unit="°/s", lo=-100, hi=100, ref="§7.4",
         auto=True))
@@ -238,13 +240,16 @@ class Settings:
 
     @classmethod
     def from_dict(cls, d: dict) -> "Settings":
-        """Settings from a saved dict; names it does not know are an error."""
+        """Settings from a saved dict; names it does not know are an error. `"preset":
+        "thesis"` starts from that preset (the others then change it)."""
         if not isinstance(d, dict):
             raise SimsError("settings must be an object of name: value")
+        d = dict(d)
+        base = preset(str(d.pop("preset"))) if "preset" in d else cls()
         unknown = sorted(set(d) - set(names()))
         if unknown:
             raise SimsError(_unknown(unknown[0]))
-        return cls().replace(**{k: _coerce(k, v) for k, v in d.items()})
+        return base.replace(**{k: _coerce(k, v) for k, v in d.items()})
 
     def with_assignments(self, assignments) -> "Settings":
         """Apply `NAME=VALUE` strings (the CLI's --set)."""
@@ -263,6 +268,39 @@ class Settings:
         """The settings that differ from the defaults."""
         base = Settings()
         return {k: v for k, v in self.to_dict().items() if getattr(base, k) != v}
+
+
+#: the thesis's own values where SIMS's defaults differ (the defaults are what measured best:
+#: docs/accuracy.md); the "thesis" preset puts them back
+THESIS = {"method": "kalman", "stride_mode": "unit", "gyro_bias": -5.2,
+          "step_calibration": "fixed"}
+PRESETS = ("default", "thesis")
+
+
+def preset(name: str) -> Settings:
+    """The settings of a preset: "default" (SIMS's) or "thesis" (the thesis's constants)."""
+    if name not in PRESETS:
+        raise SimsError(f"unknown preset {name!r}: choose one of {', '.join(PRESETS)}")
+    return Settings() if name == "default" else Settings(**THESIS)
+
+
+def preset_of(settings: Settings) -> str | None:
+    """The preset `settings` are exactly, or None (changed from both)."""
+    for name in PRESETS:
+        if settings == preset(name):
+            return name
+    return None
+
+
+def nearest_preset(settings: Settings) -> str:
+    """The preset `settings` differ least from (the default on a tie)."""
+    return min(PRESETS, key=lambda k: len(differences(settings, k)))
+
+
+def differences(settings: Settings, name: str) -> dict:
+    """{setting: value} where `settings` differ from the preset `name`."""
+    base = preset(name)
+    return {k: v for k, v in settings.to_dict().items() if getattr(base, k) != v}
 
 
 def names() -> list:

@@ -249,6 +249,13 @@ class Document(TaskHost):
             return
         self.undo_stack.push(SettingsCommand(self, self.settings, new, f"{name} = {text}"))
 
+    def apply_preset(self, name: str) -> None:
+        """Every processing setting of the preset `name` (`settings.PRESETS`), one undoable
+        step; the photo settings stay (the clock offset and sensor belong to the camera)."""
+        from sims_core.settings import preset
+        keep = {k: getattr(self.settings, k) for k in PHOTO_SETTINGS}
+        self.replace_settings(preset(name).replace(**keep), f"preset {name}")
+
     def replace_settings(self, new: Settings, text: str = "settings") -> None:
         if new != self.settings:
             self.undo_stack.push(SettingsCommand(self, self.settings, new, text))

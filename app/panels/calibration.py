@@ -63,11 +63,17 @@ def tooltip(f: dataclasses.Field) -> str:
         if md.get("keyword"):
             rng += f" or {md['keyword']}"
         parts.append(f"range {rng}")
+    from sims_core.settings import THESIS
+
+    def shown(v):
+        return f"{v:g}" if isinstance(v, (int, float)) else f"{v or '(none)'}"
     default = f.default
-    # SIMS's own defaults (the adaptive method's, the leg length of Eq. 6.38) say so
-    whose = "thesis default" if md.get("ref") and not md.get("own") else "default"
-    parts.append(f"{whose}: {default:g}" if isinstance(default, (int, float))
-                 else f"{whose}: {default or '(none)'}")
+    if f.name in THESIS:     # SIMS's own default where it measured better than the thesis's
+        parts.append(f"default: {shown(default)} (thesis: {shown(THESIS[f.name])})")
+    else:
+        # SIMS's own defaults (the adaptive method's, the leg length of Eq. 6.38) say so
+        whose = "thesis default" if md.get("ref") and not md.get("own") else "default"
+        parts.append(f"{whose}: {shown(default)}")
     if md.get("ref"):
         parts.append(f"thesis {md['ref']}")
     return "<br>".join(parts)
@@ -245,7 +251,8 @@ class CalibrationPanel(QWidget):
         self.reset = QPushButton("Reset to the defaults")
         self.reset.setObjectName(f"calibration_{panel}_reset")
         self.reset.setToolTip(f"Every {TITLES.get(panel, panel).lower()} setting back to its "
-                              "thesis value (one undoable step)")
+                              "value in the preset in force (the status bar names it; "
+                              "Settings ▸ Preset to choose another); one undoable step")
         self.reset.clicked.connect(self.reset_defaults)
         lay = QVBoxLayout(self)
         lay.setContentsMargins(4, 4, 4, 4)
@@ -290,8 +297,12 @@ class CalibrationPanel(QWidget):
             self.bindings[name].show(getattr(self.doc.settings, name))   # back to the truth
 
     def reset_defaults(self) -> None:
+        """The panel's settings back to the preset in force (the one they differ least
+        from: the status bar names it), one undoable step."""
+        from sims_core.settings import nearest_preset, preset
         s = self.doc.settings
-        defaults = {f.name: f.default for f in fields_of(s, self.panel)}
+        base = preset(nearest_preset(s))
+        defaults = {f.name: getattr(base, f.name) for f in fields_of(s, self.panel)}
         self.message.setText("")
         try:
             self.doc.replace_settings(s.replace(**defaults),

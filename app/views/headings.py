@@ -153,6 +153,11 @@ class HeadingView(QWidget):
         self.doc = doc
         self.setObjectName("headingView")
         self.chosen = {doc.settings.method, "compass"}
+        # the method the route follows is always among those shown: when a preset or the
+        # method chooser picks another, it takes the old one's place (one the user ticked
+        # stays)
+        self._method = doc.settings.method
+        self._follower = self._method      # shown because the route follows it, not ticked
         self.boxes = {}
         row = QHBoxLayout()
         row.setContentsMargins(4, 0, 4, 0)
@@ -269,9 +274,13 @@ class HeadingView(QWidget):
         doc.routeChanged.connect(self._live_changed)
         doc.cursorChanged.connect(self._cursor)
         doc.replayChanged.connect(self._replay)
+        doc.settingsChanged.connect(self._method_follows)
+        doc.loaded.connect(self._method_follows)
 
     # --- choosing ---------------------------------------------------------------------------
-    def set_method_shown(self, method: str, on: bool) -> None:
+    def set_method_shown(self, method: str, on: bool, follow: bool = False) -> None:
+        if not follow and method == self._follower:
+            self._follower = None               # the user's choice from now on
         if on:
             self.chosen.add(method)
         else:
@@ -282,6 +291,18 @@ class HeadingView(QWidget):
             b.setChecked(on)
             b.blockSignals(False)
         self._changed()
+
+    def _method_follows(self) -> None:
+        m = self.doc.settings.method
+        if m == self._method:
+            return
+        self._method = m
+        old, self._follower = self._follower, None
+        if old is not None and old != "compass":
+            self.set_method_shown(old, False, follow=True)
+        if m not in self.chosen:
+            self._follower = m
+            self.set_method_shown(m, True, follow=True)
 
     def shown_methods(self) -> list:
         return [m for m in METHODS if m in self.chosen]

@@ -24,7 +24,8 @@ import sys
 from ..analysis import metrics
 from ..analysis.walk_sweep import parse_range, sweep_walks
 from ..output import Outputs
-from ..settings import METHODS, Settings
+from ..settings import METHODS, PRESETS, preset
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of `sims calibrate` (see the module docstring)."""
@@ -43,6 +44,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--method", choices=METHODS, default=None,
                         help="heading method (default: the method the setting tunes, else "
                              "the settings' method)")
+    parser.add_argument("--preset", choices=PRESETS, default="default",
+                        help="the base settings: default or thesis (the thesis's constants)")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="change a base setting (repeatable)")
 
@@ -56,7 +59,7 @@ def run(args) -> dict:
     from ..analysis import sweep as sw
     sw.check_setting(args.setting)
     values = parse_range(args.range)
-    settings = Settings().with_assignments(args.set or [])
+    settings = preset(args.preset).with_assignments(args.set or [])
     metric = args.metric or sw.default_metric(args.setting)
     # checks the setting, metric, method and every value before any walk is read
     plan = sw.plan_sweep(args.setting, values, metric, settings, args.method)

@@ -52,10 +52,10 @@ def cmd_demo(args) -> int:
 def cmd_report(args) -> int:
     _need_qt()
     os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
-    from ..settings import Settings
+    from ..settings import preset
     settings = None
-    if args.set or args.method:
-        settings = Settings().with_assignments(args.set or [])
+    if args.set or args.method or args.preset:
+        settings = preset(args.preset or "default").with_assignments(args.set or [])
         if args.method:
             settings = settings.replace(method=args.method)
     from app.main import quiet_platform_noise
@@ -87,7 +87,7 @@ def add_parsers(sub) -> None:
                                    "resources/ (a simulated ten-lap walk with 31 photos).")
     d.set_defaults(func=cmd_demo)
 
-    from ..settings import METHODS
+    from ..settings import METHODS, PRESETS
     r = sub.add_parser("report", help="the inspector's walk report as a PDF (offscreen)",
                        description="Make the walk report (route, every viewpoint's composite "
                                    "with its photos, the settings and the clock offset) as a "
@@ -99,6 +99,8 @@ def add_parsers(sub) -> None:
     r.add_argument("-o", "--output", required=True, metavar="OUT.pdf")
     r.add_argument("--session", metavar="S", help="a saved session (settings, categories, plan)")
     r.add_argument("--method", choices=METHODS, help="heading method")
+    r.add_argument("--preset", choices=PRESETS, default=None,
+                   help="start from a preset: default or thesis (the thesis's constants)")
     r.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="change a setting (repeatable)")
     r.set_defaults(func=cmd_report)

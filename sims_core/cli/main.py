@@ -68,8 +68,12 @@ def cmd_decode(args) -> int:
 
 
 def _settings_from(args):
-    from ..settings import Settings, load
-    base = load(args.settings) if getattr(args, "settings", None) else Settings()
+    from ..settings import load, preset
+    if getattr(args, "settings", None) and getattr(args, "preset", None):
+        raise SimsError("--preset and --settings: give one (a settings file may name its own "
+                        "preset)")
+    base = (load(args.settings) if getattr(args, "settings", None)
+            else preset(getattr(args, "preset", None) or "default"))
     s = base.with_assignments(args.set or [])
     if getattr(args, "method", None):
         s = s.replace(method=args.method)
@@ -113,6 +117,9 @@ def cmd_process(args) -> int:
                 f"{p.method}: {len(r.steps)} steps, path {r.path_length:.1f} {unit}, "
                 f"{len(r.viewpoints)} viewpoints, loop closure {r.loop_closure_error:.2f} "
                 f"{unit} ({r.loop_closure_percent:.1f} % of the path)")
+        if r.steps.calibration is not None:
+            line += "; " + r.steps.calibration.describe().replace(
+                " (step_calibration=auto)", "")
         if match is not None:
             line += (f"; photos: {len(match.pairs)} matched, offset "
                      + ("unknown" if match.offset_s is None else f"{match.offset_s:.1f} s"))
@@ -265,6 +272,10 @@ def cmd_simulate(args) -> int:
 
 
 def _settings_args(parser) -> None:
+    from ..settings import PRESETS
+    parser.add_argument("--preset", choices=PRESETS, default=None,
+                        help="start from a preset: default (what measured best) or thesis "
+                             "(the thesis's own constants)")
     parser.add_argument("--set", action="append", metavar="KEY=VALUE",
                         help="change a setting (repeatable); names in the README")
     parser.add_argument("--settings", metavar="FILE.json", help="start from saved settings")

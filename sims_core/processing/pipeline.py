@@ -18,7 +18,7 @@ from . import heading as headings
 from ..formats import walklog
 from .route import Route, build_route
 from ..settings import Settings
-from .steps import StepDetector, Steps, auto_calibrated, detect_steps
+from .steps import StepDetector, Steps, auto_calibrated, detect_steps, swing_unavailable
 from .walk import Walk, elapsed_ticks_from, intervals_s
 
 
@@ -55,6 +55,8 @@ def process(walk: Walk, settings: Settings = None, method: str = None,
                          f"(step_sensor=accnorm, levels found from the walk)"
                          + (", one unit a stride" if settings.stride_mode == "swing" else ""))
     notes.extend(step_notes(steps))
+    if swing_unavailable(settings):
+        notes.append(swing_unavailable(settings))
     bias = headings.effective_gyro_bias(walk, settings)
     notes.extend(bias.notes)
     if method != "gyro":
@@ -85,9 +87,11 @@ def dead_legs(walk: Walk, settings: Settings) -> str | None:
 
 
 def step_notes(steps: Steps) -> list:
-    """What the user is told of the step detector's own calibration (none when fixed)."""
+    """What went wrong in the step detector's own calibration (none when fixed, or when it
+    found every level: what it found is `steps.calibration`, shown by the window's panel
+    and the command's summary, not a problem to list)."""
     cal = steps.calibration
-    return [] if cal is None else [cal.describe(), *cal.notes]
+    return [] if cal is None else list(cal.notes)
 
 
 class LiveProcessor:

@@ -30,7 +30,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._jit import kernel
-from ..errors import SimsError
 from ..settings import Settings
 
 LEG_DPS_PER_COUNT = 2.4  # ADIS16255 analogue output through the 10-bit ADC (§4.8.1.1)
@@ -254,9 +253,8 @@ class StepDetector:
     """Steps from records fed in chunks; `steps()` equals `detect_steps` on all of them."""
 
     def __init__(self, settings: Settings, calibration: StepCalibration | None = None):
-        if settings.stride_mode == "swing" and settings.step_sensor != "legs":
-            raise SimsError("stride_mode=swing needs step_sensor=legs (the swing is the leg "
-                            "gyroscope's)")
+        if swing_unavailable(settings):     # the swing is the leg gyroscopes': unit strides
+            settings = settings.replace(stride_mode="unit")
         self.s = settings
         self.calibration = calibration
         n_sig = 2 if settings.step_sensor == "legs" else 1
@@ -360,6 +358,14 @@ class StepDetector:
         self._ev_idx.append(int(idx))
         self._ev_leg.append(int(leg))
         self._ev_stride.append(float(stride))
+
+
+def swing_unavailable(settings: Settings) -> str | None:
+    """Why swing strides cannot be had with these settings (a torso step sensor), or None."""
+    if settings.stride_mode == "swing" and settings.step_sensor != "legs":
+        return (f"stride_mode=swing scales strides by the leg gyroscopes' swing; with "
+                f"step_sensor={settings.step_sensor} each step is one unit")
+    return None
 
 
 def auto_calibrated(settings: Settings) -> bool:

@@ -36,6 +36,24 @@ def win(qtbot):
     w.close()
 
 
+@pytest.fixture
+def thesis_win(qtbot):
+    """The window on the sample walk with the thesis's settings (Settings ▸ Preset: Thesis
+    before the walk opens: no undo step): for the tests of the thesis's own detectors and
+    filters, whose constants SIMS's defaults have since replaced where they measured
+    better."""
+    from app.automation import open_window
+    from sims_core.settings import preset
+    w = open_window(None, show=True)
+    w.doc.settings = preset("thesis")
+    w.open(SAMPLE, PHOTOS)
+    qtbot.waitExposed(w.window)
+    w.wait()
+    assert w.doc.undo_stack.count() == 0 and w.window.preset_label.text() == "Settings: thesis"
+    yield w
+    w.close()
+
+
 def pytest_collection_modifyitems(items):
     """The offscreen platform warns that it cannot propagate size hints or raise a window
     (a tooltip's; it has no window manager); that says nothing about SIMS."""

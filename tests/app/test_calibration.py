@@ -13,6 +13,26 @@ from sims_core.processing.walk import Walk
 from sims_core.settings import Settings
 from tests.conftest import SAMPLE
 
+#: the panels' tests look at the thesis's constants (fixed thresholds, the Kalman filter)
+THESIS = core_settings.preset("thesis")
+
+
+@pytest.fixture
+def win(thesis_win):
+    return thesis_win
+
+
+@pytest.fixture
+def default_win(qtbot):
+    """The window with SIMS's own defaults."""
+    from app.automation import open_window
+    from tests.app.conftest import PHOTOS
+    w = open_window(SAMPLE, photos=PHOTOS, show=True)
+    qtbot.waitExposed(w.window)
+    w.wait()
+    yield w
+    w.close()
+
 
 @pytest.fixture(scope="module")
 def walk():
@@ -99,16 +119,16 @@ def test_a_kalman_constant_typed_in_recomputes_the_route(win, qtbot, walk):
     _type(qtbot, heading.widget("kalman_q_yaw"), "80")
     win.wait()
     assert win.settings()["kalman_q_yaw"] == 80.0
-    expect = _route_equals(win, Settings().replace(kalman_q_yaw=80.0), walk)
+    expect = _route_equals(win, THESIS.replace(kalman_q_yaw=80.0), walk)
     assert not np.allclose(before[1:], expect.x)       # the constant matters on this walk
     assert win.doc.undo_stack.count() == 1
     # undo: the widget and the route are back; redo: both again
     win.undo()
     assert heading.widget("kalman_q_yaw").value() == 120
-    _route_equals(win, Settings(), walk)
+    _route_equals(win, THESIS, walk)
     win.redo()
     assert heading.widget("kalman_q_yaw").value() == 80
-    _route_equals(win, Settings().replace(kalman_q_yaw=80.0), walk)
+    _route_equals(win, THESIS.replace(kalman_q_yaw=80.0), walk)
 
 
 def test_automation_reaches_the_widget_without_an_echo(win, qtbot):
@@ -155,7 +175,7 @@ def test_reset_is_one_undoable_step_per_panel(win, qtbot, walk):
     assert win.settings()["leg_threshold"] == 110 and win.settings()["min_step_interval_s"] == 0
     assert win.settings()["comp_z"] == 0.4                  # the heading panel's is kept
     assert steps.widget("leg_threshold").value() == 110
-    _route_equals(win, Settings().replace(comp_z=0.4), walk)
+    _route_equals(win, THESIS.replace(comp_z=0.4), walk)
     win.undo()
     assert win.doc.settings == changed and steps.widget("leg_threshold").value() == 150
     qtbot.mouseClick(heading.reset, Qt.MouseButton.LeftButton)
@@ -247,7 +267,7 @@ def test_dragging_the_threshold_line_sets_it_and_the_steps_follow(win, qtbot, wa
     view = _signals_view(win, qtbot)
     assert view.line.value() == 110 and view.setting == "leg_threshold"
     assert view.line.label.toPlainText() == "threshold 110"
-    n0 = len(detect_steps(walk, Settings()))
+    n0 = len(detect_steps(walk, THESIS))
     assert len(view.marks.data) == len(win.doc.processed.steps) == n0
     took = _drag_line(win, qtbot, view, 150.0)
     s = win.doc.settings
@@ -297,10 +317,11 @@ def test_the_line_follows_the_settings_and_the_sensor(win, qtbot, walk):
     assert not view.line.isVisible() and "zero crossing" in view.info.text()
 
 
-def test_levels_found_from_the_walk_are_shown_and_a_drag_fixes_them(win, qtbot, walk):
+def test_levels_found_from_the_walk_are_shown_and_a_drag_fixes_them(default_win, qtbot, walk):
     """step_calibration=auto: the panel says what was found, the lines stand at the found
     levels, and dragging the threshold is the user's override: fixed from then on, from
     the levels found, in one undoable step."""
+    win = default_win
     view = _signals_view(win, qtbot)
     panel = win.window.calibration["steps"]
     combo = panel.widget("step_calibration")
@@ -328,6 +349,34 @@ def test_levels_found_from_the_walk_are_shown_and_a_drag_fixes_them(win, qtbot, 
     assert panel.bindings["step_calibration"].note.text() == ""
     win.undo()
     assert win.doc.settings == s and view.line.value() == pytest.approx(found)
+
+
+def test_the_thesis_preset_is_one_click_away_and_the_window_says_which_is_in_force(default_win):
+    from sims_core.settings import preset
+    win = default_win
+    w = win.window
+    label, thesis, default = w.preset_label, w.presets["thesis"], w.presets["default"]
+    assert label.text() == "Settings: default" and default.isChecked() and not thesis.isChecked()
+    offset = win.doc.settings.photo_offset_s
+    n = win.doc.undo_stack.count()
+    thesis.trigger()
+    win.wait()
+    s = win.doc.settings
+    assert s.replace(photo_offset_s="auto") == preset("thesis")
+    assert s.photo_offset_s == offset                     # the camera's, kept
+    assert win.doc.processed.method == "kalman" and w.method.currentText() == "kalman"
+    assert label.text() == "Settings: thesis" and thesis.isChecked()
+    assert win.doc.undo_stack.count() == n + 1
+    win.set_setting("leg_threshold", 100)
+    assert label.text() == "Settings: thesis, 1 changed" and "leg_threshold = 100" in \
+        label.toolTip()
+    assert not thesis.isChecked() and not default.isChecked()
+    win.undo()
+    win.undo()
+    assert win.doc.settings == preset("default").replace(photo_offset_s=offset)
+    assert label.text() == "Settings: default" and default.isChecked()
+    menu = w.findChild(type(w.menuBar().actions()[0].menu()), "settingsMenu")
+    assert [a.objectName() for a in menu.actions()] == ["presetDefault", "presetThesis"]
 
 
 def test_the_docks_are_in_the_window_and_the_view_menu(win, qtbot):

@@ -19,6 +19,13 @@ from tests.app.test_calibration import _mouse, _viewport_point
 from tests.conftest import SAMPLE, SIMS
 
 
+@pytest.fixture
+def win(thesis_win):
+    """The lab's panels tuned from the thesis's constants (the Kalman filter, fixed step
+    thresholds, unit strides)."""
+    return thesis_win
+
+
 @pytest.fixture(scope="module")
 def walk():
     return Walk.load(os.path.join(SAMPLE, "walk.dat"))
@@ -262,8 +269,10 @@ def test_hovering_a_time_in_a_plot_shows_where_the_walker_was_on_the_route(win, 
 
 def _calibrate(walks, setting, rng, metric, tmp_path):
     out = tmp_path / "cli.json"
+    # (the window's sweep starts from its settings: here the thesis's)
     subprocess.run([SIMS, "calibrate", *walks, "--setting", setting, "--range", rng,
-                    "--metric", metric, "--json", str(out)], check=True, capture_output=True)
+                    "--metric", metric, "--preset", "thesis", "--json", str(out)], check=True,
+                   capture_output=True)
     return json.loads(out.read_text())
 
 

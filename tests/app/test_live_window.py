@@ -144,7 +144,11 @@ def test_the_heading_plots_continue_each_method_while_streaming(qtbot, rig, tmp_
     from PySide6.QtWidgets import QApplication
     from sims_core.processing import heading as core_heading
     from sims_core.processing.walk import Walk
+    from sims_core.settings import preset
     win = open_window(None, show=True)
+    # a fixed gyro offset: with gyro_bias=auto (the default) the bias depends on the whole
+    # walk so far, and every series is recomputed instead of continued
+    win.doc.settings = preset("thesis")
     try:
         v = win.window.headings
         win.window.docks["headings"].raise_()

@@ -156,7 +156,10 @@ def _drag(widget, a: QPoint, b: QPoint, steps=8):
     QTest.mouseRelease(widget, Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier, b)
 
 
-def test_the_floor_plan_is_aligned_by_the_start_and_a_dragged_point(win, qtbot, tmp_path):
+def test_the_floor_plan_is_aligned_by_the_start_and_a_dragged_point(thesis_win, qtbot,
+                                                                   tmp_path):
+    # (the points below are in the unit strides' route, a lap about 14 × 25 steps)
+    win = thesis_win
     from PIL import Image
     from app.automation import open_window
     plan_file = tmp_path / "plan.png"

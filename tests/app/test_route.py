@@ -108,7 +108,10 @@ def test_picking_a_colour_repaints_the_markers(win, qtbot, monkeypatch):
     assert prefs.category_colour(1, "#000000") == "#123456"
 
 
-def test_a_two_category_marker_is_split_into_sectors(win):
+def test_a_two_category_marker_is_split_into_sectors(thesis_win):
+    # (on the thesis's drifting route the laps' markers at a spot lie apart; on SIMS's
+    # own they lie on one another, as the photos were taken from one spot)
+    win = thesis_win
     m = [m for m in win.markers() if len(m["categories"]) == 2][0]
     assert m["categories"] == [2, 3]
     # the laps' markers at one spot overlap: show only this marker's categories, so that no
@@ -163,7 +166,8 @@ def test_hovering_and_clicking_empty_space(win, qtbot):
     assert win.doc.selected == -1 and win.arrow_bearing() is None
 
 
-def test_the_method_chooser_recomputes_the_route(win, qtbot):
+def test_the_method_chooser_recomputes_the_route(thesis_win, qtbot):
+    win = thesis_win
     before = win.window.route.path.getData()[0].copy()
     combo = win.window.method
     combo.setFocus()
@@ -184,7 +188,8 @@ def test_the_method_chooser_recomputes_the_route(win, qtbot):
     assert win.settings()["method"] == "compass"
 
 
-def test_settings_undo_and_redo_drive_one_settings_object(win):
+def test_settings_undo_and_redo_drive_one_settings_object(thesis_win):
+    win = thesis_win
     from sims_core.errors import SimsError
     win.set_setting("leg_threshold", 150)
     win.set_setting("method", "gyro")

@@ -152,7 +152,7 @@ def test_a_session_written_again_keeps_the_previous_file_whole(win, tmp_path):
     win.set_setting("method", "gyro")
     win.save_session(path)
     assert json.loads(path.read_text())["settings"]["method"] == "gyro"
-    assert json.loads(first)["settings"]["method"] == "kalman"
+    assert json.loads(first)["settings"]["method"] == "adaptive"
     assert not [p for p in os.listdir(tmp_path) if p.endswith(".part")]
 
 

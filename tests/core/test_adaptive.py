@@ -14,12 +14,12 @@ from sims_core.processing.heading.adaptive import (A_BIAS, A_GATE, adaptive_kern
                                                    adaptive_params)
 from sims_core.processing.pipeline import LiveProcessor, process
 from sims_core.processing.walk import Walk
-from sims_core.settings import Settings
+from sims_core.settings import Settings, preset
 from sims_core.sim import SimOptions, simulate
 
 from .test_heading import synthetic_walk
 
-S = Settings()
+S = preset("thesis")      # the thesis's base: each test names the method it looks at
 
 
 @pytest.fixture(scope="module")

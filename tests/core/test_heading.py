@@ -19,13 +19,13 @@ from sims_core._jit import HAVE_JIT
 from sims_core.errors import SimsError
 from sims_core.formats.walklog import TICKS_PER_SECOND, empty_records
 from sims_core.processing.heading import filters as F
-from sims_core.settings import METHODS, Settings
+from sims_core.settings import METHODS, Settings, preset
 from sims_core.sim import SimOptions, simulate
 from sims_core.processing.walk import Walk
 
 from ..conftest import T0
 
-DEFAULT = Settings()
+DEFAULT = preset("thesis")     # the thesis's constants: its −5.2 °/s offset, unit strides
 
 
 # --- fixtures -----------------------------------------------------------------------------

@@ -1,21 +1,64 @@
 """Settings: one place for names, defaults, ranges; the README documents every one."""
+import json
 import os
 import re
+import subprocess
 
 import pytest
 
 from sims_core.errors import SimsError
-from sims_core.settings import Settings, describe, names
-from tests.conftest import ROOT
+from sims_core.settings import (PRESETS, THESIS, Settings, describe, differences, names, preset,
+                                preset_of)
+from tests.conftest import ROOT, SAMPLE, SIMS
 
 
-def test_defaults_are_the_thesis_values():
-    s = Settings()
+def test_the_thesis_preset_is_the_thesis_values():
+    s = preset("thesis")
+    assert (s.method, s.stride_mode, s.step_calibration) == ("kalman", "unit", "fixed")
     assert (s.leg_threshold, s.accnorm_threshold, s.accz_threshold) == (110, 1.06, -0.88)
     assert (s.gyro_bias, s.declination, s.comp_z) == (-5.2, 2.0, 0.1)
     assert (s.kalman_q_yaw, s.kalman_q_rate, s.kalman_r_compass, s.kalman_r_gyro) == \
         (120, 28.8, 2, 0.48)
     assert (s.toggle_t, s.comp_field, s.comp_c, s.leg_rest) == (3, 0.489, 1, 765)
+
+
+def test_the_defaults_differ_from_the_thesis_only_where_sims_measured_better():
+    d = Settings()
+    assert (d.method, d.stride_mode, d.gyro_bias, d.step_calibration) == \
+        ("adaptive", "swing", "auto", "auto")
+    assert differences(d, "thesis") == {k: getattr(d, k) for k in THESIS}
+    assert differences(preset("thesis"), "thesis") == {}
+    assert preset("default") == d and PRESETS == ("default", "thesis")
+    assert preset_of(d) == "default" and preset_of(preset("thesis")) == "thesis"
+    assert preset_of(d.replace(leg_rest=760)) is None
+    with pytest.raises(SimsError, match="unknown preset 'paper'"):
+        preset("paper")
+
+
+def test_a_settings_file_may_name_its_preset(tmp_path):
+    from sims_core.settings import load
+    f = tmp_path / "s.json"
+    f.write_text(json.dumps({"preset": "thesis", "leg_threshold": 100}))
+    s = load(str(f))
+    assert s == preset("thesis").replace(leg_threshold=100.0)
+    f.write_text(json.dumps({"preset": "newest"}))
+    with pytest.raises(SimsError, match="unknown preset"):
+        load(str(f))
+
+
+def test_sims_process_with_the_thesis_preset(tmp_path):
+    out = tmp_path / "p.json"
+    r = subprocess.run([SIMS, "process", SAMPLE, "--preset", "thesis", "--json", str(out)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    got = json.loads(out.read_text())
+    assert got["method"] == "kalman" and got["settings"] == preset("thesis").to_dict()
+    r = subprocess.run([SIMS, "process", SAMPLE, "--json", str(out)], capture_output=True,
+                       text=True)
+    assert json.loads(out.read_text())["method"] == "adaptive"
+    r = subprocess.run([SIMS, "process", SAMPLE, "--preset", "thesis", "--settings",
+                        str(out), "--json", "-"], capture_output=True, text=True)
+    assert r.returncode != 0 and "give one" in r.stderr
 
 
 def test_readme_documents_every_setting():

@@ -8,10 +8,15 @@ from hypothesis import given, settings as hsettings
 from hypothesis import strategies as st
 
 from sims_core.errors import SimsError
-from sims_core.settings import Settings
+from sims_core.settings import Settings, preset
 from sims_core.processing.steps import StepDetector, _threshold, detect_steps
 from sims_core.processing.walk import Walk
 from tests.conftest import SAMPLE
+
+
+#: the thesis's detectors (fixed levels, unit strides); the levels found from the walk,
+#: SIMS's default, are tested below
+THESIS = preset("thesis")
 
 
 @pytest.fixture(scope="module")
@@ -34,7 +39,7 @@ def test_threshold_detector_has_hysteresis():
                                     ({"step_sensor": "accz"}, 17)])
 def test_thesis_thresholds_count_the_true_steps(sample, kw, tol):
     walk, truth = sample
-    st_ = detect_steps(walk, Settings().replace(**kw))
+    st_ = detect_steps(walk, THESIS.replace(**kw))
     assert abs(len(st_) - len(truth["steps"])) <= tol
     # each detection lies near a true step
     true_t = np.array([s["t_s"] for s in truth["steps"]])
@@ -45,31 +50,33 @@ def test_thesis_thresholds_count_the_true_steps(sample, kw, tol):
 def test_a_high_threshold_misses_steps_and_a_low_one_finds_noise(sample):
     walk, truth = sample
     n = len(truth["steps"])
-    assert len(detect_steps(walk, Settings(leg_threshold=400))) < n / 4
-    assert len(detect_steps(walk, Settings(leg_threshold=2))) > n * 1.5
+    assert len(detect_steps(walk, THESIS.replace(leg_threshold=400))) < n / 4
+    assert len(detect_steps(walk, THESIS.replace(leg_threshold=2))) > n * 1.5
 
 
 def test_zero_crossing_counts_more_than_it_should_at_rest(sample):
     walk, truth = sample
-    zc = detect_steps(walk, Settings(step_method="zero_crossing"))
+    zc = detect_steps(walk, THESIS.replace(step_method="zero_crossing"))
     assert len(zc) > len(truth["steps"])  # noise crosses the mean while standing (§4.8.2)
 
 
 def test_strides(sample):
     walk, truth = sample
-    assert set(detect_steps(walk, Settings()).stride) == {1.0}
-    assert set(detect_steps(walk, Settings(stride_mode="metres", stride_m=0.7)).stride) == {0.7}
-    sw = detect_steps(walk, Settings(stride_mode="swing"))
+    assert set(detect_steps(walk, THESIS).stride) == {1.0}
+    metres = THESIS.replace(stride_mode="metres", stride_m=0.7)
+    assert set(detect_steps(walk, metres).stride) == {0.7}
+    sw = detect_steps(walk, THESIS.replace(stride_mode="swing"))
     true_mean = np.mean([s["stride"] for s in truth["steps"]])
     assert abs(sw.stride.mean() - true_mean) < 0.15 * true_mean
     assert sw.stride.std() > 0.01    # it varies with the swing
-    with pytest.raises(SimsError, match="swing"):
-        detect_steps(walk, Settings(stride_mode="swing", step_sensor="accz"))
+    # the swing is the leg gyroscopes': with a torso sensor each step is one unit
+    assert set(detect_steps(walk, THESIS.replace(stride_mode="swing",
+                                                 step_sensor="accz")).stride) == {1.0}
 
 
 def test_min_step_interval_drops_double_counts(sample):
     walk, _ = sample
-    noisy = Settings(leg_threshold=3)
+    noisy = THESIS.replace(leg_threshold=3)
     a = detect_steps(walk, noisy)
     b = detect_steps(walk, noisy.replace(min_step_interval_s=0.3))
     assert len(b) < len(a)
@@ -84,7 +91,7 @@ def test_min_step_interval_drops_double_counts(sample):
                            {"step_sensor": "accnorm"}, {"min_step_interval_s": 0.4}]))
 def test_live_detection_equals_batch(sample, cuts, kw):
     walk, _ = sample
-    s = Settings().replace(**kw)
+    s = THESIS.replace(**kw)
     whole = detect_steps(walk, s)
     d = StepDetector(s)
     bounds = sorted(set([0, len(walk)] + [c for c in cuts if c < len(walk)]))
@@ -100,24 +107,25 @@ def test_live_detection_equals_batch(sample, cuts, kw):
 def test_no_steps_and_tiny_walks():
     from tests.conftest import make_records
     r = make_records(1)
-    assert len(detect_steps(Walk(r), Settings())) in (0, 1)
+    assert len(detect_steps(Walk(r), THESIS)) in (0, 1)
     r = make_records(50)
     r["left_leg_gyro"] = r["right_leg_gyro"] = 765
     r["acc_x"] = r["acc_y"] = 0
     r["acc_z"] = -1
     for sensor in ("legs", "accnorm", "accz"):
-        assert len(detect_steps(Walk(r), Settings(step_sensor=sensor))) == 0
+        assert len(detect_steps(Walk(r), THESIS.replace(step_sensor=sensor))) == 0
 
 
 def test_rearm_follows_the_threshold_unless_set(sample):
     walk, _ = sample
-    s = Settings(leg_threshold=150)
+    s = THESIS.replace(leg_threshold=150)
     assert s.rearm("leg") == 150
-    assert Settings(leg_threshold=150, leg_rearm=20).rearm("leg") == 20
+    assert THESIS.replace(leg_threshold=150, leg_rearm=20).rearm("leg") == 20
     with pytest.raises(SimsError, match="must not exceed"):
-        Settings(leg_threshold=100, leg_rearm=120)
+        THESIS.replace(leg_threshold=100, leg_rearm=120)
     # a lower re-arm level (more hysteresis) never finds more steps
-    assert len(detect_steps(walk, Settings(leg_rearm=20))) <= len(detect_steps(walk, Settings()))
+    assert len(detect_steps(walk, THESIS.replace(leg_rearm=20))) <= \
+        len(detect_steps(walk, THESIS))
 
 
 # --- step_calibration=auto: the levels found from the walk ------------------------------
@@ -147,7 +155,7 @@ def test_auto_levels_follow_the_walker(sample, k):
         assert c.threshold == pytest.approx(0.40 * c.peak) and c.rearm < c.threshold
         assert 0.3 < c.period_s < 3.0 and c.hold_off_s == pytest.approx(0.5 * c.period_s)
     if k < 0.5:
-        assert len(detect_steps(w, Settings())) < 0.8 * n
+        assert len(detect_steps(w, THESIS)) < 0.8 * n
     assert "steps calibrated from the walk" in cal.describe()
 
 
@@ -169,7 +177,7 @@ def test_auto_rearms_near_rest_so_a_wiggling_lobe_is_one_step():
     auto = detect_steps(w, Settings(step_calibration="auto", step_sensor="legs"))
     lobes = int(np.sum(np.diff((lobe > 0).astype(int)) == 1))
     assert len(auto) == 2 * lobes                       # each leg: one step per lobe
-    fixed = detect_steps(w, Settings(leg_threshold=60))    # re-arm at the threshold
+    fixed = detect_steps(w, THESIS.replace(leg_threshold=60))   # re-arm at the threshold
     assert len(fixed) > len(auto)
 
 
@@ -189,12 +197,12 @@ def test_too_few_lobes_keep_the_settings_levels_and_say_so():
     assert len(got) == 0
     assert all("too few step-like lobes" in n for n in got.calibration.notes)
     assert len(got.calibration.notes) == 2
-    assert got.calibration.signals[0].threshold == Settings().leg_threshold
+    assert got.calibration.signals[0].threshold == THESIS.leg_threshold
 
 
 def test_auto_applies_to_threshold_detection_only(sample):
     walk, _ = sample
-    zc = Settings(step_method="zero_crossing")
+    zc = THESIS.replace(step_method="zero_crossing")
     assert detect_steps(walk, zc.replace(step_calibration="auto")).calibration is None
     np.testing.assert_array_equal(detect_steps(walk, zc.replace(step_calibration="auto")).idx,
                                   detect_steps(walk, zc).idx)
@@ -216,5 +224,5 @@ def test_live_with_auto_levels_equals_process_on_each_prefix(sample, cuts):
         got = live.result(final=b == len(walk))
         want = process(Walk(walk.records[:b], walk.source), s)
         np.testing.assert_array_equal(got.route.steps.idx, want.route.steps.idx)
-        assert [n for n in got.notes if "calibrated" in n] == \
-            [n for n in want.notes if "calibrated" in n]
+        assert json.dumps(got.steps.calibration.to_json()) == \
+            json.dumps(want.steps.calibration.to_json())          # (NaN where too few lobes)

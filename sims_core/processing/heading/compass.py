@@ -109,7 +109,8 @@ class GyroBias(float):
 
     source: "setting" (a number in the settings), "auto" (estimated from still periods) or
     "default" (gyro_bias=auto found no still period and fell back to −5.2 °/s); note: one
-    line for the user when there is something to say (`notes`: the same as a list).
+    line for the user when there is something to say (`notes`: as a list, when it is a
+    problem to list).
     """
 
     def __new__(cls, offset_dps, source, still_s=0.0, samples=0, note=None):
@@ -128,7 +129,9 @@ class GyroBias(float):
 
     @property
     def notes(self) -> list:
-        return [self.note] if self.note else []
+        """The note when it is a problem (no still period: the fallback offset), as a list;
+        an estimate found is no problem (its `note` says what it was)."""
+        return [self.note] if self.note and self.source == "default" else []
 
     def __repr__(self):
         return (f"GyroBias({float(self)!r}, source={self.source!r}, still_s={self.still_s:g}, "

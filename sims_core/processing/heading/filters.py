@@ -38,7 +38,9 @@ from .state import (EST, INIT, PREV_RATE, S4, S5, S6, S7, STATE_LEN, _begin, _in
 
 # (the state layout and the steps every fused kernel shares are in `state`, adaptive's too)
 
+
 # --- kernels -------------------------------------------------------------------------------
+
 
 @kernel
 def gyro_kernel(c, w, dt, state, out):
