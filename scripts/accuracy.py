@@ -27,7 +27,7 @@ sys.path.insert(0, ROOT)
 from sims_core import sim  # noqa: E402
 from sims_core.processing.pipeline import process  # noqa: E402
 from sims_core.processing.route import build_route  # noqa: E402
-from sims_core.settings import METHODS, Settings  # noqa: E402
+from sims_core.settings import METHODS, Settings, preset  # noqa: E402
 from sims_core.processing.steps import detect_steps  # noqa: E402
 from sims_core.processing.walk import Walk  # noqa: E402
 
@@ -67,7 +67,7 @@ def loop_table(seeds, laps, tmp, extra=None, thresholds=False):
         p = truth["path"]
         true_h = np.interp(walk.t_s, p["t_s"], np.unwrap(np.array(p["heading"]), period=360))
         for mode in ("unit", "swing"):
-            base = Settings(stride_mode=mode)
+            base = preset("thesis").replace(stride_mode=mode)
             found = detect_steps(walk, base)
             along = build_route(walk, found, true_h)
             for m in METHODS:
@@ -83,7 +83,7 @@ def loop_table(seeds, laps, tmp, extra=None, thresholds=False):
                                           / along.path_length)
             loop[mode][TRUE].append(along.loop_closure_percent)
         if thresholds:
-            base = Settings()
+            base = preset("thesis")
             for sensor, method in DETECTORS:
                 st = detect_steps(walk, base.replace(step_sensor=sensor, step_method=method))
                 steps[(sensor, method)].append(100.0 * (len(st) - n_true) / n_true)
@@ -92,6 +92,31 @@ def loop_table(seeds, laps, tmp, extra=None, thresholds=False):
             n_steps.append(n_true)
         print(f"walk seed {seed} {extra or ''}", file=sys.stderr, flush=True)
     return loop, steps, (np.array(curve), np.array(n_steps))
+
+
+sys.path.insert(0, os.path.join(ROOT, "benchmarks"))
+import heading_peers as peers  # noqa: E402
+from step_calibration import SENSORS, errors as step_errors  # noqa: E402
+
+
+def real_recordings(folder):
+    """Steps (fixed and auto), U-turns (SIMS and the peers) and the foot loop on the real
+    recordings in `folder`, or None when it is not there."""
+    if not os.path.isdir(folder):
+        return None
+    gait = sorted(os.path.join(folder, d) for d in os.listdir(folder) if d.startswith("ipol_"))
+    steps = {sensor: (step_errors(gait, sensor, "fixed"), step_errors(gait, sensor, "auto"))
+             for sensor in SENSORS}
+    turns = peers.real(gait, Settings())
+    loops = {}
+    foot = os.path.join(folder, "xio_short_walk")
+    if os.path.isdir(foot):
+        w = Walk.load(foot)
+        for name, s in (("default", Settings()), ("thesis", preset("thesis"))):
+            p = process(w, s)
+            loops[name] = (p.method, p.route.loop_closure_percent)
+    return {"gait": [os.path.basename(g) for g in gait], "steps": steps, "turns": turns,
+            "foot": loops}
 
 
 def ms(v):
@@ -113,6 +138,9 @@ def main():
     ap.add_argument("--hard-walks", type=int, default=10)
     ap.add_argument("--first-seed", type=int, default=100)
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "accuracy.md"))
+    ap.add_argument("--real", default=os.path.join(ROOT, "..", "shared", "real"),
+                    help="the folder of real recordings (left out when missing)")
+    ap.add_argument("--stress-seeds", type=int, default=3)
     a = ap.parse_args()
     seeds = list(range(a.first_seed, a.first_seed + a.walks))
     from sims_core import _jit
@@ -123,6 +151,12 @@ def main():
         pct = miss / n_true[:, None] * 100.0
         hard = [(name, loop_table(seeds[:a.hard_walks], a.laps, tmp, extra)[0])
                 for name, extra in HARD]
+        folders = [os.path.join(tmp, f"walk{seed}-{abs(hash(json.dumps({}))) % 10**6}")
+                   for seed in seeds]
+        found = {sensor: (step_errors(folders, sensor, "fixed"),
+                          step_errors(folders, sensor, "auto")) for sensor in SENSORS}
+        stress = peers.simulated(list(range(200, 200 + a.stress_seeds)), 4, tmp)
+    real = real_recordings(a.real)
     took = time.perf_counter() - t0
     cmd = (f"python scripts/accuracy.py --walks {a.walks} --laps {a.laps} "
            f"--hard-walks {a.hard_walks}")
@@ -130,7 +164,8 @@ def main():
         "# Accuracy on simulated walks",
         "",
         f"Produced by `{cmd}` (seeds {seeds[0]}–{seeds[-1]}, {a.laps} counter-clockwise laps "
-        "around the table each, the default settings; each seed is a different walker: "
+        "around the table each, the thesis's settings (preset thesis) but for the method "
+        "and stride mode compared, unless a section says otherwise; each seed is a different walker: "
         "cadence, pace and look before shooting at the photo spots, leg swing and shuffles, "
         f"the rig's iron, the gyro's switch-on bias); it took {took:.0f} s on {platform.machine()} with Python "
         f"{platform.python_version()}. Figures are mean ± one standard deviation over the "
@@ -300,10 +335,109 @@ def main():
         "ground truth, not a replication of the thesis's study.",
         "",
     ]
+    lines += criterion_lines(loop, a.walks)
+    lines += found_lines(found, real, a.walks)
+    lines += stress_lines(stress, a.stress_seeds)
+    lines += real_lines(real)
     os.makedirs(os.path.dirname(a.out), exist_ok=True)
     with open(a.out, "w") as f:
         f.write("\n".join(lines))
     print("\n".join(lines))
+
+
+def criterion_lines(loop, n):
+    """The criterion that replaces "loop closure no worse than the better single sensor on
+    every walk" (which even the true heading fails)."""
+    rms, pos = loop["rms"], loop["pos"]
+    ok_h = sum(a <= min(c, 4.0) for a, c in zip(rms["adaptive"], rms["compass"]))
+    ok_p = sum(p <= 1.0 for p in pos["adaptive"])
+    return [
+        "## The criterion: heading error and the position error it leaves",
+        "",
+        "On every walk of the accuracy set: the adaptive heading's rms error no more than "
+        "the compass's and no more than 4°, and the position error the heading leaves no "
+        "more than 1 % of the path; loop closure beside the true heading's own, the floor "
+        "the strides leave.",
+        "",
+        "| walks | heading rms ≤ min(compass, 4°) | worst heading rms (°) | position error "
+        "≤ 1 % of the path | worst position error (%) | loop closure, swing (%) | "
+        "true heading's (%) |",
+        "|---|---|---|---|---|---|---|",
+        f"| {n} | {ok_h}/{n} | {max(rms['adaptive']):.2f} | {ok_p}/{n} | "
+        f"{max(pos['adaptive']):.2f} | {ms(loop['swing']['adaptive'])} | "
+        f"{ms(loop['swing'][TRUE])} |",
+        "",
+    ]
+
+
+def found_lines(found, real, n):
+    lines = [
+        "## Steps with levels found from the walk (`step_calibration`)",
+        "",
+        "|step error| in % of the reference's steps, median and largest, with the thesis's "
+        "fixed levels and with the levels found from each walk (SIMS's default; "
+        "`scripts/step_calibration.py` measures the same on any folders).",
+        "",
+        "| walks | sensor | fixed: median, max | auto: median, max |",
+        "|---|---|---|---|",
+    ]
+    sets = [(f"simulated ({n})", found)]
+    if real is not None:
+        sets.append((f"real gait trials ({len(real['gait'])})", real["steps"]))
+    for name, per in sets:
+        for sensor, (f, au) in per.items():
+            lines.append(f"| {name} | {sensor} | {np.median(f):.1f}, {f.max():.1f} | "
+                         f"{np.median(au):.1f}, {au.max():.1f} |")
+    return lines + [""]
+
+
+def stress_lines(table, seeds):
+    methods = list(next(iter(table.values())))
+    lines = [
+        "## Heading under stress, beside x-io Fusion and VQF",
+        "",
+        f"`benchmarks/heading_peers.py` (median of {seeds} walks of 4 laps per kind): the "
+        "heading error at the steps against the true heading, rms about each method's own "
+        "mean error, degrees. SIMS's default settings (gyro_bias=auto: the offset estimated "
+        "from the walk's still periods, applied to the peers' gyro as to SIMS's), the peers "
+        "fed the same records (their gyroscope the one vertical axis; the magnetometer as "
+        "logged; see the script for the frames).",
+        "",
+        "| kind | " + " | ".join(methods) + " |",
+        "|---|" + "---|" * len(methods),
+    ]
+    for kind, per in table.items():
+        lines.append(f"| {kind} | " + " | ".join(f"{np.median(per[m]):.1f}"
+                                              for m in methods) + " |")
+    return lines + [""]
+
+
+def real_lines(real):
+    if real is None:
+        return ["## Real recordings", "", "(../shared/real/ was not there when this was made)",
+                ""]
+    ms_ = list(real["turns"][0][1]) if real["turns"] else []
+    lines = [
+        "## Real recordings (../shared/real/)",
+        "",
+        "Public recordings by others with real sensors, converted to the rig's log "
+        "(../shared/real/README.md); read from there, not copied into the project. U-turn: "
+        "|turn − 180°| from 1 s before the annotated turn to 1 s after, degrees, with "
+        "gyro_bias=auto.",
+        "",
+        "| walk | " + " | ".join(ms_) + " |",
+        "|---|" + "---|" * len(ms_),
+    ]
+    for name, turn in real["turns"]:
+        lines.append(f"| {name} | " + " | ".join(f"{turn[m]:.1f}" for m in ms_) + " |")
+    if real["turns"]:
+        lines.append("| mean | " + " | ".join(
+            f"{np.mean([t[m] for _, t in real['turns']]):.1f}" for m in ms_) + " |")
+    for name, (method, pct) in real["foot"].items():
+        lines.append("")
+        lines.append(f"Foot loop with no magnetometer (xio_short_walk), {name} settings: "
+                     f"{method} heading, loop closure {pct:.1f} % of the path.")
+    return lines + [""]
 
 
 if __name__ == "__main__":

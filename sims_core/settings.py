@@ -159,9 +159,11 @@ class Settings:
     adaptive_field_lp_s: float = _f(1.0, "adaptive: time constant of the low pass on |m| and "
                                     "the dip before they are compared (averages the walking "
                                     "tilt out of the dip)", "s", 0, 60)
-    adaptive_recover_s: float = _f(20.0, "adaptive: a departure that lasts this long is taken "
-                                   "as the new local field and the correction resumes "
-                                   "(VQF's 20 s)", "s", 0, 1e6, lo_open=True)
+    adaptive_recover_s: float = _f(20.0, "adaptive: a departure that lasts this long while the "
+                                   "walker turns is taken as the new local field and the "
+                                   "correction resumes (VQF's 20 s, counted as VQF does: "
+                                   "standing in a disturbance does not make it the field)",
+                                   "s", 0, 1e6, lo_open=True)
     adaptive_field_ref_tau_s: float = _f(20.0, "adaptive: while the field is trusted, the "
                                          "local field follows |m| and the dip with this time "
                                          "constant, so the rig's own iron, which moves |m| "
@@ -177,6 +179,19 @@ class Settings:
     adaptive_angle_tol_deg: float = _f(1.5, "adaptive: the integrated angle's change replaces "
                                        "the trapezoid's across a gap only beyond this (the "
                                        "angle is whole degrees)", "°", 0, 180)
+    adaptive_reject_deg: float = _f(10.0, "adaptive: at rest, a compass this far from its "
+                                    "usual disagreement with the gyro-carried heading is not "
+                                    "followed (steel at a photo spot that turns the field "
+                                    "without changing |m| or the dip: the gyro holds the "
+                                    "heading while the walker stands); 0: never rejected",
+                                    "°", 0, 180, own=True)
+    adaptive_reject_s: float = _f(20.0, "adaptive: the compass's usual disagreement with the "
+                                  "heading follows it with this time constant while the "
+                                  "walker moves (a bias makes it grow slowly), and stands "
+                                  "still at rest", "s", 0, 1e6, lo_open=True, own=True)
+    adaptive_turn_dps: float = _f(10.0, "adaptive: the rate above which the walker counts as "
+                                  "turning, for the new field's time",
+                                  "°/s", 0, 1000, own=True)
 
     # --- photos (SPEC §1.4, §2.4, thesis §5.2.3) ------------------------------------------
     photo_offset_s: float | str = field(default="auto", metadata=dict(

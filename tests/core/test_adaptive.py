@@ -139,12 +139,37 @@ def test_adaptive_gates_the_compass_off_in_a_disturbance_and_recovers():
     assert np.max(np.abs(a[dist] - 40.0)) < 2.0          # the gyro held it
     comp = H.heading_series(syn, s.replace(comp_c=1.0), "compensating")
     assert np.max(np.abs(comp[dist] - 40.0)) > 10.0       # Eq. 6.36 only down-weights
-    # a departure that lasts adaptive_recover_s becomes the local field
-    long = synthetic_walk(np.full(n, 40.0), bias=0.0)
-    for f in ("mag_x", "mag_y", "mag_z"):
-        long.records[f][600:] *= 1.5
-    g2 = _gate(long, s.replace(adaptive_recover_s=5.0))
-    assert g2[650:700].all() and g2[600 + 5 * 30 + 40:].sum() == 0
+    # a departure that lasts adaptive_recover_s while the walker turns becomes the local
+    # field (a new building); one the walker stands in never does (VQF's rule: steel at a
+    # photo spot is no new field, however long the rest)
+    turning = 40.0 + np.where(np.arange(n) >= 600, 20.0 * (np.arange(n) - 600) / 30.0, 0.0)
+    for heading, recovers in ((turning, True), (np.full(n, 40.0), False)):
+        long = synthetic_walk(heading, bias=0.0)
+        for f in ("mag_x", "mag_y", "mag_z"):
+            long.records[f][600:] *= 1.5
+        g2 = _gate(long, s.replace(adaptive_recover_s=5.0))
+        assert g2[650:700].all()
+        if recovers:
+            assert g2[600 + 5 * 30 + 40:].sum() == 0
+        else:
+            assert g2[650:].all()
+
+
+def test_adaptive_holds_the_heading_at_rest_where_steel_turns_the_field():
+    """Steel at a photo spot turns the field without changing |m| or the dip: the gate
+    cannot see it, the rest's strong correction would follow it; the compass departing
+    from its usual disagreement at rest is not followed (Fusion's rejection)."""
+    n = 1800                                  # 60 s still, facing 40°
+    syn = synthetic_walk(np.full(n, 40.0), bias=0.0)
+    syn.records["compass_heading"][600:1200] = 70.0      # |m| and the dip as they were
+    s = S.replace(gyro_bias=0.0)
+    held = H.heading_series(syn, s, "adaptive")
+    followed = H.heading_series(syn, s.replace(adaptive_reject_deg=0.0), "adaptive")
+    assert np.max(np.abs(held[600:1200] - 40.0)) < 3.0    # (before the rest is seen again)
+    assert np.max(np.abs(followed[600:1200] - 40.0)) > 15.0
+    assert _gate(syn, s)[600:1200].sum() == 0             # the gate saw nothing
+    # back to the true field: the heading is where it was
+    assert abs(held[-1] - 40.0) < 0.5
 
 
 def _with_chip_angle(walk, heading):

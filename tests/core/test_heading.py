@@ -502,7 +502,7 @@ def test_bias_result_is_a_float_and_can_be_overridden(sim3):
     w = sim3["walk"]
     b = H.effective_gyro_bias(w, DEFAULT.replace(gyro_bias="auto"))
     assert isinstance(b, float) and b.value == float(b) and b.source == "auto"
-    assert b.notes == [b.note] and -5.6 < b < -4.8
+    assert b.notes == [] and "estimated from" in b.note and -5.6 < b < -4.8   # no problem
     fixed = H.effective_gyro_bias(w, DEFAULT)
     assert fixed == -5.2 and fixed.source == "setting" and fixed.notes == []
     assert np.array_equal(H.heading_series(w, DEFAULT, "kalman", bias=-1.0),

@@ -46,7 +46,14 @@ FIELD-NOTES are Fusion/imufusion and VQF):
   10°); it resumes as soon as both are back. A departure lasting `adaptive_recover_s` is
   taken as the new local field (VQF's "new field" time; Fusion forces recovery after a
   timeout likewise), so a walk that starts in a disturbed spot or moves to another
-  building recovers.
+  building recovers; that time counts only while the walker turns (`adaptive_turn_dps`),
+  as VQF counts it, so standing in a disturbance does not make it the field;
+- rejection at rest: the compass's usual disagreement with the heading (e, followed with
+  time constant `adaptive_reject_s` while the walker moves, held at rest) is where a
+  standing walker's compass should stay; one that departs from it by more than
+  `adaptive_reject_deg` at rest (steel at a photo spot that turns the field but leaves |m|
+  and the dip alone, which the gate cannot see; Fusion rejects a compass that disagrees
+  with its prediction likewise) is not followed, and the gyro holds the heading.
 
 Every constant is a setting (`settings.Settings.adaptive_*`). The kernel follows the
 conventions of `filters` (start at the first usable record, skipped non-finite records,
@@ -82,13 +89,15 @@ A_CORR_T = 18     # time the compass correction has run so far, s (up to tau)
 A_TRAP_SUM = 19   # the net turn by the trapezoid since the last check of the chip's angle
 A_CHIP_SUM = 20   # ... and by the chip's own angle over the same intervals
 A_CHIP_OK = 21    # 1 once the chip's angle has agreed with the rate through a turn
-A_STATE_LEN = 22
+A_DIFF = 22       # the compass's usual disagreement with the heading, followed while moving
+A_STATE_LEN = 23
 
 CHIP_CHECK_DEG = 45.0   # the net turn over which the chip's angle is checked against the rate
 
 # parameter vector layout
 P_TAU, P_BIAS_TAU, P_REST_TAU, P_REST_DPS, P_REST_ACC, P_REST_S, P_MAG_TOL, P_DIP_TOL, \
-    P_LP_S, P_RECOVER_S, P_REF_TAU, P_GAP_S, P_ANGLE_TOL, P_REST_CORR_TAU = range(14)
+    P_LP_S, P_RECOVER_S, P_REF_TAU, P_GAP_S, P_ANGLE_TOL, P_REST_CORR_TAU, P_REJECT_DEG, \
+    P_REJECT_S, P_TURN_DPS = range(17)
 
 
 def adaptive_params(settings) -> np.ndarray:
@@ -98,7 +107,9 @@ def adaptive_params(settings) -> np.ndarray:
                      s.adaptive_rest_dps, s.adaptive_rest_acc_g, s.adaptive_rest_s,
                      s.adaptive_mag_tol, s.adaptive_dip_tol_deg, s.adaptive_field_lp_s,
                      s.adaptive_recover_s, s.adaptive_field_ref_tau_s, s.adaptive_gap_s,
-                     s.adaptive_angle_tol_deg, s.adaptive_rest_corr_tau_s], dtype=np.float64)
+                     s.adaptive_angle_tol_deg, s.adaptive_rest_corr_tau_s,
+                     s.adaptive_reject_deg, s.adaptive_reject_s, s.adaptive_turn_dps],
+                    dtype=np.float64)
 
 
 @kernel(inline=True)
@@ -128,6 +139,9 @@ def adaptive_kernel(c, w, dt, anorm, mnorm, sdip, g, prm, state, out):
     gap_s = prm[P_GAP_S]
     angle_tol = prm[P_ANGLE_TOL]
     rest_corr_tau = prm[P_REST_CORR_TAU]
+    reject_deg = prm[P_REJECT_DEG]
+    reject_s = prm[P_REJECT_S]
+    turn_dps = prm[P_TURN_DPS]
     for k in range(len(c)):
         usable = (_ok(c[k]) and _ok(w[k]) and _ok(dt[k]) and _ok(anorm[k]) and _ok(mnorm[k])
                   and _ok(sdip[k]))
@@ -147,6 +161,7 @@ def adaptive_kernel(c, w, dt, anorm, mnorm, sdip, g, prm, state, out):
                 state[A_REST] = 0.0
                 state[A_GATE] = 0.0
                 state[A_PREV_G] = g[k]
+                state[A_DIFF] = 0.0
             continue
         if not usable:
             _skip(state, dt[k])
@@ -163,8 +178,10 @@ def adaptive_kernel(c, w, dt, anorm, mnorm, sdip, g, prm, state, out):
         ref_m = state[A_REF_M]
         gated = (abs(state[A_MLP] - ref_m) > mag_tol * abs(ref_m)
                  or abs(dip - state[A_REF_DIP]) > dip_tol)
+        turning = abs(w[k] + state[A_BIAS]) > turn_dps
         if gated:
-            state[A_DIST_T] += h
+            if turning:                            # standing in a disturbance counts nothing
+                state[A_DIST_T] += h
             if state[A_DIST_T] >= recover_s:      # a lasting departure: the new local field
                 state[A_REF_M] = state[A_MLP]
                 state[A_REF_DIP] = dip
@@ -227,7 +244,17 @@ def adaptive_kernel(c, w, dt, anorm, mnorm, sdip, g, prm, state, out):
             state[A_CORR_T] = min(tau, state[A_CORR_T] + h)
             t_c = rest_corr_tau if state[A_REST] == 1.0 else tau
             e = wrap180_scalar(c[k] - state[EST])
-            state[EST] += h / min(state[A_CORR_T], t_c) * e
-            if state[A_REST] == 0.0:
-                state[A_BIAS] += h * k_bias * e
+            dev = wrap180_scalar(e - state[A_DIFF])
+            moving = state[A_REST] == 0.0
+            # the compass's usual disagreement follows it while the walker moves (a bias
+            # makes it grow slowly), never while standing still
+            if moving:
+                state[A_DIFF] += h / (reject_s + h) * dev
+            # at rest, where the correction is strong, a compass that departs from that
+            # (steel at a photo spot turning the field, which |m| and the dip do not show)
+            # is not followed: standing still, the gyro holds the heading
+            if reject_deg <= 0.0 or moving or abs(dev) <= reject_deg:
+                state[EST] += h / min(state[A_CORR_T], t_c) * e
+                if moving:
+                    state[A_BIAS] += h * k_bias * e
         out[k] = state[EST]
