@@ -40,8 +40,10 @@ bench: setup
 	$(BIN)/python benchmarks/window.py
 	$(BIN)/python benchmarks/live.py
 	$(BIN)/python benchmarks/live.py --window --walk
+	$(BIN)/python benchmarks/heading_peers.py ../shared/real/ipol_*
 
 accuracy: setup
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[test,bench]'
 	$(BIN)/python scripts/accuracy.py --walks 20 --laps 10
 
 # regenerate the bundled sample walk (deterministic: the same bytes every time)

@@ -106,7 +106,9 @@ def lab_shots(win, shot) -> None:
     mw.docks["steps"].raise_()
     mw.docks["signals"].raise_()
     mw.resizeDocks([mw.docks["signals"]], [300], Qt.Orientation.Vertical)
-    win.set_setting("leg_threshold", 120.0)
+    # (the levels found from the walk: the lines stand at them, the panel says what they are)
+    mw.route.fit()
+    win.wait()
     shot("tune.png")
     # 8: the heading plots, the hover cursor on the route, and the reference's errors
     mw.docks["headings"].raise_()
@@ -117,7 +119,6 @@ def lab_shots(win, shot) -> None:
     win.wait()
     shot("headings.png")
     win.doc.set_cursor(None)
-    win.undo()
     # 9: a sweep of the leg threshold over four simulated walks
     with tempfile.TemporaryDirectory() as tmp:
         walks = []
