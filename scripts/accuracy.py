@@ -403,13 +403,17 @@ def stress_lines(table, seeds):
         "fed the same records (their gyroscope the one vertical axis; the magnetometer as "
         "logged; see the script for the frames).",
         "",
-        "| kind | " + " | ".join(methods) + " |",
-        "|---|" + "---|" * len(methods),
     ]
-    for kind, per in table.items():
-        lines.append(f"| {kind} | " + " | ".join(f"{np.median(per[m]):.1f}"
-                                              for m in methods) + " |")
-    return lines + [""]
+    return lines + method_table("kind", methods, [
+        (kind, [np.median(per[m]) for m in methods]) for kind, per in table.items()]) + [""]
+
+
+def method_table(first, methods, rows):
+    """A Markdown table: a row per (name, a figure per method)."""
+    return (["| " + first + " | " + " | ".join(methods) + " |",
+             "|---|" + "---|" * len(methods)]
+            + [f"| {name} | " + " | ".join(f"{v:.1f}" for v in vals) + " |"
+               for name, vals in rows])
 
 
 def real_lines(real):
@@ -425,14 +429,11 @@ def real_lines(real):
         "|turn − 180°| from 1 s before the annotated turn to 1 s after, degrees, with "
         "gyro_bias=auto.",
         "",
-        "| walk | " + " | ".join(ms_) + " |",
-        "|---|" + "---|" * len(ms_),
     ]
-    for name, turn in real["turns"]:
-        lines.append(f"| {name} | " + " | ".join(f"{turn[m]:.1f}" for m in ms_) + " |")
-    if real["turns"]:
-        lines.append("| mean | " + " | ".join(
-            f"{np.mean([t[m] for _, t in real['turns']]):.1f}" for m in ms_) + " |")
+    rows = [(name, [turn[m] for m in ms_]) for name, turn in real["turns"]]
+    if rows:
+        rows.append(("mean", [np.mean([t[m] for _, t in real["turns"]]) for m in ms_]))
+    lines += method_table("walk", ms_, rows)
     for name, (method, pct) in real["foot"].items():
         lines.append("")
         lines.append(f"Foot loop with no magnetometer (xio_short_walk), {name} settings: "

@@ -25,15 +25,32 @@ def sample_copy(tmp_path):
     return d
 
 
-@pytest.fixture
-def win(qtbot):
-    """The window on the sample walk with its photos, shown (offscreen)."""
+def open_sample(qtbot, settings=None):
+    """The window on the sample walk with its photos, shown (offscreen); with `settings`
+    given, those in force before the walk opens (no undo step)."""
     from app.automation import open_window
-    w = open_window(SAMPLE, photos=PHOTOS, show=True)
+    w = open_window(None if settings is not None else SAMPLE, photos=PHOTOS, show=True)
+    if settings is not None:
+        w.doc.settings = settings
+        w.open(SAMPLE, PHOTOS)
     qtbot.waitExposed(w.window)
     w.wait()
+    return w
+
+
+@pytest.fixture
+def default_win(qtbot):
+    """The window on the sample walk with its photos and SIMS's defaults, shown
+    (offscreen)."""
+    w = open_sample(qtbot)
     yield w
     w.close()
+
+
+@pytest.fixture
+def win(default_win):
+    """The window of the tests (a test module may take `thesis_win` for it instead)."""
+    return default_win
 
 
 @pytest.fixture
@@ -42,13 +59,8 @@ def thesis_win(qtbot):
     before the walk opens: no undo step): for the tests of the thesis's own detectors and
     filters, whose constants SIMS's defaults have since replaced where they measured
     better."""
-    from app.automation import open_window
     from sims_core.settings import preset
-    w = open_window(None, show=True)
-    w.doc.settings = preset("thesis")
-    w.open(SAMPLE, PHOTOS)
-    qtbot.waitExposed(w.window)
-    w.wait()
+    w = open_sample(qtbot, preset("thesis"))
     assert w.doc.undo_stack.count() == 0 and w.window.preset_label.text() == "Settings: thesis"
     yield w
     w.close()

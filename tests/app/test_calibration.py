@@ -22,18 +22,6 @@ def win(thesis_win):
     return thesis_win
 
 
-@pytest.fixture
-def default_win(qtbot):
-    """The window with SIMS's own defaults."""
-    from app.automation import open_window
-    from tests.app.conftest import PHOTOS
-    w = open_window(SAMPLE, photos=PHOTOS, show=True)
-    qtbot.waitExposed(w.window)
-    w.wait()
-    yield w
-    w.close()
-
-
 @pytest.fixture(scope="module")
 def walk():
     """The sample walk, read by the core on its own (not the window's copy)."""
