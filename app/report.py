@@ -23,6 +23,7 @@ from PySide6.QtGui import QColor, QFont, QPageLayout, QPageSize, QPainter, QPdfW
 
 from sims_core import __version__
 from sims_core.errors import SimsError
+from sims_core.processing.steps import route_unit
 
 DPI = 200
 COMPOSITE_WIDTH = 1400        # px of each composite in the report
@@ -149,7 +150,7 @@ def gather(doc) -> dict:
     if doc.processed is None:
         raise SimsError("no walk is open: nothing to report")
     r = doc.processed.route
-    unit = "m" if doc.settings.stride_mode != "unit" else "steps"
+    unit = route_unit(doc.settings)
     vps = []
     shown = doc.categories_shown()
     for i, vp in enumerate(r.viewpoints):
@@ -296,7 +297,7 @@ def route_image(doc, width: int = ROUTE_WIDTH):
         plot.show()
         brushes = {c: fig.brush(k.colour) for c, k in doc.categories.items()}
         fig.set_route(xs, ys, mx, my, doc.marker_cats, doc.categories_shown(), brushes, -1,
-                      "m" if doc.settings.stride_mode != "unit" else "steps")
+                      route_unit(doc.settings))
         fig.set_plan(doc.plan)
         fig.fit()
         img = fig.image(width)

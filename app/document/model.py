@@ -19,6 +19,7 @@ from PySide6.QtGui import QUndoStack
 
 from sims_core.errors import SimsError
 from sims_core.settings import Settings
+from sims_core.processing.steps import route_unit
 
 from .. import prefs
 from ..workers import Task
@@ -673,7 +674,7 @@ class Document(TaskHost):
         if self.processed is None:
             return "No walk open — File ▸ Open (Ctrl+O), or drop a walk folder here"
         w, r = self.walk, self.processed.route
-        unit = "m" if self.settings.stride_mode != "unit" else "steps"
+        unit = route_unit(self.settings)
         text = (f"{self.name}: {len(w):,} records, {w.duration_s:.0f} s · {self.processed.method}"
                 f" · {len(r.steps)} steps · path {r.path_length:.1f} {unit} · "
                 f"{len(r.viewpoints)} viewpoints · loop closure {r.loop_closure_error:.2f} "

@@ -19,6 +19,7 @@ from PySide6.QtWidgets import (QComboBox, QFileDialog, QFormLayout, QHBoxLayout,
                                QVBoxLayout, QWidget)
 
 from sims_core.errors import SimsError
+from sims_core.processing.steps import route_unit
 
 from .. import prefs
 from .running import RunControls
@@ -154,7 +155,7 @@ class ReferencePanel(QWidget):
         if "error" in ev:
             self.notes.setText(ev["error"])
             return
-        unit = "m" if d.settings.stride_mode != "unit" else "steps"
+        unit = route_unit(d.settings)
         ref = ev.get("reference_steps")
         self.values["steps"].setText(f"{ev['step_count']} / {_fmt(ref)}")
         self.values["step_error"].setText(

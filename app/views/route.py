@@ -13,6 +13,8 @@ from PySide6.QtCore import QPointF, Qt, Signal
 from PySide6.QtGui import QBrush, QColor
 from PySide6.QtWidgets import QToolTip, QVBoxLayout, QWidget
 
+from sims_core.processing.steps import route_unit
+
 from .route_figure import CURSOR, MARKER_RADIUS, WALKER, Arrow, RouteFigure
 
 
@@ -135,9 +137,11 @@ class RouteView(QWidget):
         vps = doc.processed.route.viewpoints
         self._mx = np.array([vp.x for vp in vps], float)
         self._my = np.array([vp.y for vp in vps], float)
-        self.figure.set_route(xs, ys, self._mx, self._my, doc.marker_cats,
-                              doc.markers_visible(), self._category_brushes(), doc.selected,
-                              "m" if doc.settings.stride_mode != "unit" else "steps")
+        unit = route_unit(doc.settings)
+        if self.figure.set_route(xs, ys, self._mx, self._my, doc.marker_cats,
+                                 doc.markers_visible(), self._category_brushes(),
+                                 doc.selected, unit):
+            self.fit()          # steps and metres: the range shown before means nothing
         self._arrow()
 
     def _replay(self):

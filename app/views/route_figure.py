@@ -485,18 +485,21 @@ class RouteFigure:
             b = self._brushes[colour] = QBrush(QColor(colour))
         return b
 
-    def set_unit(self, unit: str):
-        """The axes' unit: "steps" or "m"."""
-        if unit != self.unit:        # a new label lays the axes out again
-            self.unit = unit
-            self.plot.setLabel("bottom", f"east ({unit})")
-            self.plot.setLabel("left", f"north ({unit})")
+    def set_unit(self, unit: str) -> bool:
+        """The axes' unit: "steps" or "m"; whether it changed."""
+        if unit == self.unit:
+            return False
+        self.unit = unit             # a new label lays the axes out again
+        self.plot.setLabel("bottom", f"east ({unit})")
+        self.plot.setLabel("left", f"north ({unit})")
+        return True
 
     # --- what it draws --------------------------------------------------------------------
     def set_route(self, xs, ys, mx, my, cats, visible, brushes, selected=-1, unit="steps"):
         """The path's vertices (xs, ys: the start, then each step), the viewpoints (mx, my)
         with the categories of each (`cats`), which are `visible`, the brush of each
-        category (`brushes`), the selected one (-1: none)."""
+        category (`brushes`), the selected one (-1: none). Returns whether the unit changed
+        (the range shown then means nothing: refit)."""
         # a long walk's path is drawn without antialiasing: tens of thousands of smoothed
         # segments cost a paint more than the 50 ms the window may stall
         self.path.setData(xs, ys, antialias=len(xs) < RoutePath.LONG)
@@ -506,7 +509,7 @@ class RouteFigure:
         self.set_ends(float(xs[-1]), float(ys[-1]))
         self.markers.set_markers(mx, my, cats, visible, brushes)
         self.markers.set_selected(selected)
-        self.set_unit(unit)
+        return self.set_unit(unit)
 
     def set_ends(self, x: float, y: float):
         """The start (the origin) and the end of the path at (x, y)."""

@@ -82,6 +82,7 @@ def _settings_from(args):
 
 def cmd_process(args) -> int:
     from ..analysis.walk_json import process_json
+    from ..processing.steps import route_unit
     from ..processing.pipeline import process
     from ..processing.walk import Walk
 
@@ -112,7 +113,7 @@ def cmd_process(args) -> int:
     _write_json(out, args.json, out_guard)
     if args.json not in (None, "-"):
         r = p.route
-        unit = "m" if settings.stride_mode != "unit" else "steps"
+        unit = route_unit(settings)
         line = (f"{walk.source}: {len(walk)} records, {walk.duration_s:.0f} s; method "
                 f"{p.method}: {len(r.steps)} steps, path {r.path_length:.1f} {unit}, "
                 f"{len(r.viewpoints)} viewpoints, loop closure {r.loop_closure_error:.2f} "

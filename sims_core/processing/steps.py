@@ -368,6 +368,12 @@ def swing_unavailable(settings: Settings) -> str | None:
     return None
 
 
+def route_unit(settings: Settings) -> str:
+    """The route's unit with these settings: "m", or "steps" for unit strides (and for swing
+    strides with a torso step sensor, which gives unit strides)."""
+    return "steps" if settings.stride_mode == "unit" or swing_unavailable(settings) else "m"
+
+
 def auto_calibrated(settings: Settings) -> bool:
     """Whether the detector finds its levels from the walk (threshold detection only)."""
     return settings.step_calibration == "auto" and settings.step_method == "threshold"

@@ -354,6 +354,11 @@ def test_the_thesis_preset_is_one_click_away_and_the_window_says_which_is_in_for
     assert s.photo_offset_s == offset                     # the camera's, kept
     assert win.doc.processed.method == "kalman" and w.method.currentText() == "kalman"
     assert label.text() == "Settings: thesis" and thesis.isChecked()
+    # metres became steps: the view shows the whole new route, not the old range
+    (x0, x1), (y0, y1) = w.route.vb.viewRange()
+    xs, ys = win.doc.route_xy()
+    assert x0 <= xs.min() and xs.max() <= x1 and y0 <= ys.min() and ys.max() <= y1
+    assert w.route.plot.getAxis("bottom").labelText == "east (steps)"
     assert win.doc.undo_stack.count() == n + 1
     win.set_setting("leg_threshold", 100)
     assert label.text() == "Settings: thesis, 1 changed" and "leg_threshold = 100" in \
