@@ -1,7 +1,7 @@
 """Live capture at a high record rate over a pseudo-terminal: loss and latency.
 
     .venv/bin/python benchmarks/live.py [--rate 2000] [--seconds 60] [--window [--lab]]
-                                        [--walk]
+                                        [--walk] [--preset default|thesis]
 
 The emulator runs in another process (`multiprocessing`), streaming a synthetic log of
 `--rate` records a second for `--seconds` (random sensor values with a walker's rhythm, or
@@ -196,6 +196,8 @@ def main():
     ap.add_argument("--walk", action="store_true",
                     help="stream a simulated walk (its sensors as a rig gives them) instead "
                          "of random sensor values with a walker's rhythm")
+    ap.add_argument("--preset", choices=("default", "thesis"), default="default",
+                    help="headless: the settings the reader processes with")
     a = ap.parse_args()
     n = int(a.rate * a.seconds)
     with tempfile.TemporaryDirectory() as d:
@@ -210,7 +212,8 @@ def main():
         p.start()
         port = q.get(timeout=30)
         cap = os.path.join(d, "cap.dat")
-        reader = LiveReader(port, cap)
+        from sims_core.settings import preset
+        reader = LiveReader(port, cap, settings=preset(a.preset))
         fed = []   # (time, records so far)
         orig = reader.processor.feed
 
