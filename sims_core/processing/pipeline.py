@@ -55,8 +55,9 @@ def process(walk: Walk, settings: Settings = None, method: str = None,
                          f"(step_sensor=accnorm, levels found from the walk)"
                          + (", one unit a stride" if settings.stride_mode == "swing" else ""))
     notes.extend(step_notes(steps))
-    if swing_unavailable(settings):
-        notes.append(swing_unavailable(settings))
+    unit_strides = swing_unavailable(settings)
+    if unit_strides:
+        notes.append(unit_strides)
     bias = headings.effective_gyro_bias(walk, settings)
     notes.extend(bias.notes)
     if method != "gyro":
