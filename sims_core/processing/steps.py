@@ -15,6 +15,12 @@ events merged), the normalised torso accelerometer |a| (Eq. 4.1), or its Z axis.
   lobe wiggles; the thesis's re-arm at the threshold counted its wiggles as steps), and a
   hold-off of a fraction of the walk's own period between those lobes. The values found are
   the detector's `calibration` and reach the user as a note.
+- A small lobe (the first and last steps of a bout, steps in a turn on the spot: down to a
+  fifth of P on real gait trials) is told from a foot shuffled while standing by the trunk:
+  with the leg gyroscopes calibrated, a lobe that rises above the `weak` level but not the
+  threshold is a step only if the trunk accelerometer's |a| leaves its resting level by
+  `moving_g` or more between the crossing and `CONFIRM_S` after the lobe ends (the body
+  moves with a step and lands at heel strike; it stays put while a foot turns under it).
 
 Stride: one unit per step, `stride_m` metres per step, or, for the leg gyroscopes, Eq. 6.38:
 the shank's inclination range over the step's swing (the gyro's rate above rest, at
@@ -52,11 +58,22 @@ class Steps:
 #: step_calibration=auto, per sensor: the threshold and the re-arm level as fractions of the
 #: typical step peak above rest, the hold-off as a fraction of the period between steps
 #: (measured on real gait trials and simulated walkers: docs/accuracy.md)
-AUTO = {"legs": (0.40, 0.05, 0.50), "accnorm": (0.30, 0.0, 0.60), "accz": (0.30, 0.0, 0.70)}
+AUTO = {"legs": (0.45, 0.05, 0.50), "accnorm": (0.30, 0.0, 0.60), "accz": (0.30, 0.0, 0.70)}
+#: the leg gyroscopes: a lobe from this fraction of P up to the threshold is a step when the
+#: trunk moves (module docstring)
+AUTO_WEAK = 0.22
+#: ... by this much in |a| (g), or `AUTO_MOVING_NOISE` times the accelerometer's noise at rest
+AUTO_MOVING_G = 0.06
+AUTO_MOVING_NOISE = 8.0
+#: the trunk is watched up to this long after the small lobe ends (s): its heel strike
+CONFIRM_S = 0.15
 #: a lobe within this fraction of the largest (98th percentile) counts as a step's
 AUTO_BIG = 0.4
 #: lobes shorter than this (s) are spikes, not steps (the leg gyroscopes)
 AUTO_MIN_LOBE_S = 0.05
+#: the trunk's period between steps is looked for between these lags (s): cadences of
+#: 0.67-3.3 steps a second
+AUTO_PERIOD_S = (0.3, 1.5)
 #: the hold-off stays within these bounds (s) whatever the period found
 AUTO_HOLD_S = (0.15, 1.5)
 
@@ -74,6 +91,7 @@ class SignalCalibration:
     peak: float             # the typical step peak, above rest
     period_s: float         # between its step lobes
     lobes: int              # lobes taken as steps' in finding them
+    weak: float = float("nan")   # above rest: smaller lobes from here need the trunk to move
 
     def to_json(self) -> dict:
         return {k: (round(v, 4) if isinstance(v, float) else v)
@@ -85,6 +103,14 @@ class StepCalibration:
     sensor: str
     signals: list           # SignalCalibration per signal, in `_signals` order
     notes: list
+    moving_g: float = float("nan")   # |a| off its rest by this much: the trunk moves (legs)
+    acc_rest: float = float("nan")   # |a| at rest, g
+
+    @property
+    def confirms(self) -> bool:
+        """Whether small lobes are confirmed by the trunk (module docstring)."""
+        return bool(np.isfinite(self.moving_g)) and any(
+            np.isfinite(c.weak) for c in self.signals)
 
     def describe(self) -> str:
         """One line for the user: what the detector uses, per signal."""
@@ -96,11 +122,19 @@ class StepCalibration:
                      if self.sensor == "legs" else
                      f"{c.rest + c.threshold:.3f} {unit} (re-arm {c.rest + c.rearm:.3f})")
             parts.append(f"{names[c.leg]} {level}, hold-off {c.hold_off_s:.2f} s")
-        return "steps calibrated from the walk (step_calibration=auto): " + "; ".join(parts)
+        line = "steps calibrated from the walk (step_calibration=auto): " + "; ".join(parts)
+        if self.confirms:
+            weak = min(c.weak for c in self.signals if np.isfinite(c.weak))
+            line += (f"; smaller swings from {weak:.0f} counts count where the trunk moves "
+                     f"(|a| off rest by {self.moving_g:.2f} g)")
+        return line
 
     def to_json(self) -> dict:
-        return {"sensor": self.sensor, "signals": [c.to_json() for c in self.signals],
-                "notes": list(self.notes)}
+        out = {"sensor": self.sensor, "signals": [c.to_json() for c in self.signals],
+               "notes": list(self.notes)}
+        if self.confirms:
+            out["moving_g"] = round(float(self.moving_g), 4)
+        return out
 
 
 # --- kernels ------------------------------------------------------------------------------
@@ -194,9 +228,27 @@ def _signals(records, settings: Settings, calibration: "StepCalibration | None" 
         else:
             out = [(-1, az, s.accz_threshold, s.rearm("accz"))]
     if calibration is not None:
-        out = [(leg, x, c.rest + c.threshold, c.rest + c.rearm)
+        weak = calibration.confirms
+        out = [(leg, x, c.rest + (c.weak if weak else c.threshold), c.rest + c.rearm)
                for (leg, x, _t, _r), c in zip(out, calibration.signals)]
     return out
+
+
+def _acc_norm(records):
+    ax, ay, az = (records[f].astype(np.float64) for f in ("acc_x", "acc_y", "acc_z"))
+    return _clean(np.sqrt(ax * ax + ay * ay + az * az))
+
+
+def _moving_level(records, t_s):
+    """(|a| at rest, the departure from it that says the trunk moves), in g."""
+    a = _acc_norm(records)
+    if len(a) < 8:
+        return float("nan"), float("nan")
+    dt = float(np.median(np.diff(t_s))) if len(t_s) > 1 else 0.03
+    n = max(4, int(round(0.5 / dt))) if dt > 0 else 16
+    m = len(a) // n
+    noise = float(np.percentile(a[:m * n].reshape(m, n).std(axis=1), 10)) if m else 0.0
+    return float(np.median(a)), max(AUTO_MOVING_G, AUTO_MOVING_NOISE * noise)
 
 
 def _lobe_peaks(x, t, min_s):
@@ -234,10 +286,41 @@ def calibrate_steps(records, t_s, settings: Settings) -> StepCalibration:
             continue
         peak = float(np.median(peaks[big]))
         period = float(np.median(np.diff(starts[big])))
+        if sensor != "legs":    # the trunk: two bumps a step (heel strike, push-off) may
+            period = _cadence_period(x - rest, t_s) or period   # both be big lobes
         hold = float(min(max(frac_hold * period, AUTO_HOLD_S[0]), AUTO_HOLD_S[1]))
         out.append(SignalCalibration(leg, rest, frac_thr * peak, frac_rearm * peak, hold, peak,
-                                     period, int(big.sum())))
-    return StepCalibration(sensor, out, notes)
+                                     period, int(big.sum()),
+                                     AUTO_WEAK * peak if sensor == "legs" else float("nan")))
+    cal = StepCalibration(sensor, out, notes)
+    if sensor == "legs" and all(np.isfinite(c.weak) for c in out):
+        cal.acc_rest, cal.moving_g = _moving_level(records, t_s)
+    return cal
+
+
+def _cadence_period(x, t):
+    """The period between steps (s) of a trunk signal, from its autocorrelation: the first
+    lag in AUTO_PERIOD_S where it peaks at half its largest there or more; None if none."""
+    if len(t) < 16:
+        return None
+    gaps = np.diff(t)
+    gaps = gaps[np.isfinite(gaps) & (gaps > 0)]
+    if not len(gaps):
+        return None
+    dt = float(np.mean(gaps[gaps < 5 * np.median(gaps)]))   # lags are in samples
+    lo, hi = (int(round(v / dt)) for v in AUTO_PERIOD_S)
+    y = np.clip(x, 0.0, None) - np.mean(np.clip(x, 0.0, None))
+    if hi >= len(y) // 2 or not np.any(y):
+        return None
+    m = 1 << int(np.ceil(np.log2(2 * len(y))))
+    f = np.fft.rfft(y, m)
+    ac = np.fft.irfft(f * np.conj(f), m)[:hi + 2]
+    seg = ac[lo:hi + 1]
+    peaks = np.flatnonzero((seg[1:-1] > seg[:-2]) & (seg[1:-1] >= seg[2:])) + 1
+    if not len(peaks) or seg[peaks].max() <= 0:
+        return None
+    first = peaks[seg[peaks] >= 0.5 * seg[peaks].max()][0]
+    return float((lo + first) * dt)
 
 
 def _clean(x):
@@ -270,6 +353,15 @@ class StepDetector:
         self._ev_idx, self._ev_leg, self._ev_stride = [], [], []
         self._open = [[] for _ in range(n_sig)]  # detections waiting for their lobe's end
         self._last_t = [-np.inf] * n_sig
+        # small lobes waiting for the trunk's word (calibration.confirms): the records since
+        # the oldest one waiting, their global index from `_buf0`
+        self._confirm = calibration is not None and calibration.confirms
+        self._waiting = []                   # (signal j, global record index)
+        self._rejected = set()               # (record index, leg) of lobes that were shuffles
+        self._buf0 = 0
+        self._buf_t = np.zeros(0)
+        self._buf_a = np.zeros(0)
+        self._buf_x = [np.zeros(0)] * n_sig
 
     def feed(self, records: np.ndarray, t_s: np.ndarray, dt_s: np.ndarray) -> None:
         s = self.s
@@ -278,7 +370,13 @@ class StepDetector:
         if m == 0:
             return
         t_all = np.concatenate((self._t, t_s)) if s.step_method == "zero_crossing" else None
-        for j, (leg, x, thr, rearm) in enumerate(_signals(records, s, self.calibration)):
+        sigs = _signals(records, s, self.calibration)
+        if self._confirm:
+            self._buf_t = np.concatenate((self._buf_t, t_s))
+            self._buf_a = np.concatenate((self._buf_a, _acc_norm(records)))
+            self._buf_x = [np.concatenate((b, _clean(x))) for b, (_l, x, _t, _r)
+                           in zip(self._buf_x, sigs)]
+        for j, (leg, x, thr, rearm) in enumerate(sigs):
             x = _clean(x)
             out = np.empty(m, dtype=np.int64)
             if s.step_method == "threshold":
@@ -297,6 +395,8 @@ class StepDetector:
                 k, self._prev[j] = _rising_zero(x - mean, self._prev[j], out)
                 det = out[:k]
             det = self._hold_off(j, det, t_s)
+            if self._confirm:
+                self._waiting.extend((j, n0 + d) for d in det.tolist())
             if s.stride_mode == "swing":
                 flags = np.zeros(m, dtype=np.bool_)
                 flags[det] = True
@@ -317,6 +417,43 @@ class StepDetector:
         if s.step_method == "zero_crossing":
             self._t = t_all
         self._n += m
+        if self._confirm:
+            self._judge(final=False)
+
+    def _judge(self, final: bool) -> None:
+        """Decide the small lobes waiting whose lobe has ended and whose trunk window is in
+        (all of them when `final`); keep the records the rest still need."""
+        cal = self.calibration
+        t, a = self._buf_t, self._buf_a
+        still = []
+        for j, idx in self._waiting:
+            c = cal.signals[j]
+            x = self._buf_x[j][idx - self._buf0:]
+            ends = np.flatnonzero(x <= c.rest)
+            if len(ends) == 0 and not final:
+                still.append((j, idx))
+                continue
+            k = int(ends[0]) if len(ends) else len(x)
+            if float(x[:max(k, 1)].max()) >= c.rest + c.threshold:
+                continue                                   # a full swing: a step
+            i0 = idx - self._buf0
+            t_end = t[min(i0 + k, len(t) - 1)] + CONFIRM_S
+            i1 = int(np.searchsorted(t, t_end, side="right"))
+            if i1 >= len(t) and not final:
+                still.append((j, idx))
+                continue
+            moved = float(np.max(np.abs(a[i0:max(i1, i0 + 1)] - cal.acc_rest))) \
+                >= cal.moving_g
+            if not moved:
+                leg = j if self.s.step_sensor == "legs" else -1
+                self._rejected.add((idx, leg))
+        self._waiting = still
+        keep = min((idx for _j, idx in still), default=self._n) - self._buf0
+        keep = max(0, min(keep, len(t)))
+        if keep:
+            self._buf0 += keep
+            self._buf_t, self._buf_a = t[keep:], a[keep:]
+            self._buf_x = [b[keep:] for b in self._buf_x]
 
     def _hold_off(self, j, det, t_s):
         gap = (self.s.min_step_interval_s if self.calibration is None
@@ -333,7 +470,10 @@ class StepDetector:
         return np.array(keep, dtype=np.int64)
 
     def finish(self) -> None:
-        """At the end of the walk a lobe still open closes: its steps get the area so far."""
+        """At the end of the walk a lobe still open closes: its steps get the area so far,
+        and the small lobes still waiting are judged on the records there are."""
+        if self._confirm:
+            self._judge(final=True)
         if self.s.stride_mode != "swing":
             return
         for j in range(len(self._open)):
@@ -349,10 +489,17 @@ class StepDetector:
         """Steps decided so far (a swing step waits for its lobe to end)."""
         idx = np.array(self._ev_idx, dtype=np.int64)
         leg = np.array(self._ev_leg, dtype=np.int64)
+        stride = np.array(self._ev_stride, dtype=np.float64)
+        if self._confirm and (self._waiting or self._rejected):
+            out = self._rejected | {(i, j if self.s.step_sensor == "legs" else -1)
+                                    for j, i in self._waiting}
+            ok = np.array([(i, g) not in out for i, g in zip(self._ev_idx, self._ev_leg)],
+                          dtype=bool)
+            idx, leg, stride = idx[ok], leg[ok], stride[ok]
         order = np.lexsort((leg, idx))          # by record, then leg (stable)
         idx, leg = idx[order], leg[order]
-        return Steps(idx, t_s[idx] if len(idx) else np.zeros(0), leg,
-                     np.array(self._ev_stride, dtype=np.float64)[order], self.calibration)
+        return Steps(idx, t_s[idx] if len(idx) else np.zeros(0), leg, stride[order],
+                     self.calibration)
 
     def _event(self, idx: int, leg: int, stride: float) -> None:
         self._ev_idx.append(int(idx))

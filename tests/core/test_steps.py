@@ -9,7 +9,8 @@ from hypothesis import strategies as st
 
 from sims_core.errors import SimsError
 from sims_core.settings import Settings, preset
-from sims_core.processing.steps import StepDetector, _threshold, detect_steps
+from sims_core.processing.steps import (AUTO, AUTO_MOVING_G, AUTO_WEAK, CONFIRM_S, StepDetector,
+                                        _threshold, detect_steps)
 from sims_core.processing.walk import Walk
 from tests.conftest import SAMPLE
 
@@ -152,11 +153,78 @@ def test_auto_levels_follow_the_walker(sample, k):
     cal = auto.calibration
     assert cal is not None and [c.leg for c in cal.signals] == [0, 1]
     for c in cal.signals:
-        assert c.threshold == pytest.approx(0.40 * c.peak) and c.rearm < c.threshold
+        assert c.threshold == pytest.approx(AUTO["legs"][0] * c.peak) and c.rearm < c.threshold
+        assert c.weak == pytest.approx(AUTO_WEAK * c.peak) and c.rearm < c.weak < c.threshold
         assert 0.3 < c.period_s < 3.0 and c.hold_off_s == pytest.approx(0.5 * c.period_s)
     if k < 0.5:
         assert len(detect_steps(w, THESIS)) < 0.8 * n
     assert "steps calibrated from the walk" in cal.describe()
+
+
+def _gait(n_s=40.0, hz=30.0, small_at=(), impact_at=()):
+    """Records of both legs swinging 150-count lobes every 1.1 s, with 40-count lobes on
+    the left leg at `small_at` (s) and a trunk impact of 0.3 g at `impact_at` (s)."""
+    from tests.conftest import make_records
+    n = int(n_s * hz)
+    r = make_records(n, period_s=1 / hz)
+    t = Walk(r).t_s
+    legs = [np.zeros(n), np.zeros(n)]
+    for leg in (0, 1):
+        for start in np.arange(1.0 + 0.55 * leg, 20.0, 1.1):
+            i = (t >= start) & (t < start + 0.4)
+            legs[leg][i] = 150 * np.sin(np.pi * (t[i] - start) / 0.4)
+    for start in small_at:
+        i = (t >= start) & (t < start + 0.3)
+        legs[0][i] = 40 * np.sin(np.pi * (t[i] - start) / 0.3)
+    for leg, f in enumerate(("left_leg_gyro", "right_leg_gyro")):
+        r[f] = np.round(765 + legs[leg]).astype(r[f].dtype)
+    az = np.full(n, -1.0)
+    for k, start in enumerate(np.arange(1.0, 20.0, 0.55)):   # heel strikes while walking
+        az[(t >= start + 0.4) & (t < start + 0.45)] -= 0.2
+    for ti in impact_at:
+        az[(t >= ti) & (t < ti + 0.05)] -= 0.3
+    r["acc_x"], r["acc_y"], r["acc_z"] = 0.0, 0.0, az
+    return Walk(r)
+
+
+def test_a_small_swing_is_a_step_only_where_the_trunk_moves():
+    """A foot shuffled while standing (a small lobe, the trunk still) is not a step; the
+    same small lobe where the body lands (a first step, a step in a turn) is."""
+    plain = detect_steps(_gait(), Settings())
+    shuffles = detect_steps(_gait(small_at=(25.0, 30.0)), Settings())
+    assert len(shuffles) == len(plain)
+    cal = shuffles.calibration
+    assert cal.confirms and cal.moving_g == pytest.approx(AUTO_MOVING_G)
+    assert "where the trunk moves" in cal.describe()
+    landed = detect_steps(_gait(small_at=(25.0, 30.0), impact_at=(25.32, 30.32)), Settings())
+    assert len(landed) == len(plain) + 2
+    got = sorted(landed.t_s[landed.leg == 0])[-2:]
+    assert got == pytest.approx([25.0, 30.0], abs=0.2)
+    # an impact just outside the window after the lobe does not confirm it
+    late = detect_steps(_gait(small_at=(25.0,), impact_at=(25.3 + CONFIRM_S + 0.2,)),
+                        Settings())
+    assert len(late) == len(plain)
+    # with the thesis's fixed levels neither small lobe is a step, whatever the trunk does
+    assert len(detect_steps(_gait(small_at=(25.0, 30.0), impact_at=(25.32, 30.32)), THESIS)) \
+        == len(detect_steps(_gait(), THESIS))
+
+
+@pytest.mark.parametrize("chunk", [1, 7, 31, 400])
+def test_small_swings_judged_live_as_in_batch(chunk):
+    """Fed in chunks of any size, the detector waits for the trunk's window and gives what
+    the batch gives, strides and all."""
+    from sims_core.processing.steps import StepDetector, calibrate_steps
+    w = _gait(small_at=(25.0, 30.0, 35.0), impact_at=(25.32, 35.32))
+    for mode in ("unit", "swing"):
+        s = Settings(stride_mode=mode)
+        want = detect_steps(w, s)
+        d = StepDetector(s, calibrate_steps(w.records, w.t_s, s))
+        for a in range(0, len(w), chunk):
+            d.feed(w.records[a:a + chunk], w.t_s[a:a + chunk], w.dt_s[a:a + chunk])
+        d.finish()
+        got = d.steps(w.t_s)
+        np.testing.assert_array_equal(got.idx, want.idx)
+        np.testing.assert_array_equal(got.stride, want.stride)
 
 
 def test_auto_rearms_near_rest_so_a_wiggling_lobe_is_one_step():
@@ -226,3 +294,24 @@ def test_live_with_auto_levels_equals_process_on_each_prefix(sample, cuts):
         np.testing.assert_array_equal(got.route.steps.idx, want.route.steps.idx)
         assert json.dumps(got.steps.calibration.to_json()) == \
             json.dumps(want.steps.calibration.to_json())          # (NaN where too few lobes)
+
+
+def test_trunk_period_is_the_steps_not_its_two_bumps():
+    """The trunk's |a| bumps twice a step (heel strike, push-off), both well above rest:
+    the period the hold-off is cut from is the step's, from the signal's autocorrelation,
+    so the second bump is not a step."""
+    from tests.conftest import make_records
+    hz, n_s, period = 100.0, 30.0, 0.55
+    n = int(n_s * hz)
+    r = make_records(n, period_s=1 / hz)
+    t = Walk(r).t_s
+    az = -1.0 + np.random.default_rng(3).normal(0.0, 0.005, n)    # the sensor's noise
+    starts = np.arange(2.0, 28.0, period)
+    for s0 in starts:
+        az[(t >= s0) & (t < s0 + 0.06)] -= 0.35          # heel strike
+        az[(t >= s0 + 0.22) & (t < s0 + 0.28)] -= 0.25   # push-off
+    r["acc_x"], r["acc_y"], r["acc_z"] = 0.0, 0.0, az
+    got = detect_steps(Walk(r), Settings(step_sensor="accnorm"))
+    (c,) = got.calibration.signals
+    assert c.period_s == pytest.approx(period, abs=0.02)
+    assert len(got) == len(starts)
