@@ -125,7 +125,7 @@ class Settings:
     comp_c: float = _f(1.0, "compensating filter constant c (Eq. 6.36)", "", 0, 1,
                        ref="§7.5.4")
     # --- adaptive heading (SPEC §2.2, beyond the thesis; FIELD-NOTES: Fusion, VQF) ------
-    adaptive_tau_s: float = _f(100.0, "adaptive: time constant of the compass correction of "
+    adaptive_tau_s: float = _f(60.0, "adaptive: time constant of the compass correction of "
                                "the integrated gyro heading while moving (larger: trusts the "
                                "gyro longer); until the correction has run this long it is "
                                "the running mean of compass − heading",
@@ -134,7 +134,7 @@ class Settings:
                                          "correction at rest, where the compass is at its "
                                          "best (no walking tilt, no lag in a turn)", "s", 0,
                                          1e6, lo_open=True)
-    adaptive_bias_tau_s: float = _f(1000.0, "adaptive: time constant of the gyro bias learnt "
+    adaptive_bias_tau_s: float = _f(10.0, "adaptive: time constant of the gyro bias learnt "
                                     "from the compass while walking (the integral term; "
                                     "larger: slower)", "s", 0, 1e6, lo_open=True)
     adaptive_rest_tau_s: float = _f(0.5, "adaptive: time constant of the gyro bias learnt "

@@ -19,7 +19,7 @@ from ..formats import walklog
 from .route import Route, build_route
 from ..settings import Settings
 from .steps import StepDetector, Steps, auto_calibrated, detect_steps, swing_unavailable
-from .walk import Walk, elapsed_ticks_from, intervals_s
+from .walk import PAUSE_S, Walk, elapsed_ticks_from, intervals_s
 
 
 @dataclass
@@ -71,7 +71,33 @@ def process(walk: Walk, settings: Settings = None, method: str = None,
     if len(walk) and len(steps) == 0 and walk.kind != "snapshots":
         notes.append(f"{walk.source}: no steps detected with {settings.step_sensor} "
                      f"{settings.step_method}; the route stays at the start")
+    elif 0 < len(steps) < FEW_STEPS and steps.calibration is not None \
+            and not steps.calibration.notes:
+        notes.append(f"{walk.source}: only {len(steps)} steps: the step levels were found "
+                     f"from that few swings; check them on the step signal")
+    notes.extend(gap_notes(walk, method))
     return Processed(walk, settings, method, h, bias.value, route, notes)
+
+
+#: fewer steps than this and the levels found from the walk are worth a look
+FEW_STEPS = 10
+
+
+def gap_notes(walk: Walk, method: str) -> list:
+    """What the rig's pauses in logging (gaps over PAUSE_S) do to the route: one line, or
+    none."""
+    at = walk.pauses
+    if walk.kind == "snapshots" or not len(at):
+        return []
+    t = walk.t_s
+    gaps = t[at] - t[at - 1]
+    k = int(np.argmax(gaps))
+    n = len(at)
+    after = ("a turn made there is missing from the route" if method == "gyro" else
+             "the heading holds across them until the compass corrects it")
+    return [f"{walk.source}: {n} gap{'s' if n > 1 else ''} in the log longer than "
+            f"{PAUSE_S:g} s (the longest {gaps[k]:.1f} s, at {t[at[k] - 1]:.1f} s): no "
+            f"step or turn is seen there; {after}"]
 
 
 def dead_legs(walk: Walk, settings: Settings) -> str | None:
@@ -152,7 +178,7 @@ class LiveProcessor:
         h = self._heading.view()
         route = build_route(w, steps, h)
         return Processed(w, self.settings, self.method, h, float(self.settings.gyro_bias),
-                         route, step_notes(steps))
+                         route, step_notes(steps) + gap_notes(w, self.method))
 
 
 class Growing:

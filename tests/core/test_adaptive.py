@@ -14,7 +14,7 @@ from sims_core.processing.heading.adaptive import (A_BIAS, A_GATE, adaptive_kern
                                                    adaptive_params)
 from sims_core.processing.pipeline import LiveProcessor, process
 from sims_core.processing.walk import Walk
-from sims_core.settings import Settings, preset
+from sims_core.settings import preset
 from sims_core.sim import SimOptions, simulate
 
 from .test_heading import synthetic_walk
@@ -216,7 +216,16 @@ def test_adaptive_corrects_more_at_rest_where_the_compass_is_right():
     a = H.heading_series(syn, S.replace(gyro_bias=0.0), "adaptive")
     assert abs(a[np.searchsorted(t, 19.9)] - 50.0) < 0.5   # the running mean at first
     assert abs(a[np.searchsorted(t, 59.9)] - 40.0) < 0.5   # 40 s at rest: the compass there
-    assert a[-1] - 40.0 < 3.0                              # 20 s walking: tau 100 s
+    # 20 s walking: the slow correction while moving, gamma' = b + e / tau and
+    # b' = e / (tau * bias_tau) with e = compass - gamma, pulls it only part of the way
+    tau, bias_tau, h = S.adaptive_tau_s, S.adaptive_bias_tau_s, 1 / 30
+    g, b = 40.0, 0.0
+    for _ in range(int(20 / h)):
+        e = 50.0 - g
+        g += h * (b + e / tau)
+        b += h * e / (tau * bias_tau)
+    assert a[-1] == pytest.approx(g, abs=0.5)
+    assert a[-1] - 40.0 < 0.6 * 10.0
 
 
 def test_adaptive_learns_the_bias_from_the_whole_rest_not_its_last_moments():

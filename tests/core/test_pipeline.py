@@ -232,3 +232,39 @@ def test_sims_process_of_a_log_without_magnetometer_exits_0(tmp_path, walk):
         assert "no magnetometer readings" in r.stderr
         out = json.loads((tmp_path / "p.json").read_text())
         assert out["method"] == "gyro" and out["step_count"] > 100
+
+
+def test_gaps_in_the_log_are_told_and_the_route_drawn_across_them(walk):
+    """The rig stopped logging twice (the records between lost): a note says how many
+    gaps, the longest and where, and the route is drawn on either side; live says the
+    same as the batch."""
+    r = walk.records
+    w = Walk(np.concatenate((r[:2000], r[2200:4000], r[4400:])), walk.source)
+    t = walk.t_s
+    for method in ("adaptive", "gyro"):
+        got = process(w, Settings(), method)
+        (note,) = [n for n in got.notes if "gaps in the log" in n]
+        assert note.startswith(f"{walk.source}: 2 gaps in the log longer than 2 s")
+        assert f"the longest {t[4400] - t[3999]:.1f} s, at {t[3999]:.1f} s" in note
+        assert ("missing from the route" in note) == (method == "gyro")
+        assert len(got.steps) > 150 and np.all(np.isfinite(got.route.x))
+    live = LiveProcessor(Settings(step_calibration="fixed"), "kalman", source=walk.source)
+    live.feed(w.records)
+    want = process(w, Settings(step_calibration="fixed"), "kalman")
+    assert [n for n in live.result(final=True).notes if "gaps" in n] == \
+        [n for n in want.notes if "gaps" in n]
+    assert not any("gaps in the log" in n for n in process(walk, Settings()).notes)
+
+
+def test_a_walk_of_a_few_steps_asks_for_its_levels_to_be_checked(walk):
+    """Under ten steps with levels found from the walk (and no note of too few swings to
+    find them at all), a note asks for them to be checked; never on a whole walk."""
+    told = 0
+    for end in np.arange(20.0, 30.0, 0.5):
+        got = process(Walk(walk.records[:np.searchsorted(walk.t_s, end)], walk.source),
+                      Settings())
+        note = any(f"only {len(got.steps)} steps: the step levels" in n for n in got.notes)
+        assert note == (0 < len(got.steps) < 10 and not got.steps.calibration.notes)
+        told += note
+    assert told
+    assert not any("steps: the step levels" in n for n in process(walk, Settings()).notes)
