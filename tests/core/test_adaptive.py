@@ -319,3 +319,22 @@ def test_seeds_differ_in_cadence_stops_and_photo_times(tmp_path):
     best = max(np.sum(np.min(np.abs(shots[41][:, None] + off - shots[42][None, :]), axis=1)
                       < 0.5) for off in (shots[42][None, :] - shots[41][:, None]).ravel())
     assert best <= 0.7 * len(shots[41])
+
+
+def test_adaptive_learns_the_bias_while_walking_when_there_is_no_rest():
+    """Walking without a stop for five minutes, the gyro 1 °/s off what the settings say:
+    with no rest to learn the bias from, the compass correction's integral learns it while
+    walking, and the heading follows the true one instead of lagging by bias × tau."""
+    t = np.arange(0, 300, 1 / 30)
+    true = 40.0 + 30.0 * np.sin(2 * np.pi * t / 40.0)          # wandering along a corridor
+    syn = synthetic_walk(true, bias=0.0)
+    syn.records["gyro_rate"] += 1.0                             # the bias the settings miss
+    syn.records["acc_z"] = -1.0 - 0.3 * np.sin(2 * np.pi * 2 * t)   # never at rest
+    a = H.heading_series(syn, S.replace(gyro_bias=0.0), "adaptive")
+    late = t > 250
+    assert np.max(np.abs(a[late] - true[late])) < 2.5
+    err = np.abs(a - true)
+    assert err[-1] < 0.5 * err[np.searchsorted(t, 150.0)]       # and still converging
+    # a correction that only pulls (no integral) is left 1 °/s × tau behind
+    p = H.heading_series(syn, S.replace(gyro_bias=0.0, adaptive_bias_tau_s=1e6), "adaptive")
+    assert np.mean(p[late] - true[late]) > 0.5 * S.adaptive_tau_s
