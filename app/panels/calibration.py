@@ -217,7 +217,13 @@ def found_words(cal) -> str:
     names = {0: "left", 1: "right", -1: cal.sensor}
     parts = [f"{names[c.leg]} {c.rest + c.threshold:.3g} (re-arm {c.rest + c.rearm:.3g}), "
              f"hold-off {c.hold_off_s:.2f} s" for c in cal.signals]
-    return (f"in use, found from the walk ({unit}): " + "; ".join(parts)
+    small = ""
+    if cal.confirms:
+        weak = min(c.rest + c.weak for c in cal.signals)
+        small = (f". Smaller swings from {weak:.3g} {unit} count as steps where the trunk "
+                 f"moves (|a| off its rest by {cal.moving_g:.2f} g): a bout's first and last "
+                 f"steps, steps turning on the spot; a foot shuffled standing still does not")
+    return (f"in use, found from the walk ({unit}): " + "; ".join(parts) + small
             + ". The thresholds, re-arm levels and min_step_interval_s below are not used; "
             "drag the step signal's line to fix them.")
 

@@ -323,6 +323,7 @@ def test_levels_found_from_the_walk_are_shown_and_a_drag_fixes_them(default_win,
     assert view.rearm_line.value() == pytest.approx(np.mean([c.rearm for c in cal.signals]))
     note = panel.bindings["step_calibration"].note.text()
     assert f"left {cal.signals[0].threshold:.3g}" in note and "not used" in note
+    assert f"Smaller swings from {min(c.weak for c in cal.signals):.3g} counts" in note
     assert "levels found from the walk" in view.info.text()
     assert len(win.doc.processed.steps) == len(detect_steps(walk, s))
     n_undo = win.doc.undo_stack.count()
