@@ -36,6 +36,7 @@ bench: setup
 	$(BIN)/python benchmarks/heading.py
 	$(BIN)/python benchmarks/pipeline.py
 	$(BIN)/python benchmarks/sweep.py
+	$(BIN)/python benchmarks/correction.py
 	$(BIN)/python benchmarks/startup.py
 	$(BIN)/python benchmarks/window.py
 	$(BIN)/python benchmarks/live.py

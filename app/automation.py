@@ -106,6 +106,30 @@ class Window:
             return None
         return float(a.bearing) % 360.0
 
+    def pin_viewpoint(self, i: int, x: float, y: float) -> None:
+        """Viewpoint i (0-based) is really at (x, y) metres: the route is solved again."""
+        self._call(self.doc.pin_viewpoint, int(i), float(x), float(y))
+
+    def unpin(self, i: int) -> None:
+        self._call(self.doc.unpin, int(i))
+
+    def set_closed(self, on: bool) -> None:
+        """The walk ends where it began (the constraints panel's check box)."""
+        self._call(self.window.constraints.closed.setChecked, bool(on))
+
+    def same_place(self, i: int, j: int) -> None:
+        self._call(self.doc.same_place, int(i), int(j))
+
+    def suggest_revisits(self) -> list:
+        """The panel's Suggest revisits: the pairs it lists, as dicts (`Revisit.to_json`)."""
+        self._call(self.window.constraints.suggest.click)
+        return self.window.constraints.suggested()
+
+    def constraints(self) -> list:
+        """The constraints panel's rows: [{kind, text, residual, units}]."""
+        return [{k: r[k] for k in ("kind", "text", "residual", "units")}
+                for r in self.doc.constraint_rows()]
+
     def settings(self) -> dict:
         return self.doc.settings.to_dict()
 

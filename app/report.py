@@ -136,6 +136,19 @@ class _Pages:
 CONFIRM_VIEWPOINTS = 150
 
 
+def constraint_words(doc) -> str:
+    """The constraints the route was corrected with, each with its residual: one line."""
+    p = doc.processed
+    rows = doc.constraint_rows()
+    parts = [f"{r['text']} (residual {r['residual']:.2f} {r['units']})" for r in rows
+             if r["residual"] is not None]
+    c = p.correction
+    line = "; ".join(parts) + (f"; scale {c.scale:.3f}, turned {c.rotation_deg:.1f}°"
+                               if len(p.constraints.pins) >= 2 else "")
+    return line + (" — " + "; ".join(c.problems) if c.problems else "") + \
+        ". The faint dotted line is the route as walked."
+
+
 def coverage(doc, shown) -> str:
     """Which viewpoints the report covers: those of the ticked categories (`shown`, from
     `Document.categories_shown`)."""
@@ -150,7 +163,9 @@ def gather(doc) -> dict:
     if doc.processed is None:
         raise SimsError("no walk is open: nothing to report")
     r = doc.processed.route
-    unit = route_unit(doc.settings)
+    walked = doc.processed.walked
+    unit = doc.processed.units
+    walked_unit = route_unit(doc.settings)
     vps = []
     shown = doc.categories_shown()
     for i, vp in enumerate(r.viewpoints):
@@ -185,12 +200,16 @@ def gather(doc) -> dict:
             ("Walk log", doc.log_path), ("Photos", doc.photos_dir or "none"),
             ("Records", f"{len(doc.walk):,} over {doc.walk.duration_s:.1f} s"),
             ("Heading method", doc.processed.method),
-            ("Steps", f"{len(r.steps)}; path {r.path_length:.1f} {unit}"),
+            ("Steps", f"{len(r.steps)}; path {walked.path_length:.1f} {walked_unit}"
+                      + (f" as walked, {r.path_length:.1f} {unit} corrected"
+                         if doc.processed.correction is not None else "")),
             ("Viewpoints", str(len(r.viewpoints))),
             *((("In this report", coverage(doc, shown)),) if len(vps) < len(r.viewpoints)
               else ()),
-            ("Loop closure", f"{r.loop_closure_error:.2f} {unit} ({r.loop_closure_percent:.1f} % "
-                             f"of the path)"),
+            ("Loop closure", f"{walked.loop_closure_error:.2f} {walked_unit} "
+                             f"({walked.loop_closure_percent:.1f} % of the path) as walked"),
+            *((("Route corrected", constraint_words(doc)),)
+              if doc.processed.correction is not None else ()),
             ("Clock offset", offset),
             *((("Photo matching", matching),) if matching else ()),
             ("Floor plan", "none" if doc.plan is None else
@@ -297,7 +316,10 @@ def route_image(doc, width: int = ROUTE_WIDTH):
         plot.show()
         brushes = {c: fig.brush(k.colour) for c, k in doc.categories.items()}
         fig.set_route(xs, ys, mx, my, doc.marker_cats, doc.categories_shown(), brushes, -1,
-                      route_unit(doc.settings))
+                      doc.processed.units)
+        if doc.processed.correction is not None:        # the route as walked, and pins
+            pins = [(float(mx[i]), float(my[i])) for i, _x, _y in doc.constraints.pins]
+            fig.set_correction(doc.route_xy(walked=True), pins)
         fig.set_plan(doc.plan)
         fig.fit()
         img = fig.image(width)

@@ -1,5 +1,6 @@
 """Saved sessions: a walk with its photo folder, settings, clock offset, categories (names,
-colours, visibility), floor plan and its alignment, as one JSON file with a format version.
+colours, visibility), floor plan and its alignment, the route's constraints (pins, closed,
+same place), as one JSON file with a format version.
 
 Written atomically through the core's `Outputs` (never over the log, never into the photo
 folder, never half a file). Reading checks everything before anything is changed, and a
@@ -46,6 +47,7 @@ def to_dict(doc, session_path: str) -> dict:
         "categories": [{"number": c.number, "name": c.name, "colour": c.colour,
                         "visible": c.visible} for c in doc.categories.values()],
         "floor_plan": plan,
+        "constraints": doc.constraints.to_json() if doc.constraints else None,
         "view": {"selected_viewpoint": doc.selected, "border": doc.border,
                  "highlight": doc.highlight},
     }
@@ -65,10 +67,13 @@ class Session:
     """A session file read and checked (nothing opened yet). An estimated clock offset it
     was saved with is pinned in its settings."""
 
-    def __init__(self, path, log, photos, settings, clock_offset_s, categories, plan, view):
+    def __init__(self, path, log, photos, settings, clock_offset_s, categories, plan, view,
+                 constraints=None):
+        from sims_core.processing.correction import Constraints
         self.path, self.log, self.photos, self.settings = path, log, photos, settings
         self.clock_offset_s, self.categories, self.plan, self.view = (
             clock_offset_s, categories, plan, view)
+        self.constraints = constraints if constraints is not None else Constraints()
 
 
 def _find(entry, here, what, name) -> str | None:
@@ -152,7 +157,10 @@ def read(path: str) -> Session:
         except SimsError as e:
             raise SimsError(f"{name}: damaged session file (clock_offset_s: {e})") from None
     view = data.get("view") if isinstance(data.get("view"), dict) else {}
-    return Session(name, log, photos, settings, offset, cats, plan, view)
+    from sims_core.processing.correction import Constraints
+    constraints = Constraints.from_json(data.get("constraints"),
+                                        f"{name}: damaged session file (constraints)")
+    return Session(name, log, photos, settings, offset, cats, plan, view, constraints)
 
 
 def restore(doc, s: Session) -> None:
@@ -173,5 +181,8 @@ def restore(doc, s: Session) -> None:
     h = s.view.get("highlight")
     doc.highlight = h if h in (1, 2, 3, 4) else None
     doc.session_path = s.path
+    if s.constraints:       # as saved, not an undoable change; one that no longer applies
+        doc.constraints = s.constraints          # (another walk log?) is a problem listed
+        doc._set_constraints(s.constraints)
     if s.plan is not None and s.plan.get("image"):
         doc.load_plan(s.plan["image"], s.plan)

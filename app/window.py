@@ -60,14 +60,19 @@ class MainWindow(QMainWindow):
         self.composite = CompositePanel(self.doc)
         from .panels.live import LivePanel
         from .views.coverage import CoverageView
+        from .panels.constraints import ConstraintsPanel
         self.live_panel = LivePanel(self)
         self.coverage = CoverageView(self.doc)
+        self.constraints = ConstraintsPanel(self.doc, self)
+        self.constraints.show_walked.toggled.connect(self.route.set_show_walked)
         self.docks = {}
         for key, title, widget, area in (
                 ("categories", "Categories", self.categories, Qt.DockWidgetArea.LeftDockWidgetArea),
                 ("composite", "Composite", self.composite, Qt.DockWidgetArea.RightDockWidgetArea),
                 ("problems", "Problems", self.problems, Qt.DockWidgetArea.BottomDockWidgetArea),
                 ("live", "Live", self.live_panel, Qt.DockWidgetArea.LeftDockWidgetArea),
+                ("constraints", "Route constraints", self.constraints,
+                 Qt.DockWidgetArea.LeftDockWidgetArea),
                 ("coverage", "Coverage", self.coverage, Qt.DockWidgetArea.RightDockWidgetArea)):
             d = QDockWidget(title, self)
             d.setObjectName(f"{key}Dock")
@@ -75,6 +80,7 @@ class MainWindow(QMainWindow):
             self.addDockWidget(area, d)
             self.docks[key] = d
         self.tabifyDockWidget(self.docks["categories"], self.docks["live"])
+        self.tabifyDockWidget(self.docks["live"], self.docks["constraints"])
         self.docks["categories"].raise_()
         # the lab's panels: calibration (tabs beside the composite) and the step signal
         self.calibration = {k: CalibrationPanel(self.doc, k) for k in CALIBRATION_TITLES}

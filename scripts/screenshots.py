@@ -207,6 +207,23 @@ def main(argv=None) -> int:
         win.select_viewpoint(12)
         shot("floor-plan.png")
         win.doc.remove_plan()
+    # 7: the route corrected with three pins where the viewpoints really were (the
+    # simulator's truth) and the walk closed; the route as walked faint beneath
+    import json
+    stops = json.load(open(os.path.join(sample, "truth.json")))["stops"]
+    vps = win.doc.processed.route.viewpoints
+    for i in (0, len(vps) // 2, len(vps) - 1):
+        st = min(stops, key=lambda s: abs((s["begin_s"] + s["end_s"]) / 2 - vps[i].t_s))
+        win.pin_viewpoint(i, st["x"], st["y"])
+    win.set_closed(True)
+    win.suggest_revisits()
+    mw.docks["constraints"].raise_()
+    win.select_viewpoint(len(vps) // 2)
+    mw.route.fit()
+    shot("correction.png")
+    for _ in range(4):
+        win.undo()
+    mw.docks["categories"].raise_()
     # 6: the dark palette
     mw.set_dark(True)
     win.select_viewpoint(10)

@@ -46,3 +46,17 @@ class SettingsCommand(QUndoCommand):
 
     def undo(self):
         self.doc._apply_settings(self.old)
+
+
+class ConstraintsCommand(QUndoCommand):
+    """One change of the route's constraints (a pin, the closed walk, a same-place pair)."""
+
+    def __init__(self, doc, old, new, text: str):
+        super().__init__(text)
+        self.doc, self.old, self.new = doc, old, new
+
+    def redo(self):
+        self.doc._set_constraints(self.new)
+
+    def undo(self):
+        self.doc._set_constraints(self.old)

@@ -19,13 +19,15 @@ from PySide6.QtGui import QUndoStack
 
 from sims_core.errors import SimsError
 from sims_core.settings import Settings
+from sims_core.processing import correction
+from sims_core.processing.correction import Constraints
 from sims_core.processing.steps import route_unit
 
 from .. import prefs
 from ..workers import Task
 from . import categories, floorplan, images, jobs, problems
 from .categories import Category, default_colour, hex_to_rgb, valid_colour
-from .changes import PHOTO_SETTINGS, SettingsCommand
+from .changes import PHOTO_SETTINGS, ConstraintsCommand, SettingsCommand
 from .floorplan import FloorPlan, initial_placement
 from .images import SCREEN_COMPOSITE_WIDTH, THUMB_SIZE, Shown
 from .problems import Problem, offset_words
@@ -47,6 +49,7 @@ class Document(TaskHost):
     replayChanged = Signal()        # the replay time (None: the whole walk shown)
     referenceChanged = Signal()     # reference annotations loaded, removed or re-evaluated
     labWalksChanged = Signal()      # the lab's walk folders (sweeps, method comparison)
+    constraintsChanged = Signal()   # the route's pins, closed walk or same-place pairs
     progress = Signal(int, int, str)   # the long import: i of n, what it is doing
 
     def __init__(self, parent=None):
@@ -84,6 +87,12 @@ class Document(TaskHost):
         self.reference_error: str | None = None  # the walk's reference.txt could not be read
         self.routeChanged.connect(self._evaluate)
         self.lab_walks: list[str] = prefs.lab_walks()
+        # what the inspector knows of the route (processing.correction): pins, a closed
+        # walk, same-place pairs; `processed` carries the route corrected with them
+        self.constraints = Constraints()
+        self.correction_error: str | None = None
+        self._drag_from = None          # the constraints before a marker's drag began
+        self.rejected_revisits: set = set()     # suggested revisits the inspector refused
 
     # --- naming ---------------------------------------------------------------------------
     @property
@@ -160,6 +169,8 @@ class Document(TaskHost):
         self._composite_gen += 1
         self.selected, self.shown, self.hover_yaw = -1, None, None
         self.composite_error = None
+        self.constraints, self.correction_error, self._drag_from = Constraints(), None, None
+        self.rejected_revisits = set()
         self.plan = None
         self.session_path = None
         self.highlight = None
@@ -220,7 +231,7 @@ class Document(TaskHost):
             self._loaded(capture, None, self.settings, processed.walk, processed, None)
             self.loaded.emit()
             return
-        self.walk, self.processed = processed.walk, processed
+        self.walk, self.processed = processed.walk, self._correct(processed)
         self._route_gen += 1
         self._marker_cats()
         new = sorted({c for cats in self.marker_cats for c in cats} - set(self.categories))
@@ -236,7 +247,7 @@ class Document(TaskHost):
 
     def _problems(self):
         out = problems.find(self.walk, self.processed, self.match, self.log_path,
-                            self.photos_dir, self.reference_error)
+                            self.photos_dir, self.reference_error, self.correction_error)
         if out != self.problems:         # a route recomputed while dragging: usually the same
             self.problems = out
             self.problemsChanged.emit()
@@ -271,13 +282,13 @@ class Document(TaskHost):
         self._route_gen += 1
         gen = self._route_gen
         task = Task(jobs.recompute_job, self.walk, self.photos_dir, new, rematch,
-                    self.processed, changed, name="recomputing the route")
+                    self.processed.as_walked(), changed, name="recomputing the route")
 
         def done(result, gen=gen):
             if gen != self._route_gen:
                 return
             processed, match, rematched = result
-            self.processed = processed
+            self.processed = self._correct(processed)
             if rematched:
                 self.match = match
             self._marker_cats()
@@ -290,6 +301,129 @@ class Document(TaskHost):
             elif self.selected >= 0:
                 self._render_composite()
         self._start(task, done)
+
+    # --- the route's constraints (undoable) -------------------------------------------------
+    def _correct(self, processed):
+        """`processed` corrected with the document's constraints. Constraints that no longer
+        apply (a viewpoint gone with new settings) leave the route as walked, and say why
+        (`correction_error`, a problem); they are kept, to apply again when they can."""
+        self.correction_error = None
+        if processed is None or not self.constraints:
+            return processed if processed is None else processed.as_walked()
+        try:
+            return correction.apply(processed, self.constraints)
+        except SimsError as e:
+            self.correction_error = f"the route is not corrected: {e}"
+            return processed.as_walked()
+
+    def _set_constraints(self, new) -> None:
+        self.constraints = new
+        if self.processed is None:
+            return
+        self.processed = self._correct(self.processed)
+        self._route_gen += 1
+        self._problems()
+        self.routeChanged.emit()
+        self.constraintsChanged.emit()
+
+    def set_constraints(self, new, text: str) -> None:
+        """Replace the constraints, one undoable step; SimsError (nothing changed) when they
+        cannot apply to this walk (no steps, no such viewpoint)."""
+        if new == self.constraints:
+            return
+        if self.processed is None:
+            raise SimsError("open a walk before correcting its route")
+        correction.check(self.processed.walked, new)
+        self.undo_stack.push(ConstraintsCommand(self, self.constraints, new, text))
+
+    def pin_viewpoint(self, i: int, x: float, y: float) -> None:
+        """Viewpoint i is really at (x, y) metres."""
+        self.set_constraints(self.constraints.pin(int(i), float(x), float(y)),
+                             f"pin viewpoint {int(i) + 1} at ({float(x):.2f}, {float(y):.2f})")
+
+    def unpin(self, i: int) -> None:
+        if self.constraints.pinned(int(i)) is None:
+            raise SimsError(f"viewpoint {int(i) + 1} is not pinned")
+        self.set_constraints(self.constraints.unpin(int(i)), f"unpin viewpoint {int(i) + 1}")
+
+    def set_closed(self, on: bool) -> None:
+        self.set_constraints(self.constraints.with_closed(bool(on)),
+                             "the walk ends where it began" if on else "the walk is not closed")
+
+    def same_place(self, i: int, j: int) -> None:
+        self.set_constraints(self.constraints.same_place(int(i), int(j)),
+                             f"viewpoints {int(i) + 1} and {int(j) + 1}: the same place")
+
+    def not_same_place(self, i: int, j: int) -> None:
+        self.set_constraints(self.constraints.not_same_place(int(i), int(j)),
+                             f"viewpoints {int(i) + 1} and {int(j) + 1}: not the same place")
+
+    def drag_pin(self, i: int, x: float, y: float, finished: bool = False) -> None:
+        """A marker dragged to (x, y): the route follows at every move (no undo step);
+        when the drag finishes, the whole drag is one undoable pin."""
+        if self.processed is None:
+            return
+        if self._drag_from is None:
+            self._drag_from = self.constraints
+            correction.check(self.processed.walked, self.constraints.pin(int(i), x, y))
+        new = self._drag_from.pin(int(i), float(x), float(y))
+        if not finished:
+            self._set_constraints(new)
+            return
+        old, self._drag_from = self._drag_from, None
+        self.constraints = old
+        if new != old:
+            self.undo_stack.push(ConstraintsCommand(
+                self, old, new, f"pin viewpoint {int(i) + 1} at ({x:.2f}, {y:.2f})"))
+        else:
+            self._set_constraints(old)
+
+    def suggest_revisits(self, done, progress=None, failed=None):
+        """Viewpoint pairs that look like one spot on two passes (sims_core.photos.revisits),
+        found in the background from the photos: done([Revisit]) with those not rejected
+        before. Nothing is applied: accept one with `same_place`."""
+        from sims_core.photos import revisits
+        if self.processed is None:
+            raise SimsError("open a walk first")
+        if self.match is None or not self.match.pairs:
+            raise SimsError("revisits are found from the photos: open the walk's photo "
+                            "folder first (File ▸ Open photo folder)")
+        photos = revisits.viewpoint_photos(self.processed, self.match)
+        route, same = self.processed.walked, self.constraints.same
+        rejected = set(self.rejected_revisits)
+
+        def finished(found):
+            done([r for r in found if (r.i, r.j) not in rejected])
+        return self.run(_revisit_job, route, photos, same, done=finished,
+                        name="looking for revisits", progress=progress, failed=failed)
+
+    def reject_revisit(self, i: int, j: int) -> None:
+        """A suggested revisit the inspector says is not one: not suggested again."""
+        self.rejected_revisits.add(tuple(sorted((int(i), int(j)))))
+
+    def constraint_rows(self) -> list:
+        """[{kind, what, text, residual, units}] of the constraints, with the residual each
+        leaves (None while the route is not corrected)."""
+        p = self.processed
+        corr = p.correction if p is not None else None
+        units = p.units if p is not None else ""
+        out = []
+        res = list(corr.residuals) if corr is not None else []
+        for r in res:
+            out.append({"kind": r.kind, "what": r.what, "text": _constraint_words(r),
+                        "residual": r.residual, "units": units})
+        if corr is None:
+            for i, x, y in self.constraints.pins:
+                out.append({"kind": "pin", "what": (i,), "residual": None, "units": units,
+                            "text": f"viewpoint {i + 1} pinned at ({x:.2f}, {y:.2f}) m"})
+            if self.constraints.closed:
+                out.append({"kind": "closed", "what": (), "residual": None, "units": units,
+                            "text": "the walk ends where it began"})
+            for i, j in self.constraints.same:
+                out.append({"kind": "same", "what": (i, j), "residual": None,
+                            "units": units,
+                            "text": f"viewpoints {i + 1} and {j + 1} are the same place"})
+        return out
 
     # --- reference annotations (the lab's ground truth) -----------------------------------
     def load_reference(self, path: str) -> None:
@@ -658,10 +792,11 @@ class Document(TaskHost):
         return self._warm_task.start()
 
     # --- what the window shows, in the core's terms ---------------------------------------
-    def route_xy(self):
-        """The path's vertices: the start, then the position after each step."""
-        r = self.processed.route
-        return np.concatenate(([0.0], r.x)), np.concatenate(([0.0], r.y))
+    def route_xy(self, walked: bool = False):
+        """The path's vertices: the start, then the position after each step (`walked`:
+        of the route as walked, before any correction)."""
+        r = self.processed.walked if walked else self.processed.route
+        return np.concatenate(([r.start[0]], r.x)), np.concatenate(([r.start[1]], r.y))
 
     def process_json(self) -> dict:
         """The `sims process --json` dict for this walk, photos and settings."""
@@ -673,13 +808,32 @@ class Document(TaskHost):
     def summary(self) -> str:
         if self.processed is None:
             return "No walk open — File ▸ Open (Ctrl+O), or drop a walk folder here"
-        w, r = self.walk, self.processed.route
+        w, r = self.walk, self.processed.walked      # the measurement, before correction
         unit = route_unit(self.settings)
         text = (f"{self.name}: {len(w):,} records, {w.duration_s:.0f} s · {self.processed.method}"
                 f" · {len(r.steps)} steps · path {r.path_length:.1f} {unit} · "
                 f"{len(r.viewpoints)} viewpoints · loop closure {r.loop_closure_error:.2f} "
                 f"{unit} ({r.loop_closure_percent:.1f} %)")
+        if self.processed.correction is not None:
+            n = len(self.processed.correction.residuals)
+            text += f" · corrected with {n} constraint{'s' if n > 1 else ''}"
+        elif self.correction_error:
+            text += " · not corrected (see Problems)"
         if self.match is not None:
             off = "unknown" if self.match.offset_s is None else offset_words(self.match.offset_s)
             text += f" · {self.match.matched} photos matched, clock offset {off}"
         return text
+
+
+def _constraint_words(r) -> str:
+    """A constraint (correction.Residual) in the panel's words, viewpoints numbered from 1."""
+    if r.kind == "pin":
+        return f"viewpoint {r.what[0] + 1} pinned at ({r.target[0]:.2f}, {r.target[1]:.2f}) m"
+    if r.kind == "closed":
+        return "the walk ends where it began"
+    return f"viewpoints {r.what[0] + 1} and {r.what[1] + 1} are the same place"
+
+
+def _revisit_job(job, route, photos, same):
+    from sims_core.photos import revisits
+    return revisits.suggest(route, photos, same, progress=job.progress, check=job.check)

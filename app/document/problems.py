@@ -31,15 +31,19 @@ def offset_words(seconds: float) -> str:
     return f"{sign}{s:.1f} s"
 
 
-def find(walk, processed, m, log_path, photos_dir, reference_error) -> list:
+def find(walk, processed, m, log_path, photos_dir, reference_error,
+         correction_error=None) -> list:
     """What the Problems panel lists for a walk, its processing and its photo match `m`."""
     out = []
+    if correction_error:
+        out.append(Problem("route correction", "", correction_error))
     for note in walk.notes:
         kind = "damaged bytes" if "damaged" in note or "incomplete" in note else "log"
         out.append(Problem(kind, os.path.basename(walk.source), note))
     for note in processed.notes:
         if note not in walk.notes:
-            out.append(Problem("processing", os.path.basename(walk.source), note))
+            kind = "route correction" if note.startswith("the constraints") else "processing"
+            out.append(Problem(kind, os.path.basename(walk.source), note))
     if reference_error:
         subject, _, text = reference_error.partition(": ")
         out.append(Problem("reference", os.path.basename(subject), text or subject))

@@ -13,8 +13,6 @@ from PySide6.QtCore import QPointF, Qt, Signal
 from PySide6.QtGui import QBrush, QColor
 from PySide6.QtWidgets import QToolTip, QVBoxLayout, QWidget
 
-from sims_core.processing.steps import route_unit
-
 from .route_figure import CURSOR, MARKER_RADIUS, WALKER, Arrow, RouteFigure
 
 
@@ -85,6 +83,8 @@ class RouteView(QWidget):
         self._live_drawn = None     # what a stream last drew (see _route)
         self._align = None          # None | "start" | "drag"
         self._drag_pixel = None
+        self._pin_drag = -1         # the marker being dragged to pin it (-1: none)
+        self.show_walked = True     # a corrected route shows the route as walked beneath
         self.vb.click_handler = self._clicked
         self.vb.drag_handler = self._dragged
         self.plot.scene().sigMouseMoved.connect(self._moved)
@@ -99,6 +99,7 @@ class RouteView(QWidget):
         doc.replayChanged.connect(self._replay)
         doc.routeChanged.connect(self._replay)
         doc.cursorChanged.connect(self._cursor)
+        doc.constraintsChanged.connect(self._correction)
         doc.routeChanged.connect(lambda: self._cursor(doc.cursor_t))
 
     # --- look -----------------------------------------------------------------------------
@@ -137,12 +138,30 @@ class RouteView(QWidget):
         vps = doc.processed.route.viewpoints
         self._mx = np.array([vp.x for vp in vps], float)
         self._my = np.array([vp.y for vp in vps], float)
-        unit = route_unit(doc.settings)
+        unit = doc.processed.units
         if self.figure.set_route(xs, ys, self._mx, self._my, doc.marker_cats,
                                  doc.markers_visible(), self._category_brushes(),
                                  doc.selected, unit):
             self.fit()          # steps and metres: the range shown before means nothing
+        self._correction()
         self._arrow()
+
+    def _correction(self):
+        """A corrected route: the route as walked beneath it (when asked for) and the
+        pinned markers ringed."""
+        doc = self.doc
+        p = doc.processed
+        walked = doc.route_xy(walked=True) if (p is not None and p.uncorrected is not None
+                                               and self.show_walked) else None
+        pinned = [(float(self._mx[i]), float(self._my[i])) for i, _x, _y
+                  in doc.constraints.pins if i < len(self._mx)] \
+            if p is not None and p.correction is not None else []
+        self.figure.set_correction(walked, pinned)
+
+    def set_show_walked(self, on: bool):
+        self.show_walked = bool(on)
+        if self.doc.processed is not None:
+            self._correction()
 
     def _replay(self):
         """The replay's walker and the route walked so far (hidden when not replaying)."""
@@ -268,7 +287,9 @@ class RouteView(QWidget):
             rows.append(f"<tr><td>{name}</td><td>{rd['t_s']:.1f} s</td>"
                         f"<td>{rd['yaw']:.1f}°</td><td>{rd['pitch']:+.1f}°</td>"
                         f"<td>{cat.name if cat else rd['category']}</td></tr>")
-        return (f"<b>Viewpoint {i + 1}</b> at ({vp.x:.1f}, {vp.y:.1f}), {vp.t_s:.1f} s"
+        pinned = " (pinned)" if doc.constraints.pinned(i) is not None and \
+            doc.processed.correction is not None else ""
+        return (f"<b>Viewpoint {i + 1}</b>{pinned} at ({vp.x:.1f}, {vp.y:.1f}), {vp.t_s:.1f} s"
                 f"<table cellspacing=4><tr><th align=left>photo</th><th>time</th>"
                 f"<th>heading</th><th>pitch</th><th>category</th></tr>{''.join(rows)}</table>")
 
@@ -321,6 +342,8 @@ class RouteView(QWidget):
                          "to where it lies on the route: this sets scale and rotation")
 
     def _dragged(self, ev, pt) -> bool:
+        if self._align is None:
+            return self._drag_marker(ev, pt)
         if self._align != "drag":
             return False
         plan = self.doc.plan
@@ -339,6 +362,30 @@ class RouteView(QWidget):
             p = self.doc.plan
             self.status.emit(f"Plan aligned: {p.scale():.4g} route units per plan pixel, "
                              f"turned {p.rotation_deg():.1f}°")
+        return True
+
+    def _drag_marker(self, ev, pt) -> bool:
+        """A drag that starts on a marker pins it where it is let go (the route follows
+        while it moves); a drag anywhere else pans as before."""
+        from sims_core.errors import SimsError
+        if ev.isStart():
+            self._pin_drag = self.marker_at(self.vb.mapSceneToView(ev.buttonDownScenePos()))
+            if self._pin_drag >= 0:
+                self.status.emit(f"Pinning viewpoint {self._pin_drag + 1}: let go where it "
+                                 f"really is (Ctrl+Z undoes)")
+        i = self._pin_drag
+        if i < 0:
+            return False
+        try:
+            self.doc.drag_pin(i, pt.x(), pt.y(), finished=ev.isFinish())
+        except SimsError as e:
+            self._pin_drag = -1
+            self.status.emit(str(e))
+            return True
+        if ev.isFinish():
+            self._pin_drag = -1
+            self.status.emit(f"Viewpoint {i + 1} pinned at ({pt.x():.2f}, {pt.y():.2f}); "
+                             f"the route is solved again to meet it")
         return True
 
     def cancel_alignment(self):

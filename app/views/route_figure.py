@@ -29,10 +29,12 @@ CURSOR = "#CC79A7"         # the signal plots' time cursor on the route
 
 LIGHT = dict(background="#fbfbf8", path="#5b5b5b", dots="#3a3a3a", gap="#b00020",
              outline="#202020", arrow="#111111", arrow_halo="#ffffff", text="#202020",
-             start="#ffffff", selected="#111111", axis="#404040")
+             start="#ffffff", selected="#111111", axis="#404040", walked="#9a9a9a",
+             pin="#7a1fa2")
 DARK = dict(background="#1d1f21", path="#a8a8a8", dots="#d0d0d0", gap="#ff6f6f",
             outline="#f0f0f0", arrow="#ffffff", arrow_halo="#000000", text="#e8e8e8",
-            start="#1d1f21", selected="#ffffff", axis="#c8c8c8")
+            start="#1d1f21", selected="#ffffff", axis="#c8c8c8", walked="#6a6a6a",
+            pin="#e0a0ff")
 
 
 def _map_points(tr: QTransform, x: np.ndarray, y: np.ndarray):
@@ -444,10 +446,19 @@ class RouteFigure:
         self.end_label = pg.TextItem("end", anchor=(-0.25, -0.1), color=LIGHT["text"])
         self.markers = Markers()
         self.arrow = Arrow()
+        # a corrected route (processing.correction): the route as walked, faint beneath it,
+        # and a ring round each pinned marker
+        self.walked = pg.PlotCurveItem(pen=pg.mkPen(LIGHT["walked"], width=1.2,
+                                                    style=Qt.PenStyle.DotLine))
+        self.walked.setVisible(False)
+        self.pins = pg.ScatterPlotItem(pxMode=True, symbol="o", size=2 * MARKER_RADIUS + 12,
+                                       brush=pg.mkBrush(0, 0, 0, 0),
+                                       pen=pg.mkPen(LIGHT["pin"], width=3))
+        self._start = (0.0, 0.0)
         # z order: path, dots, gap, ends, (a view's own item at 4), markers, arrow; a view
         # adds its own items above them (`RouteView`: the replay and the time cursor)
-        for z, item in ((0, self.path), (1, self.dots), (2, self.gap), (3, self.ends),
-                        (5, self.markers), (6, self.arrow)):
+        for z, item in ((-1, self.walked), (0, self.path), (1, self.dots), (2, self.gap),
+                        (3, self.ends), (5, self.markers), (5.5, self.pins), (6, self.arrow)):
             item.setZValue(z)
             self.vb.addItem(item)
         self.vb.addItem(self.plan_item)
@@ -464,6 +475,8 @@ class RouteFigure:
         self.path.setPen(pg.mkPen(c["path"], width=1.5))
         self.dots.set_colour(c["dots"])
         self.gap.setPen(pg.mkPen(c["gap"], width=2, style=Qt.PenStyle.DashLine))
+        self.walked.setPen(pg.mkPen(c["walked"], width=1.2, style=Qt.PenStyle.DotLine))
+        self.pins.setPen(pg.mkPen(c["pin"], width=3))
         self.markers.outline.setColor(QColor(c["outline"]))
         self.markers.sel_pen.setColor(QColor(c["selected"]))
         self.arrow.pen.setColor(QColor(c["arrow"]))
@@ -504,23 +517,34 @@ class RouteFigure:
         # segments cost a paint more than the 50 ms the window may stall
         self.path.setData(xs, ys, antialias=len(xs) < RoutePath.LONG)
         self.dots.set_points(xs[1:], ys[1:])
+        self._start = (float(xs[0]), float(ys[0]))
         end = (mx[-1], my[-1]) if len(mx) else (float(xs[-1]), float(ys[-1]))
-        self.gap.setData([end[0], 0.0], [end[1], 0.0])
+        self.gap.setData([end[0], self._start[0]], [end[1], self._start[1]])
         self.set_ends(float(xs[-1]), float(ys[-1]))
         self.markers.set_markers(mx, my, cats, visible, brushes)
         self.markers.set_selected(selected)
         return self.set_unit(unit)
 
+    def set_correction(self, walked=None, pinned=()):
+        """The route as walked (its vertices, faint beneath the corrected one; None: not
+        drawn) and the pinned viewpoints' positions [(x, y)], ringed."""
+        if walked is None:
+            self.walked.setVisible(False)
+        else:
+            self.walked.setData(*walked)
+            self.walked.setVisible(True)
+        self.pins.setData([p[0] for p in pinned], [p[1] for p in pinned])
+
     def set_ends(self, x: float, y: float):
-        """The start (the origin) and the end of the path at (x, y)."""
+        """The start and the end of the path at (x, y)."""
         c = self.colours
         self._end = (x, y)
-        self.ends.setData([{"pos": (0.0, 0.0), "symbol": "s", "size": 13,
+        self.ends.setData([{"pos": self._start, "symbol": "s", "size": 13,
                             "brush": pg.mkBrush(c["start"]), "pen": pg.mkPen(c["outline"],
                                                                              width=2)},
                            {"pos": (x, y), "symbol": "t1", "size": 13,
                             "brush": pg.mkBrush(c["outline"]), "pen": pg.mkPen(c["outline"])}])
-        self.start_label.setPos(0.0, 0.0)
+        self.start_label.setPos(*self._start)
         self.end_label.setPos(x, y)
 
     def set_plan(self, plan):

@@ -6,7 +6,10 @@ from __future__ import annotations
 def process_json(p, evaluation=None, match=None, photos_dir=None) -> dict:
     """The `sims process` JSON of SPEC §4 for a Processed walk: with `evaluation` (against
     reference annotations) as its `evaluation`, and with a photo `match` (of the folder
-    `photos_dir`) its photos' files, angles of view and `photo_match` filled in."""
+    `photos_dir`) its photos' files, angles of view and `photo_match` filled in. A route
+    corrected with constraints gives its corrected steps and viewpoints, with `units`,
+    `constraints` (each with its residual), `correction` and the `uncorrected` route;
+    `loop_closure` and `path_length` stay those of the route as walked (the measurement)."""
     walk, route = p.walk, p.route
     rec = walk.records
     dec = walk.decode.summary() if walk.decode is not None else {
@@ -40,7 +43,15 @@ def process_json(p, evaluation=None, match=None, photos_dir=None) -> dict:
                         "unmatched_snapshots": [int(r) for vp in route.viewpoints
                                                 for r in vp.records.tolist()]},
         "notes": p.notes,
+        "units": p.units,
     }
+    if p.correction is not None:
+        from ..processing.correction import corrected_json
+        out.update(corrected_json(p.walked, p.correction, p.constraints))
+        walked = p.walked
+        out["loop_closure"] = {"error": round(walked.loop_closure_error, 4),
+                               "percent_of_path": round(walked.loop_closure_percent, 3)}
+        out["path_length"] = round(walked.path_length, 4)
     if evaluation is not None:
         out["evaluation"] = evaluation
     if match is not None:

@@ -86,12 +86,24 @@ def cmd_process(args) -> int:
     from ..processing.pipeline import process
     from ..processing.walk import Walk
 
+    from ..processing import correction
+
     settings = _settings_from(args)
+    constraints = correction.Constraints(closed=bool(args.closed))
+    for text in args.pin or []:
+        constraints = constraints.pin(*correction.parse_pin(text))
+    for text in args.same or []:
+        constraints = constraints.same_place(*correction.parse_same(text))
     out_guard = _guard(args, settings)
     if args.json not in (None, "-"):
         out_guard.check(args.json)
     walk = Walk.load(args.log)
     p = process(walk, settings)
+    if constraints:
+        try:
+            correction.check(p.route, constraints)
+        except SimsError as e:
+            raise SimsError(f"{args.log}: {e}") from None
     evaluation = None
     if args.reference:
         from ..analysis.evaluation import evaluate
@@ -107,12 +119,14 @@ def cmd_process(args) -> int:
             _warn(problem)
         for note in match.notes:
             _warn(note)
+    if constraints:         # after the evaluation, which is of the route as walked
+        p = correction.apply(p, constraints)
     for note in p.notes:
         _warn(note)
     out = process_json(p, evaluation, match, args.photos)
     _write_json(out, args.json, out_guard)
     if args.json not in (None, "-"):
-        r = p.route
+        r = p.walked
         unit = route_unit(settings)
         line = (f"{walk.source}: {len(walk)} records, {walk.duration_s:.0f} s; method "
                 f"{p.method}: {len(r.steps)} steps, path {r.path_length:.1f} {unit}, "
@@ -121,6 +135,10 @@ def cmd_process(args) -> int:
         if r.steps.calibration is not None:
             line += "; " + r.steps.calibration.describe().replace(
                 " (step_calibration=auto)", "")
+        if p.correction is not None:
+            res = [c.residual for c in p.correction.residuals]
+            line += (f"; corrected with {len(res)} constraint{'s' if len(res) > 1 else ''} "
+                     f"(in {p.units}; largest residual {max(res):.2f} {p.units})")
         if match is not None:
             line += (f"; photos: {len(match.pairs)} matched, offset "
                      + ("unknown" if match.offset_s is None else f"{match.offset_s:.1f} s"))
@@ -308,6 +326,13 @@ def build_parser() -> argparse.ArgumentParser:
     _settings_args(pr)
     pr.add_argument("--reference", metavar="ELAN.txt",
                     help="evaluate against reference annotations (ELAN export)")
+    pr.add_argument("--pin", action="append", metavar="I=X,Y",
+                    help="viewpoint I (0-based) is really at X, Y metres (x east, y north; "
+                         "repeatable): the route is solved again to meet it")
+    pr.add_argument("--closed", action="store_true",
+                    help="the walk ends where it began: the route is solved again to close")
+    pr.add_argument("--same", action="append", metavar="I=J",
+                    help="viewpoints I and J are the same spot (repeatable)")
     pr.add_argument("--json", metavar="OUT.json", default="-",
                     help="write the JSON here (default: stdout)")
     pr.set_defaults(func=cmd_process)

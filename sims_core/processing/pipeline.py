@@ -31,10 +31,35 @@ class Processed:
     gyro_bias: float             # the offset actually applied (°/s)
     route: Route
     notes: list = field(default_factory=list)
+    # with the inspector's constraints (processing.correction.apply): the route as walked,
+    # the correction's solution and the constraints; `route` is then the corrected one
+    uncorrected: Route | None = None
+    correction: object = None
+    constraints: object = None
 
     @property
     def steps(self) -> Steps:
         return self.route.steps
+
+    def as_walked(self) -> "Processed":
+        """This walk processed, without the correction (the route as walked)."""
+        if self.uncorrected is None:
+            return self
+        from .correction import without_correction
+        return without_correction(self)
+
+    @property
+    def walked(self) -> Route:
+        """The route as dead reckoning drew it, before any correction."""
+        return self.uncorrected if self.uncorrected is not None else self.route
+
+    @property
+    def units(self) -> str:
+        """The unit of the route's coordinates: "m", or "steps" for unit strides (metres
+        once two pins or more have scaled it)."""
+        from .steps import route_unit
+        return self.correction.units if self.correction is not None \
+            else route_unit(self.settings)
 
 
 def process(walk: Walk, settings: Settings = None, method: str = None,

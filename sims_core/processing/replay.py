@@ -32,7 +32,7 @@ def walker_at(processed, t_s: float) -> dict:
     rec = max(rec, 0)
     step_t = t[route.steps.idx] if len(route.steps) else np.zeros(0)
     k = int(np.searchsorted(step_t, tt, side="right"))     # steps taken by tt
-    x, y = (float(route.x[k - 1]), float(route.y[k - 1])) if k > 0 else (0.0, 0.0)
+    x, y = (float(route.x[k - 1]), float(route.y[k - 1])) if k > 0 else route.start
     h = processed.heading
     heading = float(np.mod(h[rec], 360.0)) if len(h) > rec and np.isfinite(h[rec]) else None
     return {"t_s": tt, "x": x, "y": y, "heading": heading, "record": rec, "steps": k}

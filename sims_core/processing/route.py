@@ -4,7 +4,8 @@ Each step advances the position by its stride along the heading at the step's re
 (x east, y north, start at the origin). Photos with no step between them form one
 composite; its viewpoint is the route position at the last step before them. The loop
 closure error is the distance from the start to the final viewpoint (or, with no photos,
-the end of the route), also as a percentage of the path length.
+the end of the route), also as a percentage of the path length. A route corrected with the
+inspector's constraints (`correction`) may start elsewhere: `Route.start`.
 """
 from __future__ import annotations
 
@@ -31,6 +32,7 @@ class Route:
     y: np.ndarray
     step_heading: np.ndarray   # heading used for each step, degrees 0..360
     viewpoints: list = field(default_factory=list)
+    start: tuple = (0.0, 0.0)  # the position before the first step (moved by a correction)
 
     @property
     def path_length(self) -> float:
@@ -38,12 +40,12 @@ class Route:
 
     @property
     def end(self) -> tuple:
-        return (float(self.x[-1]), float(self.y[-1])) if len(self.x) else (0.0, 0.0)
+        return (float(self.x[-1]), float(self.y[-1])) if len(self.x) else self.start
 
     @property
     def loop_closure_error(self) -> float:
         p = (self.viewpoints[-1].x, self.viewpoints[-1].y) if self.viewpoints else self.end
-        return float(np.hypot(*p))
+        return float(np.hypot(p[0] - self.start[0], p[1] - self.start[1]))
 
     @property
     def loop_closure_percent(self) -> float:
