@@ -144,7 +144,7 @@ def constraint_words(doc) -> str:
              if r["residual"] is not None]
     c = p.correction
     line = "; ".join(parts) + (f"; scale {c.scale:.3f}, turned {c.rotation_deg:.1f}°"
-                               if len(p.constraints.pins) >= 2 else "")
+                               if (c.scale, c.rotation_deg) != (1.0, 0.0) else "")
     return line + (" — " + "; ".join(c.problems) if c.problems else "") + \
         ". The faint dotted line is the route as walked."
 
@@ -318,7 +318,7 @@ def route_image(doc, width: int = ROUTE_WIDTH):
         fig.set_route(xs, ys, mx, my, doc.marker_cats, doc.categories_shown(), brushes, -1,
                       doc.processed.units)
         if doc.processed.correction is not None:        # the route as walked, and pins
-            pins = [(float(mx[i]), float(my[i])) for i, _x, _y in doc.constraints.pins]
+            pins = doc.pinned_positions()
             fig.set_correction(doc.route_xy(walked=True), pins)
         fig.set_plan(doc.plan)
         fig.fit()

@@ -423,7 +423,49 @@ class Document(TaskHost):
                 out.append({"kind": "same", "what": (i, j), "residual": None,
                             "units": units,
                             "text": f"viewpoints {i + 1} and {j + 1} are the same place"})
+            for k, x, y in self.constraints.points:
+                out.append({"kind": "point", "what": (k,), "residual": None, "units": units,
+                            "text": f"the route after step {k} pinned at ({x:.2f}, {y:.2f}) m"})
         return out
+
+    def pinned_positions(self) -> list:
+        """Where the corrected route's pinned viewpoints and points are drawn: [(x, y)]."""
+        p = self.processed
+        if p is None or p.correction is None:
+            return []
+        r = p.route
+        vps = r.viewpoints
+        xs = np.concatenate(([r.start[0]], r.x))
+        ys = np.concatenate(([r.start[1]], r.y))
+        return ([(float(vps[i].x), float(vps[i].y)) for i, _x, _y in self.constraints.pins
+                 if i < len(vps)]
+                + [(float(xs[k]), float(ys[k])) for k, _x, _y in self.constraints.points
+                   if k < len(xs)])
+
+    def unpin_point(self, node: int) -> None:
+        self.set_constraints(self.constraints.unpin_point(int(node)),
+                             f"unpin the route after step {int(node)}")
+
+    def drag_point(self, node: int, x: float, y: float, finished: bool = False) -> None:
+        """Any point of the route (node: 0 the start, k after step k) dragged to (x, y):
+        as `drag_pin`, one undoable step when the drag finishes."""
+        if self.processed is None:
+            return
+        if self._drag_from is None:
+            self._drag_from = self.constraints
+            correction.check(self.processed.walked,
+                             self.constraints.pin_point(int(node), x, y))
+        new = self._drag_from.pin_point(int(node), float(x), float(y))
+        if not finished:
+            self._set_constraints(new)
+            return
+        old, self._drag_from = self._drag_from, None
+        self.constraints = old
+        if new != old:
+            self.undo_stack.push(ConstraintsCommand(
+                self, old, new, f"pin the route after step {int(node)} at ({x:.2f}, {y:.2f})"))
+        else:
+            self._set_constraints(old)
 
     # --- reference annotations (the lab's ground truth) -----------------------------------
     def load_reference(self, path: str) -> None:
@@ -827,6 +869,8 @@ class Document(TaskHost):
 
 def _constraint_words(r) -> str:
     """A constraint (correction.Residual) in the panel's words, viewpoints numbered from 1."""
+    if r.kind == "point":
+        return r.describe() + " m"
     if r.kind == "pin":
         return f"viewpoint {r.what[0] + 1} pinned at ({r.target[0]:.2f}, {r.target[1]:.2f}) m"
     if r.kind == "closed":

@@ -179,6 +179,8 @@ class ConstraintsPanel(QWidget):
         try:
             if kind == "pin":
                 d.unpin(what[0])
+            elif kind == "point":
+                d.unpin_point(what[0])
             elif kind == "closed":
                 d.set_closed(False)
             else:
@@ -291,7 +293,7 @@ class ConstraintsPanel(QWidget):
             c = p.correction
             words = (f"Corrected route in {p.units}"
                      + (f": scale {c.scale:.3f}, turned {c.rotation_deg:.1f}°"
-                        if len(d.constraints.pins) >= 2 else "")
+                        if (c.scale, c.rotation_deg) != (1.0, 0.0) else "")
                      + f"; the most one step moved: {c.step_misfit:.2f} {p.units}.")
             self.info.setText(words + ("\n" + "\n".join(c.problems) if c.problems else ""))
         elif len(p.route.steps) == 0:

@@ -84,6 +84,7 @@ class RouteView(QWidget):
         self._align = None          # None | "start" | "drag"
         self._drag_pixel = None
         self._pin_drag = -1         # the marker being dragged to pin it (-1: none)
+        self._point_drag = -1       # the route's point dragged with Shift to pin it
         self.show_walked = True     # a corrected route shows the route as walked beneath
         self.vb.click_handler = self._clicked
         self.vb.drag_handler = self._dragged
@@ -153,10 +154,7 @@ class RouteView(QWidget):
         p = doc.processed
         walked = doc.route_xy(walked=True) if (p is not None and p.uncorrected is not None
                                                and self.show_walked) else None
-        pinned = [(float(self._mx[i]), float(self._my[i])) for i, _x, _y
-                  in doc.constraints.pins if i < len(self._mx)] \
-            if p is not None and p.correction is not None else []
-        self.figure.set_correction(walked, pinned)
+        self.figure.set_correction(walked, doc.pinned_positions())
 
     def set_show_walked(self, on: bool):
         self.show_walked = bool(on)
@@ -364,28 +362,52 @@ class RouteView(QWidget):
                              f"turned {p.rotation_deg():.1f}°")
         return True
 
+    def node_at(self, view_pt, radius_px: float = 8.0) -> int:
+        """The route's point (0: the start, k: after step k) under a view point, or -1."""
+        if self.doc.processed is None or self._load_pending:
+            return -1
+        xs, ys = self.doc.route_xy()
+        px = self.vb.viewPixelSize()
+        d = np.hypot((xs - view_pt.x()) / px[0], (ys - view_pt.y()) / px[1])
+        k = int(np.argmin(d)) if len(d) else -1
+        return k if k >= 0 and d[k] <= radius_px else -1
+
     def _drag_marker(self, ev, pt) -> bool:
         """A drag that starts on a marker pins it where it is let go (the route follows
-        while it moves); a drag anywhere else pans as before."""
+        while it moves); with Shift, a drag that starts on the route pins that point of it;
+        a drag anywhere else pans as before."""
         from sims_core.errors import SimsError
         if ev.isStart():
-            self._pin_drag = self.marker_at(self.vb.mapSceneToView(ev.buttonDownScenePos()))
+            at = self.vb.mapSceneToView(ev.buttonDownScenePos())
+            self._pin_drag, self._point_drag = -1, -1
+            if ev.modifiers() & Qt.KeyboardModifier.ShiftModifier:
+                self._point_drag = self.node_at(at)
+            else:
+                self._pin_drag = self.marker_at(at)
             if self._pin_drag >= 0:
                 self.status.emit(f"Pinning viewpoint {self._pin_drag + 1}: let go where it "
                                  f"really is (Ctrl+Z undoes)")
-        i = self._pin_drag
-        if i < 0:
+            elif self._point_drag >= 0:
+                self.status.emit("Pinning this point of the route: let go where it really "
+                                 "is (Ctrl+Z undoes)")
+        i, k = self._pin_drag, self._point_drag
+        if i < 0 and k < 0:
             return False
         try:
-            self.doc.drag_pin(i, pt.x(), pt.y(), finished=ev.isFinish())
+            if i >= 0:
+                self.doc.drag_pin(i, pt.x(), pt.y(), finished=ev.isFinish())
+            else:
+                self.doc.drag_point(k, pt.x(), pt.y(), finished=ev.isFinish())
         except SimsError as e:
-            self._pin_drag = -1
+            self._pin_drag = self._point_drag = -1
             self.status.emit(str(e))
             return True
         if ev.isFinish():
-            self._pin_drag = -1
-            self.status.emit(f"Viewpoint {i + 1} pinned at ({pt.x():.2f}, {pt.y():.2f}); "
-                             f"the route is solved again to meet it")
+            self._pin_drag = self._point_drag = -1
+            what = f"Viewpoint {i + 1}" if i >= 0 else \
+                ("The start" if k == 0 else f"The route after step {k}")
+            self.status.emit(f"{what} pinned at ({pt.x():.2f}, {pt.y():.2f}); the route is "
+                             f"solved again to meet it")
         return True
 
     def cancel_alignment(self):

@@ -71,21 +71,38 @@ class Constraints:
     pins: tuple = ()          # ((viewpoint, x_m, y_m), ...) in the order given
     closed: bool = False
     same: tuple = ()          # ((i, j), ...) with i < j
+    points: tuple = ()        # ((route node, x_m, y_m), ...): any point of the route pinned
+    #                           (node 0: the start, k: the position after step k)
 
     def __bool__(self) -> bool:
-        return bool(self.pins or self.closed or self.same)
+        return bool(self.pins or self.closed or self.same or self.points)
+
+    def _with(self, **kw) -> "Constraints":
+        from dataclasses import replace
+        return replace(self, **kw)
 
     def pin(self, i: int, x: float, y: float) -> "Constraints":
         if not (math.isfinite(x) and math.isfinite(y)):
             raise SimsError(f"a pin needs finite coordinates in metres (got {x}, {y})")
         pins = tuple(p for p in self.pins if p[0] != i) + ((int(i), float(x), float(y)),)
-        return Constraints(pins, self.closed, self.same)
+        return self._with(pins=pins)
 
     def unpin(self, i: int) -> "Constraints":
-        return Constraints(tuple(p for p in self.pins if p[0] != i), self.closed, self.same)
+        return self._with(pins=tuple(p for p in self.pins if p[0] != i))
+
+    def pin_point(self, node: int, x: float, y: float) -> "Constraints":
+        """The route's point `node` (0: the start, k: after step k) is at (x, y) metres."""
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise SimsError(f"a pin needs finite coordinates in metres (got {x}, {y})")
+        pts = tuple(p for p in self.points if p[0] != node) + ((int(node), float(x),
+                                                                float(y)),)
+        return self._with(points=pts)
+
+    def unpin_point(self, node: int) -> "Constraints":
+        return self._with(points=tuple(p for p in self.points if p[0] != node))
 
     def with_closed(self, on: bool) -> "Constraints":
-        return Constraints(self.pins, bool(on), self.same)
+        return self._with(closed=bool(on))
 
     def same_place(self, i: int, j: int) -> "Constraints":
         i, j = sorted((int(i), int(j)))
@@ -93,11 +110,11 @@ class Constraints:
             raise SimsError(f"viewpoint {i} is the same place as itself; choose two")
         if (i, j) in self.same:
             return self
-        return Constraints(self.pins, self.closed, self.same + ((i, j),))
+        return self._with(same=self.same + ((i, j),))
 
     def not_same_place(self, i: int, j: int) -> "Constraints":
         pair = tuple(sorted((int(i), int(j))))
-        return Constraints(self.pins, self.closed, tuple(p for p in self.same if p != pair))
+        return self._with(same=tuple(p for p in self.same if p != pair))
 
     def pinned(self, i: int):
         """(x, y) where viewpoint i is pinned, or None."""
@@ -108,7 +125,8 @@ class Constraints:
 
     def to_json(self) -> dict:
         return {"pins": [{"viewpoint": i, "x": x, "y": y} for i, x, y in self.pins],
-                "closed": self.closed, "same": [[i, j] for i, j in self.same]}
+                "closed": self.closed, "same": [[i, j] for i, j in self.same],
+                "points": [{"node": k, "x": x, "y": y} for k, x, y in self.points]}
 
     @classmethod
     def from_json(cls, d, where: str = "constraints") -> "Constraints":
@@ -125,6 +143,8 @@ class Constraints:
             for pair in d.get("same", []) or []:
                 i, j = pair
                 c = c.same_place(_index(i), _index(j))
+            for p in d.get("points", []) or []:
+                c = c.pin_point(_index(p["node"]), _number(p["x"]), _number(p["y"]))
         except SimsError as e:
             raise SimsError(f"{where}: {e}") from None
         except (KeyError, TypeError, ValueError):
@@ -179,8 +199,8 @@ def parse_same(text: str) -> tuple:
 
 @dataclass
 class Residual:
-    kind: str                 # pin | closed | same
-    what: tuple               # (viewpoint,) | () | (i, j)
+    kind: str                 # pin | closed | same | point
+    what: tuple               # (viewpoint,) | () | (i, j) | (node,)
     residual: float           # how far it is left from holding, route units
     target: tuple = ()        # a pin's (x, y)
 
@@ -188,6 +208,8 @@ class Residual:
         d = {"kind": self.kind, "residual": round(float(self.residual), 4)}
         if self.kind == "pin":
             d.update(viewpoint=self.what[0], x=self.target[0], y=self.target[1])
+        elif self.kind == "point":
+            d.update(node=self.what[0], x=self.target[0], y=self.target[1])
         elif self.kind == "same":
             d.update(viewpoints=list(self.what))
         return d
@@ -195,6 +217,10 @@ class Residual:
     def describe(self) -> str:
         if self.kind == "pin":
             return f"viewpoint {self.what[0]} pinned at ({self.target[0]:.2f}, {self.target[1]:.2f})"
+        if self.kind == "point":
+            return (f"the route after step {self.what[0]} pinned at ({self.target[0]:.2f}, "
+                    f"{self.target[1]:.2f})" if self.what[0] else
+                    f"the start pinned at ({self.target[0]:.2f}, {self.target[1]:.2f})")
         if self.kind == "closed":
             return "the walk ends where it began"
         return f"viewpoints {self.what[0]} and {self.what[1]} are the same place"
@@ -221,15 +247,32 @@ def _vp_node(vp) -> int:
     return int(vp.after_step) + 1
 
 
+def _anchors(route, constraints: Constraints) -> list:
+    """Every pinned position as (node, x, y): the viewpoints' pins, then the points'."""
+    return _anchor_nodes(route.viewpoints, constraints)
+
+
+def _anchor_nodes(vps, constraints: Constraints) -> list:
+    return ([(_vp_node(vps[i]), x, y) for i, x, y in constraints.pins]
+            + [(k, x, y) for k, x, y in constraints.points])
+
+
+def _dr_nodes(route) -> np.ndarray:
+    """The route's positions as walked by node: the start, then after each step."""
+    return np.column_stack((np.concatenate(([route.start[0]], route.x)),
+                            np.concatenate(([route.start[1]], route.y))))
+
+
 def similarity_from_pins(route, constraints: Constraints):
     """The 2×2 similarity (scale and rotation) that best takes the pinned viewpoints'
     dead-reckoned positions onto their pins, least squares about their centroids; None
     with fewer than two pins or pins at one dead-reckoned place (then only moved)."""
-    if len(constraints.pins) < 2:
+    anchors = _anchors(route, constraints)
+    if len(anchors) < 2:
         return None
-    vps = route.viewpoints
-    p = np.array([(vps[i].x, vps[i].y) for i, _x, _y in constraints.pins])
-    q = np.array([(x, y) for _i, x, y in constraints.pins])
+    nodes = _dr_nodes(route)
+    p = np.array([nodes[k] for k, _x, _y in anchors])
+    q = np.array([(x, y) for _k, x, y in anchors])
     pc, qc = p - p.mean(axis=0), q - q.mean(axis=0)
     zp, zq = pc[:, 0] + 1j * pc[:, 1], qc[:, 0] + 1j * qc[:, 1]
     den = float(np.sum(np.abs(zp) ** 2))
@@ -257,6 +300,11 @@ def check(route, constraints: Constraints) -> None:
             if not 0 <= k < n_vp:
                 raise SimsError(f"viewpoint {k} does not exist: the walk has {n_vp} "
                                 f"viewpoints")
+    n = len(route.steps)
+    for k, _x, _y in constraints.points:
+        if not 0 <= k <= n:
+            raise SimsError(f"point {k} of the route does not exist: it has {n + 1} (the "
+                            f"start and one after each step)")
 
 
 def _solve(d, vps, constraints, free, th0, ds0, scale_sigma=None):
@@ -312,11 +360,11 @@ def _solve(d, vps, constraints, free, th0, ds0, scale_sigma=None):
         row([(2, 1 / (START_ROT_FREE if free else START_ROT))], 0.0)
         row([(3, 1 / (scale_sigma or (START_SCALE_FREE if free else START_SCALE)))], 0.0)
     c = 1.0 / CONSTRAINT_SIGMA_M
-    if not constraints.pins:        # the start stays where it is
+    anchors = _anchor_nodes(vps, constraints)
+    if not anchors:                 # the start stays where it is
         row([(0, c)], 0.0)
         row([(1, c)], 0.0)
-    for i, x, y in constraints.pins:
-        q = _vp_node(vps[i])
+    for q, x, y in anchors:
         row([(4 * q, c)], x * c)
         row([(4 * q + 1, c)], y * c)
     if constraints.closed:
@@ -402,10 +450,11 @@ def _cost(d, vps, constraints, free, pos, th, ds, scale_sigma=None) -> float:
         total += (th[0] / (START_ROT_FREE if free else START_ROT)) ** 2
         total += (ds[0] / (scale_sigma or (START_SCALE_FREE if free else START_SCALE))) ** 2
     c2 = 1.0 / CONSTRAINT_SIGMA_M ** 2
-    if not constraints.pins:
+    anchors = _anchor_nodes(vps, constraints)
+    if not anchors:
         total += c2 * float(pos[0] @ pos[0])
-    for i, x, y in constraints.pins:
-        q = pos[_vp_node(vps[i])] - (x, y)
+    for k, x, y in anchors:
+        q = pos[k] - (x, y)
         total += c2 * float(q @ q)
     if constraints.closed:
         q = pos[n] - pos[0]
@@ -425,7 +474,7 @@ def correct(route, constraints: Constraints, unit: str, stride_m: float = 0.65) 
     s = route.steps.stride.astype(np.float64)
     d = np.column_stack((s * np.sin(h), s * np.cos(h)))          # east, north
     vps = route.viewpoints
-    free = len(constraints.pins) >= 2
+    free = len(constraints.pins) + len(constraints.points) >= 2
     m0 = similarity_from_pins(route, constraints) if free else None
     own = 1.0 if unit == "m" else float(stride_m)      # the route's scale as walked
     if free and m0 is None:
@@ -476,6 +525,9 @@ def correct(route, constraints: Constraints, unit: str, stride_m: float = 0.65) 
     for i, j in constraints.same:
         out.residuals.append(Residual("same", (i, j),
                                       float(np.hypot(*(vp_xy[i] - vp_xy[j])))))
+    for k, x, y in constraints.points:
+        out.residuals.append(Residual("point", (k,), float(np.hypot(*(pos[k] - (x, y)))),
+                                      (x, y)))
     if n:       # how far the solution had to move a step from what was measured
         c0, s0 = np.cos(th), np.sin(th)
         f = (1.0 + ds)[:, None] * np.column_stack((c0 * d[:, 0] - s0 * d[:, 1],

@@ -14,24 +14,24 @@ from sims_core.errors import SimsError
 from tests.conftest import SAMPLE, SIMS
 
 
-def _mouse(widget, kind, pt, buttons):
+def _mouse(widget, kind, pt, buttons, mods=Qt.KeyboardModifier.NoModifier):
     types = {"press": QEvent.Type.MouseButtonPress, "move": QEvent.Type.MouseMove,
              "release": QEvent.Type.MouseButtonRelease}
     button = Qt.MouseButton.NoButton if kind == "move" else Qt.MouseButton.LeftButton
     ev = QMouseEvent(types[kind], QPointF(pt), widget.mapToGlobal(QPointF(pt)), button,
-                     buttons, Qt.KeyboardModifier.NoModifier)
+                     buttons, mods)
     QApplication.sendEvent(widget, ev)
 
 
-def _drag(win, qtbot, a, b, moves=12):
+def _drag(win, qtbot, a, b, moves=12, mods=Qt.KeyboardModifier.NoModifier):
     vp = win.window.route.plot.viewport()
     held = Qt.MouseButton.LeftButton
-    _mouse(vp, "move", a, Qt.MouseButton.NoButton)
-    _mouse(vp, "press", a, held)
+    _mouse(vp, "move", a, Qt.MouseButton.NoButton, mods)
+    _mouse(vp, "press", a, held, mods)
     for k in range(1, moves + 1):
-        _mouse(vp, "move", a + (b - a) * (k / moves), held)
+        _mouse(vp, "move", a + (b - a) * (k / moves), held, mods)
         qtbot.wait(5)
-    _mouse(vp, "release", b, Qt.MouseButton.NoButton)
+    _mouse(vp, "release", b, Qt.MouseButton.NoButton, mods)
     win.wait()
 
 
@@ -88,6 +88,29 @@ def test_dragging_a_marker_pins_it_in_one_undoable_step(win, qtbot):
     r0 = route.vb.viewRange()
     _drag(win, qtbot, route.data_to_widget(-1.8, 3.4), route.data_to_widget(-1.0, 3.0))
     assert not win.doc.constraints and route.vb.viewRange() != r0
+
+
+def test_shift_dragging_the_route_pins_that_point_of_it(win, qtbot):
+    route = win.window.route
+    r = win.doc.processed.route
+    k = 30                                      # the position after step 30
+    x, y = float(r.x[k - 1]), float(r.y[k - 1])
+    if win.window.route.marker_at(QPointF(x, y), 30) >= 0:
+        k, x, y = 27, float(r.x[26]), float(r.y[26])
+    target = (x - 0.6, y + 0.4)
+    _drag(win, qtbot, route.data_to_widget(x, y), route.data_to_widget(*target),
+          mods=Qt.KeyboardModifier.ShiftModifier)
+    (node, px, py), = win.doc.constraints.points
+    assert node == k and (px, py) == pytest.approx(target, abs=0.05)
+    c = win.doc.processed.route
+    assert (c.x[k - 1], c.y[k - 1]) == pytest.approx(target, abs=0.05)
+    rows = win.constraints()
+    assert rows[0]["kind"] == "point" and f"after step {k}" in rows[0]["text"]
+    panel = win.window.constraints
+    panel.tree.setCurrentItem(panel.tree.topLevelItem(0))
+    panel.remove.click()
+    win.wait()
+    assert not win.doc.constraints
 
 
 def test_typed_pin_and_same_place_from_the_panel(win, qtbot, monkeypatch):

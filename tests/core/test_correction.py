@@ -137,6 +137,16 @@ def test_a_route_in_steps_is_scaled_to_metres_by_two_pins(tmp_path):
     assert _rms(got.viewpoints, true) < 0.02 * p.route.path_length * got.scale
 
 
+def test_any_point_of_the_route_can_be_pinned(sample):
+    r = sample.route
+    got = correct(r, Constraints().pin_point(0, 5.0, 5.0).pin(10, 6.0, 7.0), "m")
+    assert got.start == pytest.approx((5.0, 5.0), abs=0.01)
+    assert [x.kind for x in got.residuals] == ["pin", "point"]
+    assert got.residuals[1].to_json()["node"] == 0
+    with pytest.raises(SimsError, match="point 999 of the route does not exist"):
+        correct(r, Constraints().pin_point(999, 0, 0), "m")
+
+
 def test_same_place_pairs_meet(sample):
     r = sample.route
     got = correct(r, Constraints().same_place(1, 3).same_place(5, 7), "m")
@@ -155,7 +165,7 @@ def test_constraints_check_what_they_name(sample):
 
 
 def test_constraints_round_trip_and_refuse_damage():
-    c = Constraints().pin(2, 1.5, -3.0).with_closed(True).same_place(7, 4)
+    c = Constraints().pin(2, 1.5, -3.0).with_closed(True).same_place(7, 4).pin_point(9, 1, 2)
     assert Constraints.from_json(json.loads(json.dumps(c.to_json()))) == c
     assert Constraints.from_json(None) == Constraints()
     for bad in ([], {"pins": [{"viewpoint": "x", "x": 1, "y": 2}]},
