@@ -65,6 +65,8 @@ class MainWindow(QMainWindow):
         self.coverage = CoverageView(self.doc)
         self.constraints = ConstraintsPanel(self.doc, self)
         self.constraints.show_walked.toggled.connect(self.route.set_show_walked)
+        self.route.partner.connect(lambda a, b: (self.constraints.other.setValue(b + 1),
+                                                 self.docks["constraints"].raise_()))
         self.docks = {}
         for key, title, widget, area in (
                 ("categories", "Categories", self.categories, Qt.DockWidgetArea.LeftDockWidgetArea),

@@ -23,8 +23,10 @@ class RouteViewBox(pg.ViewBox):
         super().__init__(*a, **k)
         self.click_handler = None
         self.drag_handler = None
+        self.click_modifiers = Qt.KeyboardModifier.NoModifier
 
     def mouseClickEvent(self, ev):
+        self.click_modifiers = ev.modifiers()
         if ev.button() == Qt.MouseButton.LeftButton and self.click_handler is not None:
             if self.click_handler(self.mapSceneToView(ev.scenePos())):
                 ev.accept()
@@ -43,6 +45,7 @@ class RouteView(QWidget):
     """The central view. Listens to the document; sends it selections."""
 
     status = Signal(str)          # a hint for the status bar (alignment steps)
+    partner = Signal(int, int)    # Ctrl+click on a second marker: (selected, clicked)
 
     def __init__(self, doc, parent=None):
         super().__init__(parent)
@@ -312,6 +315,12 @@ class RouteView(QWidget):
             return True
         i = self.marker_at(pt)
         if i >= 0:
+            sel = self.doc.selected
+            if self.vb.click_modifiers & Qt.KeyboardModifier.ControlModifier and 0 <= sel != i:
+                self.partner.emit(sel, i)       # a second viewpoint: the same place?
+                self.status.emit(f"Viewpoints {sel + 1} and {i + 1}: Same place as (Route "
+                                 f"constraints) says they are one spot")
+                return True
             self.doc.select_viewpoint(i)
             return True
         return False

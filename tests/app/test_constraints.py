@@ -236,3 +236,17 @@ def test_revisits_without_photos_say_what_is_needed(qtbot, tmp_path):
         assert w.window.constraints.suggest.isEnabled()
     finally:
         w.close()
+
+
+def test_ctrl_click_picks_the_second_viewpoint_of_a_same_place(win, qtbot):
+    route = win.window.route
+    win.select_viewpoint(1)
+    vp = win.doc.processed.route.viewpoints[3]
+    pt = route.data_to_widget(vp.x, vp.y).toPoint()
+    qtbot.mouseClick(route.plot.viewport(), Qt.MouseButton.LeftButton,
+                     Qt.KeyboardModifier.ControlModifier, pt)
+    win.wait()
+    assert win.doc.selected == 1 and win.window.constraints.other.value() == 4
+    win.window.constraints.same.click()
+    win.wait()
+    assert win.doc.constraints.same == ((1, 3),)
