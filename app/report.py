@@ -127,8 +127,23 @@ class _Pages:
         self.p.setPen(QColor("#000000"))
         self.y += h + 6 * self.pt
 
-    def end(self):
-        self.p.end()
+    def end(self) -> bool:
+        """Finish the PDF; False when the painter could not (the writer failed)."""
+        return bool(self.p.end())
+
+
+def _check_pdf(path: str, painted: bool, target: str) -> None:
+    """The PDF at `path` was written whole (Qt's writer reports no write error: a full disk
+    leaves it cut short), or a SimsError naming `target`."""
+    try:
+        size = os.path.getsize(path)
+        with open(path, "rb") as f:
+            f.seek(max(0, size - 64))
+            tail = f.read()
+    except OSError as e:
+        raise SimsError(f"{target}: cannot write: {e.strerror or e}") from None
+    if not painted or size == 0 or b"%%EOF" not in tail:
+        raise SimsError(f"{target}: cannot write: the PDF came out incomplete (a full disk?)")
 
 
 #: the window asks before making a report of more viewpoints than this (each is a
@@ -223,66 +238,89 @@ def gather(doc) -> dict:
 
 
 def _job(job, info, route_img, processed, match, options, outputs, path):
+    """Render the PDF into a file of its own and check it came out whole before it takes
+    the target's place: a full disk, or a device such as /dev/full, is a message and the
+    previous report stays."""
+    import shutil
+    import tempfile
+    with outputs.replace(path) as tmp:
+        special = os.path.exists(path) and not os.path.isfile(path)
+        if not special:
+            _render(job, info, route_img, processed, match, options, tmp, path)
+        else:           # a device or a pipe, written in place: render aside, then copy
+            with tempfile.TemporaryDirectory(prefix="sims-report-") as d:
+                aside = os.path.join(d, "report.pdf")
+                _render(job, info, route_img, processed, match, options, aside, path)
+                try:
+                    with open(aside, "rb") as src, open(tmp, "wb") as dst:
+                        shutil.copyfileobj(src, dst)
+                        dst.flush()
+                except OSError as e:
+                    raise SimsError(f"{path}: cannot write: {e.strerror or e}") from None
+    return path
+
+
+def _render(job, info, route_img, processed, match, options, tmp, path):
     from sims_core.photos import photowalk
     from sims_core.photos.composite import layout, render_report
     from .document.images import pil_to_qimage
-    with outputs.replace(path) as tmp:
-        writer = QPdfWriter(tmp)
-        writer.setResolution(DPI)
-        writer.setPageLayout(QPageLayout(QPageSize(QPageSize.PageSizeId.A4),
-                                         QPageLayout.Orientation.Portrait,
-                                         QMarginsF(15, 15, 15, 15),
-                                         QPageLayout.Unit.Millimeter))
-        writer.setTitle(info["title"])
-        writer.setCreator(f"SIMS {__version__}")
-        pg = _Pages(writer, info["title"])
-        try:
-            pg.text(info["title"], 16, True, 6)
-            pg.table(["", ""], [[k, v] for k, v in info["facts"]], [0.22, 0.78], 9)
-            pg.text("Route (north up; markers split into one sector per category present; "
-                    "dashed: the loop-closure gap from the final viewpoint to the start)",
-                    8.5, colour="#444444")
-            pg.image(route_img, 0.55)
-            pg.table(["category", "name", "colour", "shown"],
-                     [[n, name, col, "yes" if vis else "no"]
-                      for n, name, col, vis in info["categories"]], [0.15, 0.45, 0.2, 0.2])
-            pg.new_page()
-            pg.text("Settings used", 13, True, 4)
-            pg.table(["setting", "value", ""], info["settings"], [0.4, 0.4, 0.2], 8)
-            vps = info["viewpoints"]
-            pg.new_page()
-            for k, vp in enumerate(vps):
-                job.check()
-                job.progress(k, len(vps), f"viewpoint {vp['index'] + 1}")
-                pg.need(pg.rect.height() * 0.3)
-                pg.text(f"Viewpoint {vp['index'] + 1} at ({vp['x']:.1f}, {vp['y']:.1f}), "
-                        f"{vp['t_s']:.1f} s", 11, True, 3)
-                img = None
-                if match is not None and vp["matched"]:
-                    try:
-                        items = photowalk.viewpoint_items(processed, match, vp["index"])
-                        lay = layout(items, options)
-                        pil, drawn, notes = render_report(lay, options, cancel=job.cancelled)
-                        img = pil_to_qimage(pil) if drawn else None
-                        for note in lay.notes + notes:
-                            pg.text(note, 8, colour="#a00000")
-                    except SimsError as e:
-                        pg.text(str(e), 8, colour="#a00000")
-                if img is not None:
-                    pg.image(img, 0.32)
-                elif match is None:
-                    pg.text("(no photo folder: no composite)", 8.5, colour="#666666")
-                pg.table(["photo", "rig time", "into walk", "heading", "pitch", "category"],
-                         vp["rows"], [0.2, 0.27, 0.12, 0.11, 0.1, 0.2], 8)
-            if not vps and info["all_viewpoints"]:
-                pg.text("No viewpoint is in this report: every category is unticked "
-                        "(tick categories in the Categories panel to include theirs).", 10)
-            elif not vps:
-                pg.text("The walk has no viewpoints (no snapshots).", 10)
-            job.progress(len(vps), len(vps), "writing the PDF")
-        finally:
-            pg.end()
-    return path
+    writer = QPdfWriter(tmp)
+    writer.setResolution(DPI)
+    writer.setPageLayout(QPageLayout(QPageSize(QPageSize.PageSizeId.A4),
+                                     QPageLayout.Orientation.Portrait,
+                                     QMarginsF(15, 15, 15, 15),
+                                     QPageLayout.Unit.Millimeter))
+    writer.setTitle(info["title"])
+    writer.setCreator(f"SIMS {__version__}")
+    pg = _Pages(writer, info["title"])
+    try:
+        pg.text(info["title"], 16, True, 6)
+        pg.table(["", ""], [[k, v] for k, v in info["facts"]], [0.22, 0.78], 9)
+        pg.text("Route (north up; markers split into one sector per category present; "
+                "dashed: the loop-closure gap from the final viewpoint to the start)",
+                8.5, colour="#444444")
+        pg.image(route_img, 0.55)
+        pg.table(["category", "name", "colour", "shown"],
+                 [[n, name, col, "yes" if vis else "no"]
+                  for n, name, col, vis in info["categories"]], [0.15, 0.45, 0.2, 0.2])
+        pg.new_page()
+        pg.text("Settings used", 13, True, 4)
+        pg.table(["setting", "value", ""], info["settings"], [0.4, 0.4, 0.2], 8)
+        vps = info["viewpoints"]
+        pg.new_page()
+        for k, vp in enumerate(vps):
+            job.check()
+            job.progress(k, len(vps), f"viewpoint {vp['index'] + 1}")
+            pg.need(pg.rect.height() * 0.3)
+            pg.text(f"Viewpoint {vp['index'] + 1} at ({vp['x']:.1f}, {vp['y']:.1f}), "
+                    f"{vp['t_s']:.1f} s", 11, True, 3)
+            img = None
+            if match is not None and vp["matched"]:
+                try:
+                    items = photowalk.viewpoint_items(processed, match, vp["index"])
+                    lay = layout(items, options)
+                    pil, drawn, notes = render_report(lay, options, cancel=job.cancelled)
+                    img = pil_to_qimage(pil) if drawn else None
+                    for note in lay.notes + notes:
+                        pg.text(note, 8, colour="#a00000")
+                except SimsError as e:
+                    pg.text(str(e), 8, colour="#a00000")
+            if img is not None:
+                pg.image(img, 0.32)
+            elif match is None:
+                pg.text("(no photo folder: no composite)", 8.5, colour="#666666")
+            pg.table(["photo", "rig time", "into walk", "heading", "pitch", "category"],
+                     vp["rows"], [0.2, 0.27, 0.12, 0.11, 0.1, 0.2], 8)
+        if not vps and info["all_viewpoints"]:
+            pg.text("No viewpoint is in this report: every category is unticked "
+                    "(tick categories in the Categories panel to include theirs).", 10)
+        elif not vps:
+            pg.text("The walk has no viewpoints (no snapshots).", 10)
+        job.progress(len(vps), len(vps), "writing the PDF")
+    finally:
+        painted = pg.end()
+    del writer                   # closes the file
+    _check_pdf(tmp, painted, path)
 
 
 #: the route's image on the page, px wide; the figure's own width (as on a screen: markers,

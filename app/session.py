@@ -13,7 +13,6 @@ import os
 
 from sims_core import __version__
 from sims_core.errors import SimsError
-from sims_core.output import Outputs
 from sims_core.settings import Settings
 
 FORMAT_VERSION = 1
@@ -56,8 +55,7 @@ def to_dict(doc, session_path: str) -> dict:
 def save(doc, path: str) -> str:
     path = os.fspath(path)
     data = to_dict(doc, path)
-    out = Outputs(inputs=[doc.log_path] + ([doc.plan.path] if doc.plan else []),
-                  folders=[doc.photos_dir] if doc.photos_dir else [])
+    out = doc.outputs(for_session=True)       # never over a file the walk is made of
     out.write_text(path, json.dumps(data, indent=1) + "\n")
     doc.session_path = path
     return path

@@ -30,6 +30,34 @@ import tempfile
 from .errors import SimsError
 
 
+#: the files a walk's folder may hold beside its log that belong to the walk: its reference
+#: annotations, the rig's magnetometer calibration recording, the simulator's truth
+WALK_FOLDER_FILES = ("walk.dat", "reference.txt", "mag_calibration.dat", "distance.txt",
+                     "truth.json")
+
+
+def walk_inputs(log, settings=None, extra=()) -> list:
+    """Every file a walk is made of, as the inputs of any work on it (module docstring's
+    one rule: nothing is ever written over them): the log (a folder's walk.dat), the files
+    beside it that belong to the walk (WALK_FOLDER_FILES), the magnetometer calibration the
+    settings name, and `extra` (a reference given, a floor plan, a session, a settings
+    file). A folder of photos is not here: it is an input folder (`Outputs.add_folder`)."""
+    out = []
+    if log:
+        log = os.fspath(log)
+        out.append(log)
+        folder = log if os.path.isdir(log) else os.path.dirname(os.path.abspath(log))
+        for name in WALK_FOLDER_FILES:
+            p = os.path.join(folder, name)
+            if os.path.exists(p):
+                out.append(p)
+    cal = getattr(settings, "mag_calibration", None) if settings is not None else None
+    if isinstance(cal, str) and cal not in ("", "none"):
+        out.append(cal)
+    out.extend(os.fspath(p) for p in extra if p)
+    return out
+
+
 def _umask() -> int:
     mask = os.umask(0o022)
     os.umask(mask)

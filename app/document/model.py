@@ -815,15 +815,15 @@ class Document(TaskHost):
             self.floorPlanChanged.emit()
 
     def outputs(self, for_session=False):
-        """The core's output guard for this walk: never over the log, the plan or (for an
-        export) the session it came from, never into the photo folder."""
-        from sims_core.output import Outputs
-        inputs = [self.log_path]
-        if self.plan is not None:
-            inputs.append(self.plan.path)
-        if self.session_path and not for_session:
-            inputs.append(self.session_path)
-        return Outputs(inputs=inputs, folders=[self.photos_dir] if self.photos_dir else [])
+        """The core's output guard for this walk: never over any file the walk is made of
+        (`sims_core.output.walk_inputs`: the log, the reference and calibration beside it or
+        in use, the plan, and for an export the session it came from), never into the
+        photo folder."""
+        from sims_core.output import Outputs, walk_inputs
+        extra = [self.reference_path, self.plan.path if self.plan is not None else None,
+                 None if for_session else self.session_path]
+        return Outputs(inputs=walk_inputs(self.log_path, self.settings, extra),
+                       folders=[self.photos_dir] if self.photos_dir else [])
 
     def warm_up(self) -> Task:
         """Load the core's compiled kernels in the background (`pipeline.warm_up`)."""

@@ -142,6 +142,10 @@ def cmd_rig(args) -> int:
         def announce(port):
             print(port, flush=True)
 
+        if args.link:
+            rig.check_link(args.link)      # before the port is announced
+            import signal                  # a stop (SIGTERM) removes the link, as an end does
+            signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
         summary = rig.serve_pty(log_path, args.speed, faults, announce, link=args.link,
                                 return_after=args.return_after,
                                 log=lambda m: _say("rig", m))

@@ -21,18 +21,11 @@ def _warn(msg: str) -> None:
 
 def _guard(args, settings=None):
     """The command's outputs, guarded against every file and folder it reads."""
-    from ..output import Outputs
-    out = Outputs()
-    log = getattr(args, "log", None)
-    if log:
-        out.add_input(log)
-        if os.path.isdir(log):
-            out.add_input(os.path.join(log, "walk.dat"))
-    for name in ("reference", "settings", "recording"):
-        out.add_input(getattr(args, name, None))
-    cal = getattr(settings, "mag_calibration", None) if settings is not None else None
-    if isinstance(cal, str) and cal not in ("", "none"):
-        out.add_input(cal)
+    from ..output import Outputs, walk_inputs
+    out = Outputs(inputs=walk_inputs(
+        getattr(args, "log", None), settings,
+        [getattr(args, name, None) for name in ("reference", "settings", "recording",
+                                                 "session")]))
     photos = getattr(args, "photos", None)
     if photos:
         out.add_folder(photos)

@@ -136,6 +136,35 @@ def stream_file(log_path: str, port: str, speed: float = 1.0, baud: int = 115200
 
 # --- pseudo-terminals -----------------------------------------------------------------------
 
+def check_link(link: str) -> None:
+    """SimsError unless `link` is free for the port's symbolic link: nothing there, or a
+    link to a pseudo-terminal (an earlier run's). Never replace a file, a folder or any
+    other link (the log being streamed, say)."""
+    from ..errors import SimsError
+    if not os.path.lexists(link):
+        folder = os.path.dirname(os.path.abspath(link))
+        if not os.path.isdir(folder):
+            raise SimsError(f"{link}: its folder {folder} does not exist")
+        return
+    if not os.path.islink(link):
+        raise SimsError(f"{link}: exists and is not a link; --link names a path for a new "
+                        f"symbolic link to the port (name another)")
+    target = os.readlink(link)
+    if not target.startswith(("/dev/pts/", "/dev/tty")):
+        raise SimsError(f"{link}: is a link to {target}, not to a port; name another path")
+
+
+def remove_link(link: str | None, path: str) -> None:
+    """Remove the port's link at the end, if it still points at this run's port."""
+    if not link:
+        return
+    try:
+        if os.path.islink(link) and os.readlink(link) == path:
+            os.unlink(link)
+    except OSError:
+        pass
+
+
 def open_pty(link: str | None = None):
     """A new pseudo-terminal in raw mode: (master fd, slave path); `link` (if given) is a
     symbolic link made to point at the slave, replacing an earlier one."""
@@ -145,6 +174,7 @@ def open_pty(link: str | None = None):
     path = os.ttyname(slave)
     os.close(slave)            # the reader opens it by name; the pty lives with the master
     if link:
+        check_link(link)
         tmp = f"{link}.{os.getpid()}.new"
         try:
             os.unlink(tmp)
@@ -216,12 +246,15 @@ def serve_pty(log_path: str, speed: float = 1.0, faults: Faults | None = None,
     """Stream a log over a new pseudo-terminal: announce its path, wait for a reader,
     stream; after a hang-up come back on a new one (`link` follows) if `return_after` is
     set. At the end, wait (up to `linger_s`) for the reader to close before closing."""
+    if link:
+        check_link(link)
     data = read_bytes(log_path)
     stream = Stream(data, faults)
-    master, path = open_pty(link)
-    announce(f"{link or path}" + (f" -> {path}" if link else ""))
+    master, path = -1, None
     hangups = 0
     try:
+        master, path = open_pty(link)
+        announce(f"{link or path}" + (f" -> {path}" if link else ""))
         while True:
             wait_for_reader(master)
             why = run(lambda b: _write_all(master, b), stream, speed, log=log)
@@ -249,3 +282,5 @@ def serve_pty(log_path: str, speed: float = 1.0, faults: Faults | None = None,
     finally:
         if master >= 0:
             os.close(master)
+        if path is not None:
+            remove_link(link, path)

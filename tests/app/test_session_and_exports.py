@@ -396,6 +396,39 @@ def test_an_export_over_an_input_is_refused(sample_copy, tmp_path, qtbot):
         w.close()
 
 
+def test_the_walks_reference_and_calibration_are_inputs_of_every_export(sample_copy,
+                                                                         tmp_path, qtbot):
+    """The reference annotations the window loaded by itself and the magnetometer
+    calibration in use are the walk's files too: no export, no session lands on them, nor
+    the composite's placements beside a PNG named like the calibration."""
+    from app.automation import open_window
+    from sims_core import sim
+    from sims_core.cli.main import main
+    spin = tmp_path / "spin"
+    sim.simulate(str(spin), sim.SimOptions(seed=3, laps=1, photos=False,
+                                           calibration_spin=True))
+    cal = tmp_path / "cal3.json"
+    assert main(["magcal", str(spin / "mag_calibration.dat"), "-o", str(cal)]) == 0
+    ref = sample_copy / "reference.txt"
+    keep = {p: p.read_bytes() for p in (ref, cal)}
+    w = open_window(sample_copy, photos=str(sample_copy / "photos"))
+    try:
+        assert w.doc.reference_path == str(ref)
+        w.set_setting("mag_calibration", str(cal))
+        for kind in ("csv", "route_png", "report"):
+            with pytest.raises(SimsError, match="input itself"):
+                w.export(kind, ref)
+        with pytest.raises(SimsError, match="input itself"):
+            w.save_session(ref)
+        w.select_viewpoint(0)
+        with pytest.raises(SimsError, match="cal3.json"):
+            w.export("composite_png", tmp_path / "cal3.png")
+        assert not (tmp_path / "cal3.png").exists()
+        assert {p: p.read_bytes() for p in keep} == keep
+    finally:
+        w.close()
+
+
 def test_grab_writes_a_screenshot(win, tmp_path):
     out = tmp_path / "shot.png"
     win.select_viewpoint(0)

@@ -31,6 +31,9 @@ def _fill(folder) -> None:
                 assert e.errno == errno.ENOSPC
 
 
+MOUNTED = [False]       # whether `full` is a real full filesystem (else writes are injected)
+
+
 @pytest.fixture
 def full(tmp_path, monkeypatch):
     """A folder on a full filesystem, with 'previous' files to be kept; how it was made."""
@@ -67,7 +70,9 @@ def full(tmp_path, monkeypatch):
         (mnt / "sim").mkdir()
         (mnt / "tagged").mkdir()
         if mounted:
+            (mnt / "report.pdf").write_bytes(b"previous report.pdf")
             _fill(mnt)
+        MOUNTED[0] = mounted
         yield mnt
     finally:
         monkeypatch.undo()
@@ -130,3 +135,27 @@ def test_tag_on_a_full_disk_fails_naming_the_copies(full, capsys):
     assert "30 copies failed" in err and "SAM_0002.JPG" in err
     assert os.listdir(full / "tagged") == []
     shutil.rmtree(full / "tagged")
+
+
+def _report(out):
+    from tests.conftest import SIMS
+    return subprocess.run([SIMS, "report", W, "--photos", P, "-o", str(out)],
+                          capture_output=True, text=True,
+                          env={**os.environ, "QT_QPA_PLATFORM": "offscreen"})
+
+
+def test_the_report_on_a_full_device_fails_and_says_so():
+    """Qt's PDF writer reports no write error: the report checks what it wrote."""
+    r = _report("/dev/full")
+    assert r.returncode == 1
+    assert "/dev/full: cannot write" in r.stderr and r.stdout.strip() == ""
+
+
+def test_the_report_on_a_full_disk_keeps_the_previous_report(full):
+    if not MOUNTED[0]:
+        pytest.skip("no small filesystem can be mounted here to fill (needs root or a "
+                    "user namespace); /dev/full covers the device case")
+    r = _report(full / "report.pdf")
+    assert r.returncode == 1 and "cannot write" in r.stderr and str(full / "report.pdf") in r.stderr
+    assert (full / "report.pdf").read_bytes() == b"previous report.pdf"
+    assert _left(full) == []

@@ -45,7 +45,9 @@ def walk(tmp_path_factory):
 
 # command -> (arguments with {names}, the output options, the inputs it reads)
 COMMANDS = {
-    "decode": (["decode", "{log}", "-o", "{OUT}"], ["-o"], ["log"]),
+    "decode": (["decode", "{log}", "-o", "{OUT}"], ["-o"], ["log", "ref"]),
+    # the log given as its folder: the files beside walk.dat are the walk's too
+    "process-folder": (["process", "{w}", "--json", "{OUT}"], ["--json"], ["log", "ref"]),
     "process": (["process", "{log}", "--photos", "{photos}", "--reference", "{ref}",
                  "--settings", "{settings}", "--set", "mag_calibration={cal}", "--json",
                  "{OUT}"], ["--json"], ["log", "photo", "ref", "settings", "cal"]),
@@ -53,7 +55,8 @@ COMMANDS = {
                    "--settings", "{settings}", "--set", "mag_calibration={cal}", "-o",
                    "{OUT}"], ["-o"], ["log", "photo", "settings", "cal"]),
     "composite-pto": (["composite", "{log}", "--photos", "{photos}", "--viewpoint", "0",
-                       "-o", "{root}/ok.png", "--pto", "{OUT}"], ["--pto"], ["log", "photo"]),
+                       "-o", "{root}/ok.png", "--pto", "{OUT}"], ["--pto"],
+                      ["log", "photo", "ref"]),
     "magcal": (["magcal", "{rec}", "-o", "{OUT}"], ["-o"], ["rec"]),
     "tag": (["tag", "{log}", "--photos", "{photos}", "--settings", "{settings}", "--set",
              "mag_calibration={cal}", "-o", "{OUT}"], ["-o"], ["log", "photo", "settings",
@@ -140,3 +143,16 @@ def test_simulate_rewrites_its_own_folder_and_fills_an_empty_one(tmp_path, capsy
     assert (d / "walk.dat").read_bytes() != first
     (d / "truth.json").write_text('{"format": "something else"}')
     assert main(["simulate", str(d), "--laps", "1", "--no-photos"]) == 1
+
+
+@pytest.mark.parametrize("inp", ["log", "ref"])
+def test_the_report_of_a_walk_folder_never_lands_on_its_files(walk, inp):
+    """`sims report FOLDER -o FOLDER/walk.dat` (or its reference.txt): refused, intact."""
+    import subprocess
+    from tests.conftest import SIMS
+    before = _digest(walk[inp])
+    r = subprocess.run([SIMS, "report", str(walk["w"]), "--photos", str(walk["photos"]),
+                        "-o", str(walk[inp])], capture_output=True, text=True,
+                       env={**os.environ, "QT_QPA_PLATFORM": "offscreen"})
+    assert r.returncode == 1 and str(walk[inp]) in r.stderr and "Traceback" not in r.stderr
+    assert _digest(walk[inp]) == before

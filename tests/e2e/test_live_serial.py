@@ -276,3 +276,23 @@ def test_a_pseudo_terminal_name_taken_by_another_is_not_reconnected(tmp_path):
     finally:
         r.stop()
     assert out.read_bytes() == src
+
+
+def test_the_port_link_never_replaces_a_file_and_is_gone_after(rigs, tmp_path):
+    """--link names a new symbolic link: an existing file (the log being streamed, say) or
+    another link is refused and kept; the link the rig made is removed when it stops."""
+    kept = tmp_path / "walk.dat"
+    kept.write_bytes(open(LOG, "rb").read())
+    other = tmp_path / "to-log"
+    os.symlink(kept, other)
+    for path in (kept, other):
+        p = subprocess.run([SIMS, "rig", "--pty", str(kept), "--link", str(path)],
+                           capture_output=True, text=True, timeout=30)
+        assert p.returncode == 1 and str(path) in p.stderr and "Traceback" not in p.stderr
+    assert kept.read_bytes() == open(LOG, "rb").read()
+    assert os.readlink(other) == str(kept)
+    link = tmp_path / "port"
+    rig = rigs("--speed", "100", "--link", link)
+    assert os.path.islink(link) and os.readlink(link).startswith("/dev/")
+    rig.close()                                     # stopped (SIGTERM) mid-stream
+    assert not os.path.lexists(link)
