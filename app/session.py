@@ -111,6 +111,9 @@ def read(path: str) -> Session:
         raise SimsError(f"{name}: not a SIMS session (not text)") from None
     except ValueError as e:
         raise SimsError(f"{name}: damaged session file (not valid JSON: {e})") from None
+    except RecursionError:
+        raise SimsError(f"{name}: damaged session file (nested too deeply to be a "
+                        f"session)") from None
     if not isinstance(data, dict) or KEY not in data:
         raise SimsError(f"{name}: not a SIMS session (no {KEY!r} version)")
     version = data[KEY]
@@ -125,17 +128,31 @@ def read(path: str) -> Session:
     if not isinstance(walk, dict) or walk.get("log") is None:
         raise SimsError(f"{name}: damaged session file (no walk log)")
     log = _find(walk.get("log"), here, "walk log", name)
+    if log is None:
+        raise SimsError(f"{name}: damaged session file (no walk log path)")
     photos = _find(walk.get("photos"), here, "photo folder", name)
+    raw_settings = data.get("settings") or {}
+    if not isinstance(raw_settings, dict):
+        raise SimsError(f"{name}: damaged session file (settings is not an object)")
     try:
-        settings = Settings.from_dict(data.get("settings") or {})
+        settings = Settings.from_dict(raw_settings)
     except SimsError as e:
         raise SimsError(f"{name}: {e}") from None
     cats = []
-    for c in data.get("categories") or []:
+    entries = data.get("categories") or []
+    if not isinstance(entries, list):
+        raise SimsError(f"{name}: damaged session file (categories is not a list)")
+    for c in entries:
         try:
-            cats.append({"number": int(c["number"]), "name": str(c["name"]),
-                         "colour": str(c["colour"]), "visible": bool(c["visible"])})
-        except (KeyError, TypeError, ValueError):
+            number = c["number"]
+            if isinstance(number, bool) or not isinstance(number, (int, float)) \
+                    or number != int(number) or not 0 <= number <= 255:
+                raise ValueError(number)
+            if not isinstance(c["name"], str) or not isinstance(c["colour"], str):
+                raise TypeError(c)
+            cats.append({"number": int(number), "name": c["name"][:200],
+                         "colour": c["colour"][:64], "visible": bool(c["visible"])})
+        except (KeyError, TypeError, ValueError, OverflowError):
             raise SimsError(f"{name}: damaged session file (a category entry)") from None
     plan = data.get("floor_plan")
     if plan is not None:
@@ -144,8 +161,16 @@ def read(path: str) -> Session:
         plan = dict(plan)
         plan["image"] = _find(plan.get("image"), here, "floor plan", name)
     offset = data.get("clock_offset_s")
-    if offset is not None and (not isinstance(offset, (int, float)) or isinstance(offset, bool)):
-        raise SimsError(f"{name}: damaged session file (clock_offset_s)")
+    if offset is not None:
+        try:
+            ok = not isinstance(offset, bool) and isinstance(offset, (int, float)) \
+                and abs(float(offset)) < 1e13        # seconds: 300,000 years either way
+        except OverflowError:
+            ok = False
+        if not ok:
+            raise SimsError(f"{name}: damaged session file (clock_offset_s {str(offset)[:40]}"
+                            f"{'…' if len(str(offset)) > 40 else ''} is no clock offset)")
+        offset = float(offset)
     if offset is not None and settings.photo_offset_s == "auto":
         # reopened as saved: the offset estimated then, not a new estimate (more photos in
         # the folder, or a better estimator, would move photos between snapshots); the

@@ -31,7 +31,6 @@ import datetime as _dt
 import functools
 import json
 import math
-import mmap
 import os
 import re
 from dataclasses import dataclass, field
@@ -148,6 +147,10 @@ class PhotoInfo:
 
 
 # --- angle of view ------------------------------------------------------------------------
+#: a focal length outside this (mm) is no lens's: a damaged or hostile EXIF value
+FOCAL_MM = (0.1, 10000.0)
+
+
 def angle_of_view(focal_mm: float, width_mm: float, height_mm: float) -> tuple[float, float]:
     """Horizontal and vertical angle of view in degrees (Eq. 5.1: α = 2·atan(d / 2f))."""
     return (math.degrees(2 * math.atan(width_mm / (2 * focal_mm))),
@@ -265,20 +268,29 @@ def _content_kind(head: bytes) -> str:
     return "unrecognised content"
 
 
-def _parse_jpeg(buf, name: str, max_pixels: int):
-    """(width, height, TIFF bytes of the EXIF segment or None) of a JPEG's headers.
+class _NeedMore(Exception):
+    """The headers go on past the bytes read so far."""
+
+
+def _parse_jpeg(buf, name: str, max_pixels: int, total: int | None = None):
+    """(width, height, TIFF bytes of the EXIF segment or None, where the image data start)
+    of a JPEG's headers, from its first bytes `buf` (of `total` in the file).
 
     Walks the marker segments from SOI to SOS without decoding anything; raises SimsError
-    for a file that is not a JPEG, is cut short or declares more than max_pixels.
+    for a file that is not a JPEG, is cut short or declares more than max_pixels, and
+    _NeedMore when the headers go on past `buf` in a longer file.
     """
     n = len(buf)
+    full = n if total is None else total
     if n < 2 or buf[0] != 0xFF or buf[1] != _SOI:
-        if n < 2 and n and buf[0] == 0xFF:
-            raise SimsError(f"{name}: truncated JPEG ({n} byte)")
+        if full < 2 and full and buf[0] == 0xFF:
+            raise SimsError(f"{name}: truncated JPEG ({full} byte)")
         raise SimsError(f"{name}: not a JPEG ({_content_kind(bytes(buf[:256]))})")
 
     def cut(where):
-        return SimsError(f"{name}: truncated JPEG (the file ends {where}, at byte {n})")
+        if n < full:
+            return _NeedMore()
+        return SimsError(f"{name}: truncated JPEG (the file ends {where}, at byte {full})")
 
     pos, tiff, frame = 2, None, None
     while True:
@@ -327,9 +339,66 @@ def _parse_jpeg(buf, name: str, max_pixels: int):
             pos = end
             break
         pos = end
-    if buf.rfind(b"\xff\xd9", pos) < 0:
-        raise cut("inside the image data, before its end marker")
-    return frame[0], frame[1], tiff
+    return frame[0], frame[1], tiff, pos
+
+
+#: the headers are read in this much at first (most photos' EXIF and thumbnail fit), then 4×
+HEAD_BYTES = 256 * 1024
+#: the end marker is looked for backwards from the end of the file, this much at a time
+TAIL_BYTES = 256 * 1024
+
+
+def _read_at(fd: int, offset: int, length: int) -> bytes:
+    """`length` bytes at `offset` (fewer where the file now ends: it shrank under us)."""
+    out = []
+    while length > 0:
+        b = os.pread(fd, length, offset)
+        if not b:
+            break
+        out.append(b)
+        offset += len(b)
+        length -= len(b)
+    return b"".join(out)
+
+
+def _has_end_marker(fd: int, start: int, size: int) -> bool:
+    """Whether FF D9 lies anywhere from `start` to the end (read backwards in blocks)."""
+    hi = size
+    while hi > start:
+        lo = max(start, hi - TAIL_BYTES)
+        block = _read_at(fd, lo, hi - lo + (1 if hi < size else 0))
+        if b"\xff\xd9" in block:
+            return True
+        hi = lo
+    return False
+
+
+def _read_headers(f, name: str, max_pixels: int):
+    """(size, width, height, TIFF bytes or None) of an open JPEG, reading what is needed:
+    the headers and the end; a file that shrinks while it is read is a message, never a
+    crash (a photo rewritten in place, a drive pulled)."""
+    fd = f.fileno()
+    size = os.fstat(fd).st_size
+    if size == 0:
+        raise SimsError(f"{name}: empty file (0 bytes)")
+    want = min(size, HEAD_BYTES)
+    while True:
+        head = _read_at(fd, 0, want)
+        if len(head) < want:
+            raise SimsError(f"{name}: the file changed while it was read ({size} bytes, then "
+                            f"{len(head)}): read it again once it is written")
+        try:
+            width, height, tiff, pos = _parse_jpeg(head, name, max_pixels, size)
+            break
+        except _NeedMore:
+            want = min(size, want * 4)
+    if not _has_end_marker(fd, pos, size):
+        if os.fstat(fd).st_size != size:
+            raise SimsError(f"{name}: the file changed while it was read: read it again "
+                            f"once it is written")
+        raise SimsError(f"{name}: truncated JPEG (the file ends inside the image data, "
+                        f"before its end marker, at byte {size})")
+    return size, width, height, tiff
 
 
 def _text(v) -> str:
@@ -402,11 +471,7 @@ def read_photo(path, options: PhotoOptions | None = None, name: str | None = Non
     name = os.path.basename(path) if name is None else name
     try:
         with open(path, "rb") as f:
-            size = os.fstat(f.fileno()).st_size
-            if size == 0:
-                raise SimsError(f"{name}: empty file (0 bytes)")
-            with mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as buf:
-                width, height, tiff = _parse_jpeg(buf, name, o.max_pixels)
+            size, width, height, tiff = _read_headers(f, name, o.max_pixels)
     except OSError as exc:
         raise SimsError(f"{name}: cannot read ({exc.strerror or exc})") from None
 
@@ -453,12 +518,16 @@ def read_photo(path, options: PhotoOptions | None = None, name: str | None = Non
         info.camera_ticks = ticks
 
     focal = _number(exif.get(_FOCAL_LENGTH))
-    if focal is None or focal <= 0:
+    if focal is None or not FOCAL_MM[0] <= focal <= FOCAL_MM[1]:
         info.problems.append("no FocalLength: angle of view unknown" if focal is None else
-                             f"invalid FocalLength {focal:g}: angle of view unknown")
+                             f"invalid FocalLength {focal:g} mm (a lens is "
+                             f"{FOCAL_MM[0]:g}–{FOCAL_MM[1]:g} mm): angle of view unknown")
         return info
     info.focal_mm = round(focal, 4)
     f35 = _number(exif.get(_FOCAL_35MM))
+    if f35 is not None and not FOCAL_MM[0] <= f35 <= FOCAL_MM[1]:
+        info.problems.append(f"invalid FocalLengthIn35mmFilm {f35:g}: ignored")
+        f35 = None
     if f35 is not None and f35 > 0:
         info.focal_35mm = f35
         info.sensor_mm = tuple(round(v, 4) for v in

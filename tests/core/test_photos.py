@@ -347,3 +347,63 @@ def test_damaged_jpegs_give_a_photo_or_a_sims_error(tmp_path_factory, cut, flips
     assert p.width > 0 and p.height > 0
     if not flips:
         assert cut == len(GOOD) and p.camera_ticks is not None
+
+
+@pytest.mark.parametrize("at", ["headers", "end"])
+def test_a_photo_that_shrinks_while_it_is_read_is_a_message_not_a_crash(tmp_path,
+                                                                        monkeypatch, at):
+    """A photo rewritten in place during import (or a drive pulled mid-read): the file is
+    shorter than it was when opened. Mapped whole into memory, that killed the process
+    (SIGBUS); read as needed, it is one message naming the file."""
+    from sims_core.errors import SimsError
+    from sims_core.photos import exif
+    from tests.conftest import SAMPLE
+    photo = tmp_path / "SAM_0003.JPG"
+    shutil.copy(os.path.join(SAMPLE, "photos", "SAM_0003.JPG"), photo)
+    real = exif._read_at
+    calls = []
+
+    def shrinking(fd, offset, length):
+        calls.append(offset)
+        if (at == "headers" and len(calls) == 1) or (at == "end" and offset > 0):
+            os.truncate(photo, 1000)            # rewritten under the reader
+        return real(fd, offset, length)
+    monkeypatch.setattr(exif, "_read_at", shrinking)
+    with pytest.raises(SimsError, match=r"SAM_0003\.JPG: the file changed while it was read"):
+        exif.read_photo(photo)
+
+
+def test_a_jpeg_whose_headers_pass_the_first_read_is_read_whole(tmp_path, monkeypatch):
+    """Headers longer than the first read (a large EXIF thumbnail) are read on."""
+    from sims_core.photos import exif
+    from tests.conftest import SAMPLE
+    src = os.path.join(SAMPLE, "photos", "SAM_0003.JPG")
+    monkeypatch.setattr(exif, "HEAD_BYTES", 64)
+    monkeypatch.setattr(exif, "TAIL_BYTES", 100)
+    small = exif.read_photo(src)
+    monkeypatch.undo()
+    assert (small.width, small.height, small.datetime_original) == \
+        (lambda p: (p.width, p.height, p.datetime_original))(exif.read_photo(src))
+
+
+@pytest.mark.parametrize("focal", [(1, 100000), (0, 1), (10 ** 9, 1)])
+def test_an_impossible_focal_length_is_a_problem_of_that_photo_only(tmp_path, focal):
+    """One photo with FocalLength below 0.00005 mm (it rounded to 0 and divided by zero in
+    the angle of view) stopped the whole walk; now that photo has no angle of view, and
+    says why, and the walk opens with every photo matched."""
+    from sims_core.photos.exif import read_photo
+    from tests.conftest import SAMPLE, SIMS
+    photos = tmp_path / "photos"
+    shutil.copytree(os.path.join(SAMPLE, "photos"), photos)
+    bad = photos / "SAM_0003.JPG"
+    d = piexif.load(str(bad))
+    d["Exif"][piexif.ExifIFD.FocalLength] = focal
+    piexif.insert(piexif.dump(d), str(bad))
+    p = read_photo(bad)
+    assert p.hfov is None and any("invalid FocalLength" in x for x in p.problems)
+    for cmd in (["process", SAMPLE, "--photos", str(photos), "--json", str(tmp_path / "p.json")],
+                ["tag", SAMPLE, "--photos", str(photos), "-o", str(tmp_path / "tagged")]):
+        r = subprocess.run([SIMS, *cmd], capture_output=True, text=True)
+        assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr
+    out = json.load(open(tmp_path / "p.json"))
+    assert out["photo_match"]["matched"] == 30
