@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import os
+import sys
 
 import numpy as np
 from PySide6.QtCore import QMarginsF, QRectF, Qt
@@ -395,6 +396,10 @@ def make_report(log, photos, output, session_path=None, settings=None, progress=
     from .document.model import Document
     from .qapp import application
     s = session.read(session_path) if session_path else None
+    if s is not None:
+        session.check_log(s, os.fspath(log))     # the session of this walk, not another's
+        for note in s.notes:
+            print(f"sims report: {s.path}: {note}", file=sys.stderr)
     if s is not None and settings is None:
         settings = s.settings
     application()

@@ -31,6 +31,41 @@ def _paths(path: str, session_dir: str) -> dict:
     return {"path": a, "relative": rel}
 
 
+def log_identity(path: str) -> dict:
+    """{"size", "sha256"} of a walk log (a folder: its walk.dat), what a session checks the
+    log it finds against."""
+    import hashlib
+    p = os.path.join(path, "walk.dat") if os.path.isdir(path) else path
+    h = hashlib.sha256()
+    size = 0
+    try:
+        with open(p, "rb") as f:
+            while True:
+                b = f.read(1 << 20)
+                if not b:
+                    break
+                size += len(b)
+                h.update(b)
+    except OSError as e:
+        raise SimsError(f"{p}: cannot read: {e.strerror or e}") from None
+    return {"size": size, "sha256": h.hexdigest()}
+
+
+def check_log(s: "Session", log: str) -> None:
+    """SimsError unless `log` is the walk log the session `s` was saved with (sessions that
+    recorded it; older ones are taken as they are)."""
+    want = s.log_identity
+    if not want:
+        return
+    got = log_identity(log)
+    if got != want:
+        what = (f"{got['size']:,} bytes, the session's {want['size']:,}"
+                if got["size"] != want["size"] else "the same size, other bytes")
+        raise SimsError(f"{s.path}: saved for another walk log than {log} ({what}): its clock "
+                        f"offset, photos and pins belong to that walk; open the log itself "
+                        f"instead")
+
+
 def to_dict(doc, session_path: str) -> dict:
     if doc.walk is None:
         raise SimsError("no walk is open: nothing to save")
@@ -40,7 +75,8 @@ def to_dict(doc, session_path: str) -> dict:
         plan = {**doc.plan.to_json(), "image": _paths(doc.plan.path, here)}
     return {
         KEY: FORMAT_VERSION, "saved_by": f"sims {__version__}",
-        "walk": {"log": _paths(doc.log_path, here), "photos": _paths(doc.photos_dir, here)},
+        "walk": {"log": {**_paths(doc.log_path, here), **log_identity(doc.log_path)},
+                 "photos": _paths(doc.photos_dir, here)},
         "settings": doc.settings.to_dict(),
         "clock_offset_s": None if doc.match is None else doc.match.offset_s,
         "categories": [{"number": c.number, "name": c.name, "colour": c.colour,
@@ -66,15 +102,17 @@ class Session:
     was saved with is pinned in its settings."""
 
     def __init__(self, path, log, photos, settings, clock_offset_s, categories, plan, view,
-                 constraints=None):
+                 constraints=None, log_identity=None, notes=()):
         from sims_core.processing.correction import Constraints
         self.path, self.log, self.photos, self.settings = path, log, photos, settings
         self.clock_offset_s, self.categories, self.plan, self.view = (
             clock_offset_s, categories, plan, view)
         self.constraints = constraints if constraints is not None else Constraints()
+        self.log_identity = log_identity       # {"size", "sha256"} saved, or None
+        self.notes = list(notes)               # which copy of a file it found, and why
 
 
-def _find(entry, here, what, name) -> str | None:
+def _find(entry, here, what, name, notes=None) -> str | None:
     if entry is None:
         return None
     if isinstance(entry, str):
@@ -82,18 +120,25 @@ def _find(entry, here, what, name) -> str | None:
     if not isinstance(entry, dict):
         raise SimsError(f"{name}: damaged session ({what} is not a path)")
     tried = []
-    for p in (entry.get("path"), entry.get("relative")):
+    # beside the session first: a session copied (or moved) with its walk opens the copy,
+    # not the originals it was saved beside
+    for p in (entry.get("relative"), entry.get("path")):
         if not p:
             continue
         if not isinstance(p, str):
             raise SimsError(f"{name}: damaged session ({what} is not a path)")
-        full = p if os.path.isabs(p) else os.path.join(here, p)
+        full = p if os.path.isabs(p) else os.path.normpath(os.path.join(here, p))
         if os.path.exists(full):
+            if notes is not None and tried == [] and p == entry.get("relative") and \
+                    isinstance(entry.get("path"), str) and os.path.exists(entry["path"]) \
+                    and os.path.abspath(full) != os.path.abspath(entry["path"]):
+                notes.append(f"{what}: the copy beside the session, {full}, not the one it "
+                             f"was saved with, {entry['path']}")
             return full
         tried.append(full)
     if not tried:
         return None
-    raise SimsError(f"{name}: its {what} {tried[0]} is missing (moved or on another drive?)")
+    raise SimsError(f"{name}: its {what} {tried[-1]} is missing (moved or on another drive?)")
 
 
 def read(path: str) -> Session:
@@ -127,10 +172,19 @@ def read(path: str) -> Session:
     walk = data.get("walk")
     if not isinstance(walk, dict) or walk.get("log") is None:
         raise SimsError(f"{name}: damaged session file (no walk log)")
-    log = _find(walk.get("log"), here, "walk log", name)
+    notes = []
+    log = _find(walk.get("log"), here, "walk log", name, notes)
     if log is None:
         raise SimsError(f"{name}: damaged session file (no walk log path)")
-    photos = _find(walk.get("photos"), here, "photo folder", name)
+    photos = _find(walk.get("photos"), here, "photo folder", name, notes)
+    ident = walk.get("log") if isinstance(walk.get("log"), dict) else {}
+    identity = None
+    if "sha256" in ident or "size" in ident:
+        size, digest = ident.get("size"), ident.get("sha256")
+        if isinstance(size, bool) or not isinstance(size, int) or size < 0 or \
+                not isinstance(digest, str) or len(digest) != 64:
+            raise SimsError(f"{name}: damaged session file (the walk log's size or checksum)")
+        identity = {"size": size, "sha256": digest}
     raw_settings = data.get("settings") or {}
     if not isinstance(raw_settings, dict):
         raise SimsError(f"{name}: damaged session file (settings is not an object)")
@@ -183,7 +237,10 @@ def read(path: str) -> Session:
     from sims_core.processing.correction import Constraints
     constraints = Constraints.from_json(data.get("constraints"),
                                         f"{name}: damaged session file (constraints)")
-    return Session(name, log, photos, settings, offset, cats, plan, view, constraints)
+    out = Session(name, log, photos, settings, offset, cats, plan, view, constraints,
+                  identity, notes)
+    check_log(out, log)
+    return out
 
 
 def restore(doc, s: Session) -> None:

@@ -492,6 +492,8 @@ class MainWindow(QMainWindow):
         def then(doc, sel=sel):
             if isinstance(sel, int) and 0 <= sel < len(doc.marker_cats):
                 doc.select_viewpoint(sel)
+            if s.notes:
+                self.statusBar().showMessage("Session: " + "; ".join(s.notes), 20000)
             self.categories._refresh()
             self.composite._categories()
             self.composite.border.setChecked(doc.border)

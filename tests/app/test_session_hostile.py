@@ -96,3 +96,55 @@ def test_a_hostile_session_opened_in_the_window_says_why(tmp_path, qtbot):
         assert w.doc.walk is None
     finally:
         w.close()
+
+
+def test_a_session_reopened_against_another_walk_is_refused(tmp_path, qtbot):
+    """The log a session names was replaced by another walk's: its pinned clock offset,
+    photos and pins belong to the first; the session says so instead of applying them.
+    `sims report` of another walk's session likewise."""
+    import shutil
+    import subprocess
+    from app.automation import open_window
+    from sims_core import sim
+    from tests.conftest import SIMS
+    walk = tmp_path / "walk"
+    shutil.copytree(SAMPLE, walk)
+    w = open_window(str(walk), photos=str(walk / "photos"))
+    try:
+        s = w.save_session(tmp_path / "w.sims.json")
+    finally:
+        w.close()
+    saved = json.load(open(s))["walk"]["log"]
+    assert saved["size"] == os.path.getsize(walk / "walk.dat") and len(saved["sha256"]) == 64
+    other = tmp_path / "other"
+    sim.simulate(str(other), sim.SimOptions(seed=9, laps=1))
+    r = subprocess.run([SIMS, "report", str(other), "--photos", str(other / "photos"),
+                        "--session", s, "-o", str(tmp_path / "r.pdf")],
+                       capture_output=True, text=True,
+                       env={**os.environ, "QT_QPA_PLATFORM": "offscreen"})
+    assert r.returncode == 1 and "saved for another walk log" in r.stderr
+    shutil.copy(other / "walk.dat", walk / "walk.dat")        # the log replaced
+    from app import session
+    with pytest.raises(SimsError, match="saved for another walk log"):
+        session.read(s)
+
+
+def test_a_session_copied_with_its_walk_opens_the_copy_and_says_so(tmp_path):
+    """The absolute path saved still exists (the originals), but the copy beside the
+    session is what a copied session means."""
+    import shutil
+    from app.automation import open_window
+    from app import session
+    a = tmp_path / "a"
+    shutil.copytree(SAMPLE, a / "walk")
+    w = open_window(str(a / "walk"), photos=str(a / "walk" / "photos"))
+    try:
+        s = w.save_session(a / "w.sims.json")
+    finally:
+        w.close()
+    b = tmp_path / "b"
+    shutil.copytree(a, b)
+    got = session.read(str(b / "w.sims.json"))
+    assert got.log.startswith(str(b)) and got.photos.startswith(str(b))
+    assert any("the copy beside the session" in n and str(b) in n for n in got.notes)
+    assert session.read(s).notes == []
