@@ -462,7 +462,9 @@ class MainWindow(QMainWindow):
                     if log is None:
                         return None
                 if photos is None:
-                    photos = found.photos
+                    # the photos beside the chosen log first (a folder of two walks, each
+                    # with its photos/), then the likeliest folder of the drive
+                    photos = discover.photos_beside(log) or found.photos
             else:
                 log = path
                 if photos is None:

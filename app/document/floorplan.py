@@ -24,6 +24,15 @@ class FloorPlan:
     q1: tuple
     opacity: float = 0.6
 
+    def __post_init__(self):
+        for name in ("p0", "q0", "p1", "q1"):
+            setattr(self, name, _point(getattr(self, name), name))
+        o = self.opacity
+        if isinstance(o, bool) or not isinstance(o, (int, float)) or not np.isfinite(o) \
+                or not 0.0 <= o <= 1.0:
+            raise SimsError(f"floor plan: opacity must be from 0 to 1 (got {o!r})")
+        self.opacity = float(o)
+
     @property
     def size(self) -> tuple:
         return int(self.image.shape[1]), int(self.image.shape[0])
@@ -56,6 +65,21 @@ class FloorPlan:
     def to_json(self) -> dict:
         return {"image": self.path, "p0": list(self.p0), "q0": list(self.q0),
                 "p1": list(self.p1), "q1": list(self.q1), "opacity": self.opacity}
+
+
+def _point(v, name) -> tuple:
+    """(x, y) of two finite numbers, or a SimsError saying what `name` holds instead."""
+    try:
+        x, y = v
+        if any(isinstance(c, bool) or not isinstance(c, (int, float, np.floating, np.integer))
+               for c in (x, y)):
+            raise TypeError
+        x, y = float(x), float(y)
+    except (TypeError, ValueError, OverflowError):
+        raise SimsError(f"floor plan: {name} must be two numbers (got {str(v)[:40]})") from None
+    if not (np.isfinite(x) and np.isfinite(y)) or max(abs(x), abs(y)) > 1e9:
+        raise SimsError(f"floor plan: {name} must be finite (got {x:g}, {y:g})")
+    return (x, y)
 
 
 def plan_job(job, path):

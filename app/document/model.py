@@ -775,12 +775,14 @@ class Document(TaskHost):
             h, w = arr.shape[:2]
             if alignment:
                 try:
-                    plan = FloorPlan(p, arr, tuple(alignment["p0"]), tuple(alignment["q0"]),
-                                     tuple(alignment["p1"]), tuple(alignment["q1"]),
-                                     float(alignment.get("opacity", 0.6)))
+                    plan = FloorPlan(p, arr, alignment["p0"], alignment["q0"],
+                                     alignment["p1"], alignment["q1"],
+                                     alignment.get("opacity", 0.6))
                     plan.coefficients()
-                except (KeyError, TypeError, ValueError, SimsError) as e:
-                    self._fail(f"{p}: the saved alignment is unusable ({e}); placed anew")
+                except (KeyError, TypeError, ValueError, IndexError, OverflowError,
+                        ZeroDivisionError, SimsError) as e:
+                    why = str(e) if isinstance(e, SimsError) else f"{type(e).__name__}"
+                    self._fail(f"{p}: the saved alignment is unusable ({why}); placed anew")
                     plan = None
             else:
                 plan = None
@@ -806,7 +808,10 @@ class Document(TaskHost):
 
     def set_plan_opacity(self, opacity: float):
         if self.plan is not None:
-            self.plan.opacity = float(min(max(opacity, 0.0), 1.0))
+            o = float(opacity)
+            if not np.isfinite(o):
+                raise SimsError(f"floor plan: opacity must be from 0 to 1 (got {opacity!r})")
+            self.plan.opacity = float(min(max(o, 0.0), 1.0))
             self.floorPlanChanged.emit()
 
     def remove_plan(self):

@@ -60,6 +60,27 @@ def test_several_logs_let_the_user_choose(usb):
         w.close()
 
 
+def test_a_folder_of_two_walks_gives_the_chosen_log_its_own_photos(tmp_path):
+    """A/{walk.dat, photos}, B/{walk.dat, photos}: the log chosen opens with the photos
+    beside it, not the other walk's (which has more JPEGs)."""
+    from app.automation import open_window
+    root = tmp_path / "walks"
+    for name, n in (("A", 12), ("B", 31)):
+        (root / name / "photos").mkdir(parents=True)
+        shutil.copy(os.path.join(SAMPLE, "walk.dat"), root / name / "walk.dat")
+        for f in sorted(os.listdir(PHOTOS))[:n]:
+            shutil.copy(os.path.join(PHOTOS, f), root / name / "photos" / f)
+    w = open_window(None)
+    try:
+        for pick in (0, 1):
+            w._call(w.window.open_path, str(root), None, lambda found, folder: sorted(found)[pick])
+            chosen = sorted(os.listdir(root))[pick]
+            assert w.doc.log_path == str(root / chosen / "walk.dat")
+            assert w.doc.photos_dir == str(root / chosen / "photos")
+    finally:
+        w.close()
+
+
 def test_a_folder_without_a_log_says_so(tmp_path):
     from app.automation import open_window
     from sims_core.errors import SimsError
@@ -362,3 +383,28 @@ def test_progress_whose_dialog_goes_while_it_updates_is_no_error(win):
     w._progress(1, 3, "Decoding")       # no AttributeError
     assert dialog.labelText() == "Decoding"
     dialog.close()
+
+
+@pytest.mark.parametrize("field, value", [
+    ("p0", [1]), ("q0", "ab"), ("p1", [float("nan"), 2]), ("q1", [1e400, 0]),
+    ("p0", [[1, 2], 3]), ("opacity", 5), ("opacity", -3), ("opacity", float("nan")),
+    ("opacity", "x"), ("p1", None)])
+def test_a_saved_plan_alignment_that_is_malformed_is_placed_anew_and_said(win, tmp_path,
+                                                                          field, value):
+    """The plan stays, placed as a new plan is, with a message; nothing non-standard is
+    written back into a session."""
+    import json
+    from PIL import Image
+    from sims_core.errors import SimsError
+    plan_file = tmp_path / "plan.png"
+    Image.new("RGB", (60, 40), (230, 235, 240)).save(plan_file)
+    good = {"p0": [0, 0], "q0": [0, 0], "p1": [30, 0], "q1": [3, 0], "opacity": 0.5}
+    bad = dict(good, **{field: value})
+    with pytest.raises(SimsError, match="saved alignment is unusable"):
+        win.load_plan(plan_file, bad)
+    plan = win.doc.plan
+    assert plan is not None and plan.path == str(plan_file) and 0 <= plan.opacity <= 1
+    s = win.save_session(tmp_path / "s.sims.json")
+    json.loads(open(s).read(), parse_constant=lambda c: pytest.fail(f"wrote {c}"))
+    with pytest.raises(SimsError, match="opacity"):
+        win.doc.set_plan_opacity(float("nan"))
