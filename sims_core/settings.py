@@ -196,7 +196,8 @@ class Settings:
     # --- photos (SPEC §1.4, §2.4, thesis §5.2.3) ------------------------------------------
     photo_offset_s: float | str = field(default="auto", metadata=dict(
         doc="camera clock minus rig clock, or 'auto' to estimate it from the photo and "
-            "snapshot times", unit="s", lo=-1e12, hi=1e12, ref="§5.2.3", auto=True))
+            "snapshot times (within ±3.1e11 s: the ticks' 0001-9999 years)", unit="s",
+        lo=-3.1e11, hi=3.1e11, ref="§5.2.3", auto=True))
     photo_tolerance_s: float = _f(0.5, "a photo matches a snapshot within this beyond its EXIF "
                                   "time's resolution", "s", 0, 60)
     sensor_width_mm: float = _f(0.0, "sensor width for cameras the table does not know (0: "

@@ -300,7 +300,22 @@ class Document(TaskHost):
                 self.select_viewpoint(-1)
             elif self.selected >= 0:
                 self._render_composite()
-        self._start(task, done)
+
+        def failed(message, gen=gen, new=new, old=old):
+            # a setting the walk refuses (a calibration file gone, a value the matcher
+            # cannot use) does not stay in force: the change is undone (Redo would try it
+            # again) and the message says so
+            if gen != self._route_gen:
+                return
+            top = self.undo_stack.command(self.undo_stack.index() - 1) \
+                if self.undo_stack.index() > 0 else None
+            if isinstance(top, SettingsCommand) and top.new == new and self.settings == new \
+                    and self.undo_stack.index() == self.undo_stack.count():
+                self.undo_stack.undo()
+                self._fail(f"{message} (the change was taken back)")
+            else:
+                self._fail(message)
+        self._start(task, done, failed=failed)
 
     # --- the route's constraints (undoable) -------------------------------------------------
     def _correct(self, processed):

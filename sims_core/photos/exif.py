@@ -84,8 +84,8 @@ class PhotoOptions:
         if self.offset_s is not None and not (isinstance(self.offset_s, (int, float))
                                               and math.isfinite(self.offset_s)
                                               and abs(self.offset_s) < 3.1e11):
-            raise SimsError(f"photo offset_s must be a finite number of seconds "
-                            f"(got {self.offset_s!r})")
+            raise SimsError(f"photo_offset_s must be a finite number of seconds within "
+                            f"±3.1e11 (got {self.offset_s!r})")
         if self.sensor_mm is not None:
             s = tuple(self.sensor_mm)
             if len(s) != 2 or not all(isinstance(v, (int, float)) and 0 < v < 100 for v in s):

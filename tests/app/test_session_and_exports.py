@@ -435,3 +435,22 @@ def test_grab_writes_a_screenshot(win, tmp_path):
     win.grab(out)
     img = QImage(str(out))
     assert img.width() >= 800 and img.height() >= 500
+
+
+def test_a_setting_the_walk_refuses_is_taken_back(win, tmp_path):
+    """A missing magnetometer calibration: the recompute fails, the message says so, and
+    the setting is not left in force (the next walk would fail to open with it)."""
+    before = win.doc.settings
+    n = win.doc.undo_stack.index()
+    with pytest.raises(SimsError, match="taken back"):
+        win.set_setting("mag_calibration", str(tmp_path / "gone.json"))
+    assert win.doc.settings == before and win.doc.undo_stack.index() == n
+    win.open(SAMPLE, PHOTOS)                        # another walk opens as ever
+    assert win.process_json()["step_count"] > 0
+
+
+def test_the_clock_offset_setting_refuses_what_matching_cannot_use():
+    from sims_core.settings import Settings
+    with pytest.raises(SimsError, match=r"photo_offset_s=5e\+11 s is out of range"):
+        Settings().with_assignments(["photo_offset_s=5e11"])
+    assert Settings().with_assignments(["photo_offset_s=3e11"]).photo_offset_s == 3e11
