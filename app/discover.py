@@ -41,6 +41,8 @@ def is_session(path: str) -> bool:
 
 def _is_walk_csv(path: str) -> bool:
     from sims_core.formats import csvexport, snapshot_csv
+    if not os.path.isfile(path):        # a pipe named *.csv would hang the look
+        return False
     try:
         with open(path, "rb") as f:
             head = f.read(64)
@@ -66,12 +68,17 @@ def _walk(folder: str):
         yield root, depth, sorted(n for n in names if not n.startswith("."))
 
 
-def discover(folder: str) -> Found:
-    """The logs and photo folders under `folder` (see the module)."""
+def discover(folder: str, progress=None, check=None) -> Found:
+    """The logs and photo folders under `folder` (see the module). `progress(i, 0, text)`
+    every so many folders looked at; `check()` may raise to cancel."""
     folder = os.path.abspath(os.fspath(folder))
     found = Found(folder)
     logs = []
-    for root, depth, names in _walk(folder):
+    for k, (root, depth, names) in enumerate(_walk(folder)):
+        if check is not None:
+            check()
+        if progress is not None and k % 200 == 0:
+            progress(k, 0, f"{k:,} folders looked at")
         jpegs = sum(1 for n in names if n.lower().endswith(JPEG_ENDINGS))
         if jpegs:
             found.photo_dirs.append((root, jpegs))
@@ -120,3 +127,8 @@ def photos_beside(log: str) -> str | None:
             if n and (best is None or n > best[1]):
                 best = (c, n)
     return best[0] if best else None
+
+
+def discover_job(job, folder):
+    """`discover` as background work of the window (progress, cancel)."""
+    return discover(folder, progress=job.progress, check=job.check)

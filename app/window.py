@@ -420,6 +420,9 @@ class MainWindow(QMainWindow):
         dialog.setValue(i)
 
     def _cancel_open(self):
+        task, self._discovering = getattr(self, "_discovering", None), None
+        if task is not None:
+            task.cancel()
         self.doc.cancel_open()
         self.progress = None
         self.statusBar().showMessage("Opening cancelled", 5000)
@@ -452,23 +455,38 @@ class MainWindow(QMainWindow):
                                          or path.endswith(session.ENDING)):
                 return self.open_session(path)
             if os.path.isdir(path):
-                found = discover.discover(path)
-                if not found.logs:
-                    raise SimsError(f"{path}: no walk log (.dat or walk CSV) in this folder or "
-                                    f"the {discover.MAX_DEPTH} levels below it")
-                log = found.logs[0]
-                if len(found.logs) > 1:
-                    log = (choose or self._choose_log)(found.logs, path)
-                    if log is None:
-                        return None
-                if photos is None:
-                    # the photos beside the chosen log first (a folder of two walks, each
-                    # with its photos/), then the likeliest folder of the drive
-                    photos = discover.photos_beside(log) or found.photos
+                # a drive of thousands of folders takes seconds to look through: in the
+                # background, with progress and cancel, never on the window's thread
+                self._discovering = self.doc.run(
+                    discover.discover_job, path,
+                    done=lambda found: self._open_found(found, path, photos, choose),
+                    name=f"looking for walks in {path}", progress=self._progress,
+                    cancelled=lambda: setattr(self, "_discovering", None))
+                return self._discovering
             else:
                 log = path
                 if photos is None:
                     photos = discover.photos_beside(log)
+            return self.doc.open(log, photos)
+        except SimsError as e:
+            self.show_error(str(e))
+            return None
+
+    def _open_found(self, found, path, photos, choose):
+        self._discovering = None
+        try:
+            if not found.logs:
+                raise SimsError(f"{path}: no walk log (.dat or walk CSV) in this folder or "
+                                f"the {discover.MAX_DEPTH} levels below it")
+            log = found.logs[0]
+            if len(found.logs) > 1:
+                log = (choose or self._choose_log)(found.logs, path)
+                if log is None:
+                    return None
+            if photos is None:
+                # the photos beside the chosen log first (a folder of two walks, each with
+                # its photos/), then the likeliest folder of the drive
+                photos = discover.photos_beside(log) or found.photos
             return self.doc.open(log, photos)
         except SimsError as e:
             self.show_error(str(e))

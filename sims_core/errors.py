@@ -38,12 +38,39 @@ def load_json(path, what: str = "JSON file"):
         raise SimsError(f"{name}: not a {what}: {e}") from None
 
 
-def read_bytes(path) -> bytes:
-    """A whole file's bytes; SimsError naming the file when it cannot be read."""
+#: a pipe or device read as a whole file gives up after this much (an endless one such as
+#: /dev/zero would fill the memory)
+STREAM_LIMIT = 256 << 20
+
+
+def read_bytes(path, limit: int = STREAM_LIMIT) -> bytes:
+    """A whole file's bytes; SimsError naming the file when it cannot be read. A named pipe
+    is opened without waiting for a writer; a pipe or device gives up after `limit` bytes."""
     import os
+    import stat
     name = os.fspath(path)
     try:
-        with open(name, "rb") as f:
-            return f.read()
+        mode = os.stat(name).st_mode
+        if stat.S_ISREG(mode):
+            with open(name, "rb") as f:
+                return f.read()
+        if stat.S_ISFIFO(mode):
+            import fcntl
+            fd = os.open(name, os.O_RDONLY | os.O_NONBLOCK)
+            fcntl.fcntl(fd, fcntl.F_SETFL, fcntl.fcntl(fd, fcntl.F_GETFL) & ~os.O_NONBLOCK)
+            f = os.fdopen(fd, "rb")
+        else:
+            f = open(name, "rb")
+        with f:
+            chunks, n = [], 0
+            while True:
+                b = f.read(1 << 20)
+                if not b:
+                    return b"".join(chunks)
+                n += len(b)
+                if n > limit:
+                    raise SimsError(f"{name}: a device or pipe that goes on past "
+                                    f"{limit >> 20} MiB: not a file SIMS can read")
+                chunks.append(b)
     except OSError as e:
         raise SimsError(f"{name}: cannot read: {e.strerror or e}") from None

@@ -58,6 +58,41 @@ def walk_inputs(log, settings=None, extra=()) -> list:
     return out
 
 
+def open_input(path, what: str = "file"):
+    """Open an input to read (binary). A named pipe is opened without waiting for a writer
+    (an open of one with none blocks for ever): what its writer sends is read, and one with
+    no writer reads as empty. Other inputs open as `open` does."""
+    import stat as _stat
+    path = os.fspath(path)
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return open(path, "rb")          # let open() raise its own error
+    if not _stat.S_ISFIFO(mode):
+        return open(path, "rb")
+    import fcntl
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    flags = fcntl.fcntl(fd, fcntl.F_GETFL)
+    fcntl.fcntl(fd, fcntl.F_SETFL, flags & ~os.O_NONBLOCK)   # reads wait while it writes
+    return os.fdopen(fd, "rb")
+
+
+def regular_file(path, what: str) -> str:
+    """`path` if it is a regular file; a SimsError naming it otherwise (a folder, a pipe or
+    a device is no image, plan or table to read)."""
+    import stat as _stat
+    path = os.fspath(path)
+    try:
+        mode = os.stat(path).st_mode
+    except OSError as e:
+        raise SimsError(f"{path}: cannot read: {_why(e)}") from None
+    if not _stat.S_ISREG(mode):
+        kind = ("a folder" if _stat.S_ISDIR(mode) else "a named pipe"
+                if _stat.S_ISFIFO(mode) else "a device or socket")
+        raise SimsError(f"{path}: {kind}, not a {what} file")
+    return path
+
+
 def _umask() -> int:
     mask = os.umask(0o022)
     os.umask(mask)

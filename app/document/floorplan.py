@@ -85,6 +85,8 @@ def _point(v, name) -> tuple:
 def plan_job(job, path):
     """The plan image at `path` as an array (RGB, or RGBA when it has transparency)."""
     from PIL import Image
+    from sims_core.output import regular_file
+    regular_file(path, "floor plan image")       # a pipe would hang the reader
     try:
         with Image.open(path) as im:
             im.load()

@@ -78,9 +78,10 @@ def decode_file(path) -> DecodeResult:
     A second thread reads the file in chunks while the scanner (which releases the GIL)
     works on what has arrived, so decoding costs little more than reading.
     """
+    from ..output import open_input
     path = os.fspath(path)
     try:
-        with open(path, "rb") as f:
+        with open_input(path) as f:
             st = os.fstat(f.fileno())
             if not stat.S_ISREG(st.st_mode):  # a pipe or device: its size is unknown
                 return _decode_stream(path, f)

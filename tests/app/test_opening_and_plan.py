@@ -408,3 +408,44 @@ def test_a_saved_plan_alignment_that_is_malformed_is_placed_anew_and_said(win, t
     json.loads(open(s).read(), parse_constant=lambda c: pytest.fail(f"wrote {c}"))
     with pytest.raises(SimsError, match="opacity"):
         win.doc.set_plan_opacity(float("nan"))
+
+
+def test_pipes_in_a_drive_and_as_a_plan_never_hang_the_window(usb, tmp_path):
+    """A named pipe called *.csv on the drive is no walk (opening it waited for a writer,
+    on the window's thread); one given as the floor plan is refused by name."""
+    from app.automation import open_window
+    from sims_core.errors import SimsError
+    os.mkfifo(usb / "export.csv")
+    os.mkfifo(tmp_path / "plan.png")
+    w = open_window(usb)
+    try:
+        assert w.doc.log_path == str(usb / "walk.dat")
+        with pytest.raises(SimsError, match="plan.png: a named pipe, not a floor plan"):
+            w.load_plan(tmp_path / "plan.png")
+    finally:
+        w.close()
+
+
+def test_looking_through_a_large_drive_is_background_work_with_progress(tmp_path, qtbot):
+    """Thousands of folders: the window stays free (the look is a task with progress),
+    and Cancel stops it."""
+    from app.automation import open_window
+    from app import discover
+    big = tmp_path / "big"
+    for i in range(600):
+        (big / f"d{i // 30}" / f"e{i}").mkdir(parents=True)
+    shutil.copy(os.path.join(SAMPLE, "walk.dat"), big / "walk.dat")
+    seen = []
+    found = discover.discover(str(big), progress=lambda i, n, t: seen.append(t))
+    assert found.logs == [str(big / "walk.dat")] and any("folders looked at" in t for t in seen)
+    w = open_window(None)
+    try:
+        task = w.window.open_path(str(big))
+        assert task is not None and w.doc.busy        # returned at once, working behind
+        w.window._cancel_open()
+        w.wait()
+        assert w.doc.walk is None or w.doc.log_path == str(big / "walk.dat")
+        w.open(big)
+        assert w.doc.log_path == str(big / "walk.dat")
+    finally:
+        w.close()

@@ -231,3 +231,21 @@ def test_tag_exits_1_when_any_copy_failed(tmp_path):
     assert "1 of 30 copies failed: SAM_0005.JPG" in err
     assert (out / "SAM_0005.JPG").read_bytes() == b"already here"
     assert len(os.listdir(out)) == 30
+
+
+def test_a_named_pipe_or_an_endless_device_never_hangs_a_command(tmp_path):
+    """A FIFO with no writer as the walk log (the open of one waits for ever), or a
+    folder of walks holding one; `sims rig --pty /dev/zero` (which read without end)."""
+    import subprocess
+    from tests.conftest import SIMS
+    fifo = tmp_path / "walk.dat"
+    os.mkfifo(fifo)
+    for argv in (["process", str(fifo)], ["decode", str(fifo)],
+                 ["calibrate", str(tmp_path), "--setting", "leg_threshold", "--range",
+                  "100:110:10"],
+                 ["rig", "--pty", "/dev/zero"]):
+        r = subprocess.run([SIMS, *argv], capture_output=True, text=True, timeout=60)
+        assert r.returncode != 0 and "Traceback" not in r.stderr, (argv, r.stderr)
+    r = subprocess.run([SIMS, "rig", "--pty", "/dev/zero"], capture_output=True, text=True,
+                       timeout=60)
+    assert "/dev/zero: a device or pipe that goes on past" in r.stderr
