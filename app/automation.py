@@ -215,11 +215,13 @@ class Window:
     def start_live(self, port, baud=115200, capture=None):
         """The connect panel's Connect: stream from `port` into the window, keeping every
         byte in `capture` (which must not exist)."""
+        before = len(self.window.messages)
+        was = self.doc.live
         self.window.live_panel.connect_to(port, baud, capture)
         self.wait()
-        if self.doc.live is None:
-            raise SimsError(self.window.messages[-1] if self.window.messages
-                            else f"{port}: the live stream did not start")
+        new = self.window.messages[before:]
+        if self.doc.live is None or self.doc.live is was or new:
+            raise SimsError(new[0] if new else f"{port}: the live stream did not start")
 
     def live_stats(self):
         """{"connected", "bytes", "records", "skipped_bytes"} of the stream (and more)."""

@@ -347,8 +347,14 @@ class MainWindow(QMainWindow):
         self._settings()
         self._actions_state()
         path = self.doc.session_path
+        opened, self._opened_path = getattr(self, "_opened_path", None), None
         if not path and self.doc.log_path:
-            path = getattr(self, "_opened_path", None) or self.doc.log_path
+            # what the user opened (a drive, a folder) if this walk came from it, else the
+            # log itself; never a path that was refused
+            log = os.path.abspath(self.doc.log_path)
+            mine = opened and (log == os.path.abspath(opened)
+                               or log.startswith(os.path.abspath(opened) + os.sep))
+            path = opened if mine else self.doc.log_path
         if path:            # written to disk a turn later, out of the walk's first paint
             self.doc.later(lambda: self._remember(path), 50)
 
@@ -446,6 +452,7 @@ class MainWindow(QMainWindow):
         """Open what the user pointed at: a session, a folder (USB drive), a log or CSV.
         `choose(logs)` picks one when a folder holds several (default: ask)."""
         path = os.fspath(path)
+        before = getattr(self, "_opened_path", None)
         try:
             if not os.path.exists(path):
                 raise SimsError(f"{path}: no such file or folder")
@@ -453,7 +460,10 @@ class MainWindow(QMainWindow):
             self.route.cancel_alignment()
             if os.path.isfile(path) and (discover.is_session(path)
                                          or path.endswith(session.ENDING)):
-                return self.open_session(path)
+                task = self.open_session(path)
+                if task is None:                # refused: not a recent file to offer
+                    self._opened_path = before
+                return task
             if os.path.isdir(path):
                 # a drive of thousands of folders takes seconds to look through: in the
                 # background, with progress and cancel, never on the window's thread
@@ -469,6 +479,7 @@ class MainWindow(QMainWindow):
                     photos = discover.photos_beside(log)
             return self.doc.open(log, photos)
         except SimsError as e:
+            self._opened_path = before
             self.show_error(str(e))
             return None
 
@@ -652,8 +663,13 @@ class MainWindow(QMainWindow):
             msg = f"Exported to {where}"
             if kind == "tagged":
                 msg = f"{result[1]} tagged copies written to {result[0]}"
-                for problem in result[2]:
-                    self.show_error(problem)
+                problems = list(result[2])
+                if len(problems) == 1:
+                    self.show_error(problems[0])
+                elif problems:            # one box, not one per photo
+                    shown = "\n".join(problems[:10])
+                    more = f"\n… and {len(problems) - 10} more" if len(problems) > 10 else ""
+                    self.show_error(f"{len(problems)} tagged copies failed:\n{shown}{more}")
             self.statusBar().showMessage(msg, 10000)
             if done is not None:
                 done(result)

@@ -28,7 +28,7 @@ GROUPS = {
 }
 TITLES = {"steps": "Step detection", "heading": "Heading"}
 
-DECIMALS = 4
+DECIMALS = 8     # shown without trailing zeros: 1e-05 reads "0.00001", not "0"
 BIG = 1e12          # a spin box's stand-in for an unbounded end
 
 

@@ -414,3 +414,12 @@ def test_the_wheel_scrolls_the_panel_past_a_spin_box_until_it_is_clicked(win, qt
     assert spin.hasFocus()
     wheel()
     assert spin.value() > 28.8 and win.settings()["kalman_q_rate"] == spin.value()
+
+
+def test_a_small_value_shows_as_it_is(win):
+    """1e-05 in a spin box read "0.0001" (four decimals): what is shown is what is set."""
+    win.set_setting("adaptive_rest_tau_s", 1e-05)
+    panel = win.window.calibration["heading"]
+    spin = panel.bindings["adaptive_rest_tau_s"].spin
+    assert spin.text().replace(" s", "").strip() == "0.00001"
+    assert spin.value() == pytest.approx(1e-05)

@@ -375,3 +375,19 @@ def test_a_stream_that_brings_no_record_leaves_the_walk_shown(win, qtbot, tmp_pa
         assert path is None and not cap.exists()
         assert "nothing came from" in log[-1]
     assert win.window.live_panel.stats.text().startswith("Not connected.")
+
+
+def test_connecting_again_while_streaming_is_refused_to_the_caller(qtbot, rig, tmp_path):
+    """The window refuses a second stream ("already streaming"): the automation surface
+    raised nothing, as if the second had started."""
+    from app.automation import open_window
+    from sims_core.errors import SimsError
+    win = open_window(None)
+    try:
+        win.start_live(rig, capture=str(tmp_path / "a.dat"))
+        first = win.doc.live
+        with pytest.raises(SimsError):
+            win.start_live(rig, capture=str(tmp_path / "b.dat"))
+        assert win.doc.live is first
+    finally:
+        win.close()

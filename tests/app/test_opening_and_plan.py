@@ -449,3 +449,23 @@ def test_looking_through_a_large_drive_is_background_work_with_progress(tmp_path
         assert w.doc.log_path == str(big / "walk.dat")
     finally:
         w.close()
+
+
+def test_a_refused_session_never_enters_open_recent(tmp_path, qtbot):
+    from app import prefs
+    from app.automation import open_window
+    from sims_core.errors import SimsError
+    bad = tmp_path / "bad.sims.json"
+    bad.write_text('{"sims_session": 1, "walk": {"log": "/nonexistent/walk.dat"}}')
+    w = open_window(SAMPLE)
+    try:
+        with pytest.raises(SimsError, match="is missing"):
+            w.open(bad)
+        w.doc.open(SAMPLE + "/walk.dat")            # a walk opened another way
+        w.wait()
+        w.doc.wait_idle(30)
+        qtbot.wait(120)
+        assert str(bad) not in prefs.recent()
+        assert prefs.recent()[0] in (SAMPLE, SAMPLE + "/walk.dat")
+    finally:
+        w.close()

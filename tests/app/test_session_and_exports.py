@@ -454,3 +454,22 @@ def test_the_clock_offset_setting_refuses_what_matching_cannot_use():
     with pytest.raises(SimsError, match=r"photo_offset_s=5e\+11 s is out of range"):
         Settings().with_assignments(["photo_offset_s=5e11"])
     assert Settings().with_assignments(["photo_offset_s=3e11"]).photo_offset_s == 3e11
+
+
+def test_many_failed_tagged_copies_are_one_message(win, tmp_path):
+    """Twelve copies refused (a file of that name is already there), the others written:
+    one message listing them, not one box per photo."""
+    out = tmp_path / "tagged"
+    out.mkdir()
+    taken = sorted(os.listdir(PHOTOS))[2:14]
+    for n in taken:
+        (out / n).write_bytes(b"an earlier copy")
+    before = len(win.window.messages)
+    try:
+        win.export("tagged", out)
+    except SimsError:
+        pass
+    new = win.window.messages[before:]
+    assert len(new) == 1 and new[0].startswith("12 tagged copies failed:")
+    assert "… and 2 more" in new[0]
+    assert all((out / n).read_bytes() == b"an earlier copy" for n in taken)
