@@ -50,6 +50,12 @@ class LiveSession(QObject):
         self.stopped.emit(self.capture)
         return self.capture
 
+    def set_settings(self, settings) -> None:
+        """New settings mid-stream: the reader works the route out again with them, and
+        the next redraw shows it even when no record came meanwhile."""
+        self.reader.set_settings(settings)
+        self._shown_records = -1
+
     @property
     def running(self) -> bool:
         return self.reader.running

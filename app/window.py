@@ -456,6 +456,8 @@ class MainWindow(QMainWindow):
         try:
             if not os.path.exists(path):
                 raise SimsError(f"{path}: no such file or folder")
+            if self.doc.live is not None and not self._stop_stream_to_open(path):
+                return None
             self._opened_path = path
             self.route.cancel_alignment()
             if os.path.isfile(path) and (discover.is_session(path)
@@ -482,6 +484,21 @@ class MainWindow(QMainWindow):
             self._opened_path = before
             self.show_error(str(e))
             return None
+
+    def _stop_stream_to_open(self, path) -> bool:
+        """Opening another walk while the rig streams: the stream would replace it at its
+        next redraw. Ask to stop it first (a script, quiet, is refused with a message)."""
+        if self.quiet:
+            raise SimsError(f"{path}: the rig is streaming into this window; disconnect "
+                            f"(Live ▸ Disconnect) before opening another walk")
+        answer = QMessageBox.question(
+            self, "SIMS — streaming",
+            f"The rig is streaming into this window. Stop the stream (its capture is kept) "
+            f"and open {os.path.basename(path)}?")
+        if answer != QMessageBox.StandardButton.Yes:
+            return False
+        self.live_panel.disconnect()
+        return True
 
     def _open_found(self, found, path, photos, choose):
         self._discovering = None

@@ -277,6 +277,8 @@ class Document(TaskHost):
         self.settingsChanged.emit()
         if self.walk is None:
             return
+        if self.live is not None:       # the stream's own processor: the next redraws too
+            self.live.set_settings(new)
         rematch = any(getattr(old, k) != getattr(new, k) for k in PHOTO_SETTINGS)
         changed = [k for k in old.to_dict() if getattr(old, k) != getattr(new, k)]
         self._route_gen += 1

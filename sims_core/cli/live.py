@@ -111,12 +111,13 @@ def cmd_capture(args) -> int:
     for _, msg in reader.events():
         _say("capture", msg)
     st = reader.stats()
-    if st["error"]:
-        raise SimsError(st["error"])
+    # the summary always: what reached the capture, even when writing it failed
     print(json.dumps({"port": args.port, "capture": args.output, "bytes": st["bytes"],
                       "records": st["records"], "skipped_bytes": st["skipped_bytes"],
                       "reconnections": st["reconnections"], "seconds": st["seconds"],
-                      "interrupted": bool(stopping)}))
+                      "interrupted": bool(stopping), "error": st["error"]}))
+    if st["error"]:
+        raise SimsError(st["error"])
     return 0
 
 

@@ -165,6 +165,24 @@ class LiveReader:
         t = time.monotonic() - self._started if self._started else 0.0
         self._events.append((round(t, 2), msg))
 
+    def _fail_write(self, e: OSError) -> None:
+        """The capture cannot be written (a full disk): the stream stops, and says so; the
+        statistics say disconnected and count only the bytes written."""
+        self._error = f"{self.capture}: cannot write: {e.strerror or e}"
+        self._connected = False
+        self._note(self._error + "; capture stopped (the bytes before it are kept)")
+
+    def set_settings(self, settings) -> None:
+        """New settings while streaming: the route so far is worked out again with them,
+        here, and the views get it at the next redraw."""
+        with self._lock:
+            records = self.processor.walk().records.copy()
+            p = LiveProcessor(settings, source=self.capture)
+            if len(records):
+                p.feed(records)
+            self.processor = p
+            self._latest_records = -1
+
     def _close_port(self) -> None:
         s, self._serial = self._serial, None
         if s is not None:
@@ -220,13 +238,11 @@ class LiveReader:
             now = time.monotonic()
             if data:
                 last_batch = now
-                try:
-                    self._file.write(data)
-                except OSError as e:
-                    self._error = f"{self.capture}: cannot write: {e.strerror or e}"
-                    self._note(self._error + "; capture stopped")
+                written, failed = _write_all(self._file, data)
+                self._bytes += written          # only what reached the file
+                if failed is not None:
+                    self._fail_write(failed)
                     break
-                self._bytes += len(data)
                 recs = self.decoder.feed(data)
                 if len(recs):
                     with self._lock:
@@ -259,7 +275,27 @@ class LiveReader:
             if now - last_sync >= self.fsync_s:
                 try:
                     fsync_file(self._file)
-                except OSError:
-                    pass
+                except OSError as e:        # a full disk shows here as often as at write
+                    self._fail_write(e)
+                    break
                 last_sync = now
                 self._rate.append((now, self._records))
+
+
+def _write_all(f, data: bytes):
+    """Write all of `data` to the unbuffered capture (a write may take only part of it):
+    (bytes written, None), or (bytes written before it failed, the OSError)."""
+    view = memoryview(data)
+    done = 0
+    while done < len(view):
+        try:
+            n = f.write(view[done:])
+        except OSError as e:
+            return done, e
+        if n is None:               # would block: try again
+            continue
+        if n == 0:
+            import errno
+            return done, OSError(errno.ENOSPC, "No space left on device")
+        done += n
+    return done, None

@@ -391,3 +391,41 @@ def test_connecting_again_while_streaming_is_refused_to_the_caller(qtbot, rig, t
         assert win.doc.live is first
     finally:
         win.close()
+
+
+def test_a_setting_changed_mid_stream_reaches_the_live_route(qtbot, rig, tmp_path):
+    from app.automation import open_window
+    from PySide6.QtWidgets import QApplication
+    win = open_window(None)
+    try:
+        win.start_live(rig, capture=str(tmp_path / "live.dat"))
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline and win.live_stats()["records"] < 300:
+            QApplication.processEvents()
+            time.sleep(0.05)
+        win.set_setting("method", "gyro")
+        deadline = time.monotonic() + 3
+        while time.monotonic() < deadline:      # a few redraws of the stream later
+            QApplication.processEvents()
+            time.sleep(0.05)
+        assert win.doc.processed.method == "gyro"
+        assert win.doc.processed.settings.method == "gyro"
+    finally:
+        win.close()
+
+
+def test_opening_a_walk_mid_stream_asks_first(qtbot, rig, tmp_path):
+    """It was replaced by the live view within 0.1 s, silently."""
+    from app.automation import open_window
+    from sims_core.errors import SimsError
+    win = open_window(None)
+    try:
+        win.start_live(rig, capture=str(tmp_path / "live.dat"))
+        with pytest.raises(SimsError, match="streaming into this window; disconnect"):
+            win.open(SAMPLE)
+        assert win.doc.live is not None
+        win.stop_live()
+        win.open(SAMPLE)
+        assert win.doc.name == "sample_walk"
+    finally:
+        win.close()

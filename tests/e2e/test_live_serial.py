@@ -296,3 +296,21 @@ def test_the_port_link_never_replaces_a_file_and_is_gone_after(rigs, tmp_path):
     assert os.path.islink(link) and os.readlink(link).startswith("/dev/")
     rig.close()                                     # stopped (SIGTERM) mid-stream
     assert not os.path.lexists(link)
+
+
+def test_a_capture_on_a_full_disk_stops_says_so_and_counts_what_was_written(rigs, tmp_path):
+    mnt = tmp_path / "small"
+    mnt.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(mnt)],
+                      capture_output=True).returncode != 0:
+        pytest.skip("no small filesystem can be mounted here to fill (needs root)")
+    try:
+        rig = rigs("--speed", "100")
+        out = mnt / "cap.dat"
+        code, stdout, err = capture(rig.port, out, 10)
+        assert code == 1 and "cannot write" in err and str(out) in err
+        summary = json.loads(stdout)                 # the summary, even so
+        assert summary["error"] and summary["bytes"] == out.stat().st_size > 0
+        assert open(LOG, "rb").read().startswith(out.read_bytes())
+    finally:
+        subprocess.run(["umount", "-l", str(mnt)], check=False)
