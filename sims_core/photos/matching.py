@@ -52,11 +52,14 @@ from .exif import EPOCH, PhotoInfo, PhotoOptions, scan_folder, sort_key
 
 #: an estimated offset must pair at least this share of the smaller of photos and snapshots
 MIN_MATCHED_FRACTION = 0.5
-#: an estimate is refused when photos from another walk would be expected to line up as
-#: well this many times or more by chance (see chance_alignments) …
-CHANCE_LIMIT = 1.0
-#: … and accepted with a note ("weak match") from this expectation up
-WEAK_CHANCE = 0.05
+#: an estimate is kept only when it is this sure not to be chance: the probability that
+#: photos of another walk line up as well (1 − e^−E for E expected chance alignments,
+#: `chance_alignments`) must not exceed 1 − CONFIDENCE; above it, no match (an inspector's
+#: evidence must not be attached to the wrong spot) and the offset can be given
+CONFIDENCE = 0.95
+CHANCE_LIMIT = -math.log(CONFIDENCE)        # the expectation E at that probability
+#: a kept estimate whose chance is above this says so in a note
+WEAK_CHANCE = 0.001
 #: distinct candidate offsets tried, and more beside the deepest
 CANDIDATES = 8
 NEAR = 4
@@ -90,6 +93,9 @@ class PhotoMatch:
     problems: list = field(default_factory=list)    # of the photo files (scan_folder)
     # why the photos' times settled no offset (too few pairs, chance, a tie), or None
     refused: str | None = None
+    # the probability that photos of another walk would line up as well (estimated
+    # offsets; None when given or when nothing was estimated)
+    chance: float | None = None
 
     @property
     def matched(self) -> int:
@@ -111,6 +117,8 @@ class PhotoMatch:
             "residual_s": None if self.residual_s is None else round(self.residual_s, 4),
             "problems": list(self.problems), "notes": list(self.notes),
             "tolerance_s": self.tolerance_s,
+            "chance": None if self.chance is None else float(f"{self.chance:.3g}"),
+            "confidence": CONFIDENCE,
             "offset_range_s": None if self.offset_range_s is None
             else [round(v, 4) for v in self.offset_range_s],
             "pairs": [{"record": int(r), "file": _file_name(p, photos_dir),
@@ -336,6 +344,10 @@ def _pairing_window(P, R, S, est) -> float:
     return (int(R.max()) + 2 * max(out, 0)) / TICKS_PER_SECOND
 
 
+def _percent(p: float) -> str:
+    return f"{p:.0%}" if p >= 0.01 else f"{p:.1%}"
+
+
 def _one_in(expected: float) -> str:
     """'1 time in 3' for the chance of at least one such alignment."""
     p = 1.0 - math.exp(-expected)
@@ -478,13 +490,23 @@ def match_photos(walk, photos, options: PhotoOptions | None = None) -> PhotoMatc
                       f"and {est.runner_up[0] / TICKS_PER_SECOND:.3f} each pair "
                       f"{len(est.pairs)} of {len(dated)} photos with snapshots, too few to "
                       f"tell them apart (the photos may be from another walk or day)")
-    chance = chance_alignments(len(dated), len(snap_idx), len(est.pairs),
-                               _pairing_window(P, R, snap_t, est), walk.duration_s)
-    if chance >= CHANCE_LIMIT:
-        return refuse(f"the best clock offset pairs only {len(est.pairs)} of {len(dated)} "
-                      f"photos with {len(snap_idx)} snapshots, and photos from another walk "
-                      f"or day would line up as well by chance (about {chance:.1f} such "
-                      f"alignments expected)")
+    window = _pairing_window(P, R, snap_t, est)
+    # only the photos that fall within the walk at this offset could pair by chance there
+    # (5,000 photos a minute apart over days put a handful inside a 5-minute walk)
+    pad = int(window * TICKS_PER_SECOND)
+    cam = P - int(est.offset_ticks)
+    in_span = int(np.count_nonzero((cam + R >= int(snap_t[0]) - pad)
+                                   & (cam <= int(snap_t[-1]) + pad)))
+    expected = chance_alignments(max(in_span, len(est.pairs)), len(snap_idx),
+                                 len(est.pairs), window, walk.duration_s)
+    chance = 1.0 - math.exp(-expected)
+    if expected > CHANCE_LIMIT:
+        m = refuse(f"the best clock offset pairs only {len(est.pairs)} of {len(dated)} "
+                   f"photos with {len(snap_idx)} snapshots, and photos from another walk "
+                   f"or day would line up as well by chance {_percent(chance)} of the time "
+                   f"(SIMS matches only when that is {1 - CONFIDENCE:.0%} or less)")
+        m.chance = chance
+        return m
     off_s = est.offset_ticks / TICKS_PER_SECOND
     where = "" if est.range_ticks is None else (
         f", within [{est.range_ticks[0] / TICKS_PER_SECOND:.3f}, "
@@ -497,9 +519,11 @@ def match_photos(walk, photos, options: PhotoOptions | None = None) -> PhotoMatc
                      f"offset (offset_s)")
     if chance >= WEAK_CHANCE:
         notes.append(f"weak match: photos from another walk would line up as well about "
-                     f"{_one_in(chance)} by chance ({len(est.pairs)} photo(s) matched); check "
-                     f"the matches, or give the offset (offset_s)")
-    return result(est.offset_ticks, est.pairs, est.range_ticks)
+                     f"{_one_in(expected)} by chance ({len(est.pairs)} photo(s) matched); "
+                     f"check the matches, or give the offset (offset_s)")
+    m = result(est.offset_ticks, est.pairs, est.range_ticks)
+    m.chance = chance
+    return m
 
 
 def match_folder(walk, folder, options: PhotoOptions | None = None) -> PhotoMatch:

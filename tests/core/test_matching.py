@@ -337,12 +337,14 @@ def test_random_walks_are_matched_exactly(seed, n, offset, deleted_share, extras
 
 
 @settings(max_examples=40, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), n=st.integers(2, 30),
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(3, 30),
        offset=st.floats(-3e10, 3e10, allow_nan=False))
 # seven snapshots within 3.8 s: the deepest overlap sat 0.56 s off and paired 7 of 8
 @example(seed=1532581939, n=8, offset=27756855609.306503)
 def test_bursts_without_deletions_stay_in_order(seed, n, offset):
-    """Snapshots as close as 0.2 s (several photos per EXIF second), none deleted."""
+    """Snapshots as close as 0.2 s (several photos per EXIF second), none deleted. (Two
+    photos against two snapshots are too few to be 95 % sure of: that case is refused,
+    test_a_small_folder_that_is_hardly_chance_is_matched_and_a_weak_one_is_not.)"""
     rng = np.random.default_rng(seed)
     snaps = np.cumsum(np.where(rng.random(n) < 0.5, rng.uniform(0.2, 1.0, n),
                                rng.uniform(3, 30, n))) + 10
@@ -402,16 +404,37 @@ def test_two_offsets_that_pair_as_many_photos_are_ambiguous():
                for n in m.notes)
 
 
-def test_a_small_folder_that_is_hardly_chance_is_matched_and_a_weak_one_says_so():
+def test_a_small_folder_that_is_hardly_chance_is_matched_and_a_weak_one_is_not():
+    """A match carries the probability that it is chance; above 5 % (95 % confidence) it
+    is no match, said with that probability, and a given offset still pairs."""
     snaps = [10.0, 23.5, 47.5, 81.0]
     walk, idx = walk_with_snapshots(snaps)
     offset = -12_345.0
     # all four: one way, and three more pairs each within a second over an 86 s walk
     m = match_photos(walk, [photo_at(f"P{k}.JPG", t, offset) for k, t in enumerate(snaps)])
-    assert m.matched == 4 and not any(n.startswith("weak match") for n in m.notes)
+    assert m.matched == 4 and m.chance is not None and m.chance < 0.001
+    assert m.to_json()["chance"] == pytest.approx(m.chance, rel=1e-2)
+    assert m.to_json()["confidence"] == 0.95
     # two of four: six ways, one more pair within a second (no other gap is 37.5 s)
-    m = match_photos(walk, [photo_at("P0.JPG", snaps[0], offset),
-                            photo_at("P2.JPG", snaps[2], offset)])
-    assert [(r, p.name) for r, p in m.pairs] == [(idx[0], "P0.JPG"), (idx[2], "P2.JPG")]
-    weak = [n for n in m.notes if n.startswith("weak match")]
-    assert weak and "1 time in" in weak[0]
+    two = [photo_at("P0.JPG", snaps[0], offset), photo_at("P2.JPG", snaps[2], offset)]
+    m = match_photos(walk, two)
+    assert m.matched == 0 and m.offset_s is None and m.chance > 0.05
+    assert "of the time" in m.refused and "5% or less" in m.refused
+    given = match_photos(walk, two, PhotoOptions(offset_s=offset))
+    assert [(r, p.name) for r, p in given.pairs] == [(idx[0], "P0.JPG"), (idx[2], "P2.JPG")]
+
+
+def test_thousands_of_other_photos_a_minute_apart_leave_the_true_matches(tmp_path):
+    """5,000 extra photos, one a minute over three and a half days, with the walk's 30: at
+    the true offset only a handful of the extras fall inside the walk, so they cannot make
+    the 30 true matches look like chance (they made the matcher refuse all of them)."""
+    rng = np.random.default_rng(5)
+    snaps = (10.0 + np.cumsum(rng.uniform(3.0, 30.0, 30))).tolist()
+    walk, idx = walk_with_snapshots(snaps)
+    offset = 86_400.0 * 2
+    photos = [photo_at(f"W{k:02d}.JPG", t, offset) for k, t in enumerate(snaps)]
+    photos += [photo_at(f"X{k:05d}.JPG", -3 * 86_400.0 + 60.0 * k + 0.37, offset)
+               for k in range(5000)]
+    m = match_photos(walk, photos)
+    assert m.matched == 30 and m.chance < 1e-6
+    assert sorted(p.name for _r, p in m.pairs) == [f"W{k:02d}.JPG" for k in range(30)]
