@@ -10,7 +10,6 @@ Prints a Markdown table, rms viewpoint error in % of the path, mean and worst ov
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import tempfile
@@ -21,6 +20,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
 from sims_core import sim  # noqa: E402
+from sims_core.analysis.placement import rigid_rms, rms, truth_viewpoints  # noqa: E402
 from sims_core.processing.correction import Constraints, correct  # noqa: E402
 from sims_core.processing.pipeline import process  # noqa: E402
 from sims_core.processing.walk import Walk  # noqa: E402
@@ -28,26 +28,6 @@ from sims_core.settings import Settings  # noqa: E402
 
 SETS = (("10 laps around the table", {"laps": 10}),
         ("corridor, 12 legs", {"route": "corridor", "legs": 12}))
-
-
-def truth_viewpoints(folder, route):
-    stops = json.load(open(os.path.join(folder, "truth.json")))["stops"]
-    out = []
-    for vp in route.viewpoints:
-        near = [s for s in stops if s["begin_s"] - 1 <= vp.t_s <= s["end_s"] + 1]
-        s = min(near, key=lambda s: abs((s["begin_s"] + s["end_s"]) / 2 - vp.t_s))
-        out.append((s["x"], s["y"]))
-    return np.array(out)
-
-
-def rigid_rms(est, true):
-    a, b = est - est.mean(0), true - true.mean(0)
-    u, _s, vt = np.linalg.svd(a.T @ b)
-    r = u @ vt
-    if np.linalg.det(r) < 0:
-        u[:, -1] *= -1
-        r = u @ vt
-    return float(np.sqrt(np.mean(np.sum((a @ r - b) ** 2, axis=1))))
 
 
 def main():
@@ -72,8 +52,7 @@ def main():
                     c = c.pin(i, *true[i])
                 got = correct(r, c, "m").viewpoints
                 rig.append(100 * rigid_rms(est, true) / length)
-                pins.append(100 * float(np.sqrt(np.mean(np.sum((got - true) ** 2, 1))))
-                            / length)
+                pins.append(100 * rms(got, true) / length)
                 if "laps" in opts:
                     cl = correct(r, Constraints(closed=True), "m").viewpoints
                     closed.append(100 * rigid_rms(cl, true) / length)

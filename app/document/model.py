@@ -378,20 +378,26 @@ class Document(TaskHost):
     def drag_pin(self, i: int, x: float, y: float, finished: bool = False) -> None:
         """A marker dragged to (x, y): the route follows at every move (no undo step);
         when the drag finishes, the whole drag is one undoable pin."""
+        i = int(i)
+        self._drag(lambda c: c.pin(i, float(x), float(y)), finished,
+                   f"pin viewpoint {i + 1} at ({x:.2f}, {y:.2f})")
+
+    def _drag(self, change, finished: bool, text: str) -> None:
+        """A drag's constraints: `change(constraints before the drag)` applied at every
+        move, and pushed as one undoable step when it finishes."""
         if self.processed is None:
             return
         if self._drag_from is None:
             self._drag_from = self.constraints
-            correction.check(self.processed.walked, self.constraints.pin(int(i), x, y))
-        new = self._drag_from.pin(int(i), float(x), float(y))
+            correction.check(self.processed.walked, change(self.constraints))
+        new = change(self._drag_from)
         if not finished:
             self._set_constraints(new)
             return
         old, self._drag_from = self._drag_from, None
         self.constraints = old
         if new != old:
-            self.undo_stack.push(ConstraintsCommand(
-                self, old, new, f"pin viewpoint {int(i) + 1} at ({x:.2f}, {y:.2f})"))
+            self.undo_stack.push(ConstraintsCommand(self, old, new, text))
         else:
             self._set_constraints(old)
 
@@ -466,23 +472,9 @@ class Document(TaskHost):
     def drag_point(self, node: int, x: float, y: float, finished: bool = False) -> None:
         """Any point of the route (node: 0 the start, k after step k) dragged to (x, y):
         as `drag_pin`, one undoable step when the drag finishes."""
-        if self.processed is None:
-            return
-        if self._drag_from is None:
-            self._drag_from = self.constraints
-            correction.check(self.processed.walked,
-                             self.constraints.pin_point(int(node), x, y))
-        new = self._drag_from.pin_point(int(node), float(x), float(y))
-        if not finished:
-            self._set_constraints(new)
-            return
-        old, self._drag_from = self._drag_from, None
-        self.constraints = old
-        if new != old:
-            self.undo_stack.push(ConstraintsCommand(
-                self, old, new, f"pin the route after step {int(node)} at ({x:.2f}, {y:.2f})"))
-        else:
-            self._set_constraints(old)
+        node = int(node)
+        self._drag(lambda c: c.pin_point(node, float(x), float(y)), finished,
+                   f"pin the route after step {node} at ({x:.2f}, {y:.2f})")
 
     # --- reference annotations (the lab's ground truth) -----------------------------------
     def load_reference(self, path: str) -> None:

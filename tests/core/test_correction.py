@@ -7,6 +7,9 @@ import numpy as np
 import pytest
 
 from sims_core import sim
+from sims_core.analysis.placement import rigid_rms as _rigid_rms
+from sims_core.analysis.placement import rms as _rms
+from sims_core.analysis.placement import truth_viewpoints as _truth_viewpoints
 from sims_core.errors import SimsError
 from sims_core.processing import correction as C
 from sims_core.processing.correction import Constraints, correct, parse_pin, parse_same
@@ -19,32 +22,6 @@ from tests.conftest import SAMPLE, SIMS
 @pytest.fixture(scope="module")
 def sample():
     return process(Walk.load(SAMPLE), Settings())
-
-
-def _truth_viewpoints(folder, route):
-    """Each viewpoint's true place: the simulator's stop it was taken at."""
-    stops = json.load(open(os.path.join(folder, "truth.json")))["stops"]
-    out = []
-    for vp in route.viewpoints:
-        near = [s for s in stops if s["begin_s"] - 1 <= vp.t_s <= s["end_s"] + 1]
-        s = min(near, key=lambda s: abs((s["begin_s"] + s["end_s"]) / 2 - vp.t_s))
-        out.append((s["x"], s["y"]))
-    return np.array(out)
-
-
-def _rigid_rms(est, true):
-    """rms error after the best rotation and translation of `est` onto `true`."""
-    a, b = est - est.mean(0), true - true.mean(0)
-    u, _s, vt = np.linalg.svd(a.T @ b)
-    r = u @ vt
-    if np.linalg.det(r) < 0:
-        u[:, -1] *= -1
-        r = u @ vt
-    return float(np.sqrt(np.mean(np.sum((a @ r - b) ** 2, axis=1))))
-
-
-def _rms(est, true):
-    return float(np.sqrt(np.mean(np.sum((est - true) ** 2, axis=1))))
 
 
 @pytest.fixture(scope="module")
