@@ -130,6 +130,10 @@ class Window:
         return [{k: r[k] for k in ("kind", "text", "residual", "units")}
                 for r in self.doc.constraint_rows()]
 
+    def modified(self) -> bool:
+        """Whether there is unsaved work (the title's mark; Save changes? would ask)."""
+        return bool(self.doc.modified)
+
     def settings(self) -> dict:
         return self.doc.settings.to_dict()
 

@@ -94,6 +94,7 @@ def save(doc, path: str) -> str:
     out = doc.outputs(for_session=True)       # never over a file the walk is made of
     out.write_text(path, json.dumps(data, indent=1) + "\n")
     doc.session_path = path
+    doc.mark_saved()
     return path
 
 
@@ -266,3 +267,4 @@ def restore(doc, s: Session) -> None:
         doc._set_constraints(s.constraints)
     if s.plan is not None and s.plan.get("image"):
         doc.load_plan(s.plan["image"], s.plan)
+    doc.mark_saved()                        # as saved: nothing to keep yet

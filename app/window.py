@@ -163,6 +163,7 @@ class MainWindow(QMainWindow):
         d.progress.connect(self._progress)
         d.compositeChanged.connect(self._actions_state)
         d.floorPlanChanged.connect(self._actions_state)
+        d.modifiedChanged.connect(self._title)
         self.route.status.connect(lambda t: self.statusBar().showMessage(t, 15000))
         self.problems.offsetRequested.connect(self.ask_offset)
         self._restore_layout()
@@ -362,8 +363,31 @@ class MainWindow(QMainWindow):
         prefs.add_recent(path)
         self._recent()
 
-    def _title(self):
-        self.setWindowTitle(f"SIMS — {self.doc.name}" if self.doc.name else "SIMS")
+    def _title(self, *_):
+        """'SIMS — walk', with ' *' while there is work a session has not kept."""
+        mark = " *" if self.doc.modified else ""
+        self.setWindowTitle(f"SIMS — {self.doc.name}{mark}" if self.doc.name else "SIMS")
+
+    def maybe_save(self, doing: str) -> bool:
+        """Before closing, opening another walk or going live: work a session has not kept
+        is saved, discarded or the action cancelled, as the user says. A script's window
+        (quiet) goes on: its close discards, as SPEC §3.1 says."""
+        if not self.doc.modified or self.quiet:
+            return True
+        box = QMessageBox(QMessageBox.Icon.Question, "SIMS — unsaved changes",
+                          f"{self.doc.name} has changes no session keeps yet (settings, "
+                          f"categories, floor plan, route constraints). Save them before "
+                          f"{doing}?", QMessageBox.StandardButton.Save
+                          | QMessageBox.StandardButton.Discard
+                          | QMessageBox.StandardButton.Cancel, self)
+        box.setObjectName("saveChangesBox")
+        box.setDefaultButton(QMessageBox.StandardButton.Save)
+        answer = box.exec()
+        if answer == QMessageBox.StandardButton.Cancel:
+            return False
+        if answer == QMessageBox.StandardButton.Save:
+            return self.save() is not None
+        return True
 
     def _summary(self):
         self.summary.setText(self.doc.summary())
@@ -457,6 +481,8 @@ class MainWindow(QMainWindow):
             if not os.path.exists(path):
                 raise SimsError(f"{path}: no such file or folder")
             if self.doc.live is not None and not self._stop_stream_to_open(path):
+                return None
+            if not self.maybe_save(f"opening {os.path.basename(path.rstrip(os.sep))}"):
                 return None
             self._opened_path = path
             self.route.cancel_alignment()
@@ -821,6 +847,9 @@ class MainWindow(QMainWindow):
         return hidden
 
     def closeEvent(self, ev):
+        if not self.maybe_save("closing"):
+            ev.ignore()
+            return
         self.doc.end_live()
         self.save_layout()
         self.composite.close_dialogs()

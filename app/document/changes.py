@@ -60,3 +60,31 @@ class ConstraintsCommand(QUndoCommand):
 
     def undo(self):
         self.doc._set_constraints(self.old)
+
+
+class CategoryCommand(QUndoCommand):
+    """One change of a category's name, colour or tick."""
+
+    def __init__(self, doc, cat: int, what: str, old, new, text: str):
+        super().__init__(text)
+        self.doc, self.cat, self.what, self.old, self.new = doc, cat, what, old, new
+
+    def redo(self):
+        self.doc._set_category(self.cat, self.what, self.new)
+
+    def undo(self):
+        self.doc._set_category(self.cat, self.what, self.old)
+
+
+class PlanCommand(QUndoCommand):
+    """One alignment of the floor plan (a whole drag is one)."""
+
+    def __init__(self, doc, old, new, text: str = "align the floor plan"):
+        super().__init__(text)
+        self.doc, self.old, self.new = doc, old, new
+
+    def redo(self):
+        self.doc._set_plan(self.new)
+
+    def undo(self):
+        self.doc._set_plan(self.old)

@@ -27,7 +27,8 @@ from .. import prefs
 from ..workers import Task
 from . import categories, floorplan, images, jobs, problems
 from .categories import Category, default_colour, hex_to_rgb, valid_colour
-from .changes import PHOTO_SETTINGS, ConstraintsCommand, SettingsCommand
+from .changes import (PHOTO_SETTINGS, CategoryCommand, ConstraintsCommand, PlanCommand,
+                      SettingsCommand)
 from .floorplan import FloorPlan, initial_placement
 from .images import SCREEN_COMPOSITE_WIDTH, THUMB_SIZE, Shown
 from .problems import Problem, offset_words
@@ -50,6 +51,7 @@ class Document(TaskHost):
     referenceChanged = Signal()     # reference annotations loaded, removed or re-evaluated
     labWalksChanged = Signal()      # the lab's walk folders (sweeps, method comparison)
     constraintsChanged = Signal()   # the route's pins, closed walk or same-place pairs
+    modifiedChanged = Signal(bool)  # there is (or no longer is) work a session has not kept
     progress = Signal(int, int, str)   # the long import: i of n, what it is doing
 
     def __init__(self, parent=None):
@@ -93,6 +95,9 @@ class Document(TaskHost):
         self.correction_error: str | None = None
         self._drag_from = None          # the constraints before a marker's drag began
         self.rejected_revisits: set = set()     # suggested revisits the inspector refused
+        self._unsaved = False           # unsaved work the undo stack does not hold
+        self._plan_before = None        # the plan before a drag's alignment began
+        self.undo_stack.cleanChanged.connect(self._clean_changed)
 
     # --- naming ---------------------------------------------------------------------------
     @property
@@ -171,6 +176,7 @@ class Document(TaskHost):
         self.composite_error = None
         self.constraints, self.correction_error, self._drag_from = Constraints(), None, None
         self.rejected_revisits = set()
+        self._unsaved, self._plan_before = False, None
         self.plan = None
         self.session_path = None
         self.highlight = None
@@ -566,26 +572,61 @@ class Document(TaskHost):
     def set_category_visible(self, cat: int, on: bool) -> None:
         c = self._category(cat)
         if c.visible != bool(on):
-            c.visible = bool(on)
-            self.categoriesChanged.emit()
+            self.undo_stack.push(CategoryCommand(
+                self, cat, "visible", c.visible, bool(on),
+                f"{'show' if on else 'hide'} category {cat}"))
 
     def set_category_colour(self, cat: int, colour: str) -> None:
         c = self._category(cat)
         colour = valid_colour(colour)
         if c.colour != colour:
-            c.colour = colour
-            prefs.set_category_colour(cat, colour)
-            self.categoriesChanged.emit()
-            if self.border and self.shown is not None:
-                self._render_composite()
+            self.undo_stack.push(CategoryCommand(self, cat, "colour", c.colour, colour,
+                                                 f"category {cat} colour {colour}"))
 
     def set_category_name(self, cat: int, name: str) -> None:
         c = self._category(cat)
         name = name.strip() or f"Category {cat}"
         if c.name != name:
-            c.name = name
-            prefs.set_category_name(cat, name)
-            self.categoriesChanged.emit()
+            self.undo_stack.push(CategoryCommand(self, cat, "name", c.name, name,
+                                                 f"category {cat} named {name!r}"))
+
+    def _set_category(self, cat: int, what: str, value) -> None:
+        """A category's name, colour or tick as a command sets it (and undoes it)."""
+        c = self._category(cat)
+        setattr(c, what, value)
+        if what == "colour":
+            prefs.set_category_colour(cat, value)
+        elif what == "name":
+            prefs.set_category_name(cat, value)
+        self.categoriesChanged.emit()
+        if what == "colour" and self.border and self.shown is not None:
+            self._render_composite()
+
+    # --- unsaved work ----------------------------------------------------------------------
+    @property
+    def modified(self) -> bool:
+        """Whether there is work a session has not kept: any undoable change since the walk
+        opened or the session was saved, or a floor plan loaded, removed or faded since."""
+        try:
+            return self.walk is not None and (not self.undo_stack.isClean() or self._unsaved)
+        except RuntimeError:            # the window is being taken down
+            return False
+
+    def _clean_changed(self, clean: bool) -> None:
+        try:
+            self.modifiedChanged.emit(not clean or self._unsaved)
+        except RuntimeError:            # the document is being taken down
+            pass
+
+    def mark_saved(self) -> None:
+        self.undo_stack.setClean()
+        self._unsaved = False
+        self.modifiedChanged.emit(False)
+
+    def _touch(self) -> None:
+        if not self._unsaved:
+            self._unsaved = True
+            self.modifiedChanged.emit(True)
 
     def _category(self, cat) -> Category:
         try:
@@ -798,6 +839,8 @@ class Document(TaskHost):
             if plan is None:
                 plan = FloorPlan(p, arr, *self._initial_placement(w, h))
             self.plan = plan
+            if not alignment or self.session_path is None:
+                self._touch()            # a plan the session does not hold yet
             self.floorPlanChanged.emit()
         return self._start(task, done)
 
@@ -805,14 +848,33 @@ class Document(TaskHost):
         xs, ys = self.route_xy() if self.processed else (np.zeros(1), np.zeros(1))
         return initial_placement(xs, ys, w, h)
 
-    def set_plan_alignment(self, p0, q0, p1, q1) -> None:
+    def set_plan_alignment(self, p0, q0, p1, q1, dragging: bool = False) -> None:
+        """Place the plan by two pixel ↔ route correspondences, one undoable step; while
+        `dragging`, the plan follows without one, and `end_plan_drag` makes the whole drag
+        one step."""
         if self.plan is None:
             raise SimsError("no floor plan is loaded")
         new = FloorPlan(self.plan.path, self.plan.image, tuple(map(float, p0)),
                         tuple(map(float, q0)), tuple(map(float, p1)), tuple(map(float, q1)),
                         self.plan.opacity)
         new.coefficients()
-        self.plan = new
+        if dragging:
+            if self._plan_before is None:
+                self._plan_before = self.plan
+            self._set_plan(new)
+            return
+        old = self._plan_before or self.plan
+        self._plan_before = None
+        self.undo_stack.push(PlanCommand(self, old, new))
+
+    def end_plan_drag(self) -> None:
+        """The alignment dragged since the first `dragging` call: one undoable step."""
+        old, self._plan_before = self._plan_before, None
+        if old is not None and self.plan is not None and old is not self.plan:
+            self.undo_stack.push(PlanCommand(self, old, self.plan))
+
+    def _set_plan(self, plan) -> None:
+        self.plan = plan
         self.floorPlanChanged.emit()
 
     def set_plan_opacity(self, opacity: float):
@@ -821,11 +883,13 @@ class Document(TaskHost):
             if not np.isfinite(o):
                 raise SimsError(f"floor plan: opacity must be from 0 to 1 (got {opacity!r})")
             self.plan.opacity = float(min(max(o, 0.0), 1.0))
+            self._touch()
             self.floorPlanChanged.emit()
 
     def remove_plan(self):
         if self.plan is not None:
             self.plan = None
+            self._touch()
             self.floorPlanChanged.emit()
 
     def outputs(self, for_session=False):

@@ -122,6 +122,8 @@ class LivePanel(QWidget):
         if not port:
             self.window.show_error("Choose the rig's serial port first.")
             return
+        if self.doc.live is None and not self.window.maybe_save("going live"):
+            return
         from sims_core.processing import pipeline
         if not pipeline.warmed():
             # the compiled decoder and filters load before the port opens (a serial line's

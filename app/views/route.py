@@ -361,8 +361,10 @@ class RouteView(QWidget):
             return True
         if math.hypot(pt.x(), pt.y()) > 1e-9 and \
                 math.hypot(self._drag_pixel[0] - plan.p0[0], self._drag_pixel[1] - plan.p0[1]) > 1:
-            self.doc.set_plan_alignment(plan.p0, plan.q0, self._drag_pixel, (pt.x(), pt.y()))
+            self.doc.set_plan_alignment(plan.p0, plan.q0, self._drag_pixel, (pt.x(), pt.y()),
+                                        dragging=True)
         if ev.isFinish():
+            self.doc.end_plan_drag()            # the whole drag: one step of Undo
             self._align = None
             self._drag_pixel = None
             self.plot.viewport().unsetCursor()

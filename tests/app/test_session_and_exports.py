@@ -66,6 +66,7 @@ def test_a_session_restores_everything(win, tmp_path, qtbot):
         assert any("clock offset given" in n for n in gm.pop("notes"))
         em.pop("notes")
         assert gm.pop("offset_range_s") is None and em.pop("offset_range_s")
+        assert gm.pop("chance") is None and em.pop("chance") < 1e-9   # given: no estimate
         gp, ep = gm.pop("pairs"), em.pop("pairs")   # the same pairs; residuals to the 0.1 ms
         assert [(p["record"], p["file"]) for p in gp] == [(p["record"], p["file"]) for p in ep]
         assert [p["residual_s"] for p in gp] == pytest.approx([p["residual_s"] for p in ep],

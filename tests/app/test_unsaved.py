@@ -1,0 +1,85 @@
+"""No lost work: the modified mark, Save changes? before closing, opening or going live, and
+undo over categories and the floor plan's alignment."""
+import pytest
+from PySide6.QtWidgets import QMessageBox
+
+from tests.app.conftest import PHOTOS
+from tests.conftest import SAMPLE
+
+
+def test_the_title_marks_unsaved_work_and_saving_clears_it(win, tmp_path):
+    mw = win.window
+    assert not win.modified()
+    win.set_setting("leg_threshold", 120)
+    assert win.modified() and mw.windowTitle() == "SIMS — sample_walk *"
+    win.undo()
+    assert not win.modified()                       # back to what was opened
+    win.set_category_colour(1, "#123456")
+    assert win.modified()
+    win.save_session(tmp_path / "s.sims.json")
+    assert not win.modified()
+    assert mw.windowTitle() == "SIMS — sample_walk"
+    win.pin_viewpoint(0, 1.0, 1.0)
+    assert win.modified()
+
+
+def test_category_names_ticks_and_colours_are_undone(win):
+    cats = win.doc.categories
+    before = (cats[1].name, cats[1].colour, cats[1].visible)
+    win.doc.set_category_name(1, "Fire exits")
+    win.set_category_colour(1, "#aa0000")
+    win.set_category_visible(1, False)
+    assert (cats[1].name, cats[1].colour, cats[1].visible) == ("Fire exits", "#aa0000", False)
+    for _ in range(3):
+        win.undo()
+    assert (cats[1].name, cats[1].colour, cats[1].visible) == before
+    win.redo()
+    assert cats[1].name == "Fire exits"
+
+
+def test_the_floor_plans_alignment_is_undone(win, tmp_path):
+    from PIL import Image
+    plan_file = tmp_path / "plan.png"
+    Image.new("RGB", (60, 40), (230, 235, 240)).save(plan_file)
+    win.load_plan(plan_file)
+    placed = win.doc.plan
+    n = win.doc.undo_stack.count()
+    win.doc.set_plan_alignment((0, 0), (0, 0), (30, 0), (3, 0))
+    for k in range(5):                              # a drag: one step in all
+        win.doc.set_plan_alignment((0, 0), (0, 0), (30, 0), (3 + k, 1), dragging=True)
+    win.doc.end_plan_drag()
+    assert win.doc.undo_stack.count() == n + 2
+    win.undo()
+    assert win.doc.plan.q1 == (3.0, 0.0)
+    win.undo()
+    assert win.doc.plan.q1 == placed.q1
+
+
+@pytest.mark.parametrize("answer, kept", [(QMessageBox.StandardButton.Cancel, True),
+                                          (QMessageBox.StandardButton.Discard, False)])
+def test_closing_or_opening_with_unsaved_work_asks_first(win, monkeypatch, answer, kept):
+    mw = win.window
+    mw.quiet = False
+    win.set_setting("leg_threshold", 120)
+    asked = []
+
+    def exec_(box):
+        asked.append(box.text())
+        return answer
+    monkeypatch.setattr(QMessageBox, "exec", exec_)
+    mw.open_path(SAMPLE, PHOTOS)
+    win.wait()
+    assert asked and "Save them before opening" in asked[0]
+    assert win.modified() == kept                   # Discard: the walk opened afresh
+    assert (win.doc.undo_stack.count() > 0) == kept
+    if kept:
+        mw.close()
+        assert len(asked) == 2 and mw.isVisible()   # Cancel keeps the window open
+    mw.quiet = True
+
+
+def test_a_session_opened_is_not_modified(win, tmp_path):
+    win.set_setting("leg_threshold", 120)
+    s = win.save_session(tmp_path / "s.sims.json")
+    win.open(s)
+    assert not win.modified()
