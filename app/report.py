@@ -152,6 +152,11 @@ def _check_pdf(path: str, painted: bool, target: str) -> None:
 CONFIRM_VIEWPOINTS = 150
 
 
+def _date(doc) -> str:
+    from sims_core.photos import clock
+    return clock.date_words(doc.walk, doc.match)
+
+
 def constraint_words(doc) -> str:
     """The constraints the route was corrected with, each with its residual: one line."""
     p = doc.processed
@@ -191,7 +196,7 @@ def gather(doc) -> dict:
         for rec, ph in doc.viewpoint_photos(i):
             rd = doc.reading(rec)
             cat = doc.categories.get(rd["category"])
-            rows.append([ph.name if ph else "(no photo)", rd["rig_time"],
+            rows.append([ph.name if ph else "(no photo)", rd["time"] or "—",
                          f"{rd['t_s']:.1f} s", f"{rd['yaw']:.1f}°", f"{rd['pitch']:+.1f}°",
                          f"{rd['category']} {cat.name if cat else ''}".strip()])
         vps.append({"index": i, "x": vp.x, "y": vp.y, "t_s": vp.t_s, "rows": rows,
@@ -203,8 +208,8 @@ def gather(doc) -> dict:
     elif m.offset_s is None:
         offset = "not found (no photo matches a snapshot)"
     else:
-        from .document.problems import offset_words
-        offset = f"camera − rig = {offset_words(m.offset_s)} ({m.offset_s:.3f} s)"
+        from sims_core.photos import clock
+        offset = f"{clock.describe(doc.walk, m)} (camera − rig = {m.offset_s:.3f} s)"
         matching = (f"offset {m.method}; {m.matched} photo(s) matched" + (
             "" if m.residual_s is None else f", median residual {m.residual_s:.3f} s"))
     defaults = type(doc.settings)().to_dict()
@@ -214,6 +219,7 @@ def gather(doc) -> dict:
         "title": f"SIMS walk report — {doc.name}",
         "facts": [
             ("Walk log", doc.log_path), ("Photos", doc.photos_dir or "none"),
+            ("Date", _date(doc)),
             ("Records", f"{len(doc.walk):,} over {doc.walk.duration_s:.1f} s"),
             ("Heading method", doc.processed.method),
             ("Steps", f"{len(r.steps)}; path {walked.path_length:.1f} {walked_unit}"
@@ -310,7 +316,7 @@ def _render(job, info, route_img, processed, match, options, tmp, path):
                 pg.image(img, 0.32)
             elif match is None:
                 pg.text("(no photo folder: no composite)", 8.5, colour="#666666")
-            pg.table(["photo", "rig time", "into walk", "heading", "pitch", "category"],
+            pg.table(["photo", "time", "into walk", "heading", "pitch", "category"],
                      vp["rows"], [0.2, 0.27, 0.12, 0.11, 0.1, 0.2], 8)
         if not vps and info["all_viewpoints"]:
             pg.text("No viewpoint is in this report: every category is unticked "

@@ -46,6 +46,10 @@ def default_size() -> tuple:
             max(700, min(1000, int(g.height() * 0.94))))
 
 
+#: a folder looked through in less than this (s) opens at once; longer, in the background
+DISCOVER_INLINE_S = 0.1
+
+
 class MainWindow(QMainWindow):
     def __init__(self, quiet: bool = False):
         super().__init__()
@@ -493,8 +497,24 @@ class MainWindow(QMainWindow):
                     self._opened_path = before
                 return task
             if os.path.isdir(path):
-                # a drive of thousands of folders takes seconds to look through: in the
-                # background, with progress and cancel, never on the window's thread
+                # a walk's folder is looked through at once; a drive of thousands of
+                # folders, which takes seconds, in the background with progress and cancel,
+                # never stalling the window
+                import time
+                t0 = time.monotonic()
+
+                class _Long(Exception):
+                    pass
+
+                def budget():
+                    if time.monotonic() - t0 > DISCOVER_INLINE_S:
+                        raise _Long()
+                try:
+                    found = discover.discover(path, check=budget)
+                except _Long:
+                    found = None
+                if found is not None:
+                    return self._open_found(found, path, photos, choose)
                 self._discovering = self.doc.run(
                     discover.discover_job, path,
                     done=lambda found: self._open_found(found, path, photos, choose),

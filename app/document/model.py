@@ -31,7 +31,7 @@ from .changes import (PHOTO_SETTINGS, CategoryCommand, ConstraintsCommand, PlanC
                       SettingsCommand)
 from .floorplan import FloorPlan, initial_placement
 from .images import SCREEN_COMPOSITE_WIDTH, THUMB_SIZE, Shown
-from .problems import Problem, offset_words
+from .problems import Problem
 from .tasks import TaskHost
 
 
@@ -788,9 +788,15 @@ class Document(TaskHost):
         from sims_core.photos.photowalk import rig_datetime
         rec = self.walk.records
         r = int(record)
+        from sims_core.photos import clock
+        when, which = clock.wall_time(self.walk, self.match, r)
         return {"record": r, "t_s": float(self.walk.t_s[r]),
                 "rig_time": rig_datetime(int(rec["timestamp"][r])).isoformat(
                     sep=" ", timespec="milliseconds"),
+                # local wall-clock time: the rig's when set, else the camera's
+                "time": None if when is None else when.isoformat(sep=" ",
+                                                                 timespec="milliseconds"),
+                "clock": which,
                 "yaw": float(rec["camera_yaw"][r]), "pitch": float(rec["camera_pitch"][r]),
                 "roll": float(rec["camera_roll"][r]), "range_in": int(rec["sonar_range"][r]),
                 "category": int(rec["category"][r])}
@@ -940,8 +946,8 @@ class Document(TaskHost):
         elif self.correction_error:
             text += " · not corrected (see Problems)"
         if self.match is not None:
-            off = "unknown" if self.match.offset_s is None else offset_words(self.match.offset_s)
-            text += f" · {self.match.matched} photos matched, clock offset {off}"
+            from sims_core.photos import clock
+            text += f" · {self.match.matched} photos matched · {clock.date_words(w, self.match)}"
         return text
 
 

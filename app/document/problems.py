@@ -71,11 +71,11 @@ def find(walk, processed, m, log_path, photos_dir, reference_error,
                 out.append(Problem("unmatched snapshot", f"record {int(r)}",
                                    f"no photo at {walk.t_s[int(r)]:.1f} s (deleted from "
                                    f"the camera?)"))
+            from sims_core.photos import clock
             how = "given" if m.method == "manual" else "estimated"
             resid = "" if m.residual_s is None else f", median residual {m.residual_s:.3f} s"
-            out.append(Problem("clock offset", "", f"{how}: camera − rig = "
-                               f"{m.offset_s:.3f} s ({offset_words(m.offset_s)}); "
-                               f"{m.matched} photo(s) matched{resid}"))
+            out.append(Problem("clock offset", "", f"{how}: {clock.describe(walk, m)} "
+                               f"(camera − rig = {m.offset_s:.3f} s{resid})"))
         elif m.unmatched_snapshots:
             n = len(m.unmatched_snapshots)
             out.append(Problem("unmatched snapshot", f"{n} record(s)",

@@ -190,7 +190,9 @@ class PhotoDialog(QDialog):
         cat = doc.categories.get(rd["category"])
         rows = [("File", ph.path if ph else "(no photo)"),
                 ("Record", str(rd["record"])),
-                ("Time (rig)", rd["rig_time"]),
+                (f"Time ({rd['clock']} clock)" if rd["time"] else "Time", rd["time"] or
+                 "— (the rig clock is not set and no photo matched)"),
+                ("Rig clock reads", rd["rig_time"]),
                 ("Time into walk", f"{rd['t_s']:.2f} s"),
                 ("Camera time", "" if ph is None or ph.camera_time is None
                  else ph.camera_time.isoformat(sep=" ")),

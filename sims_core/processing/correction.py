@@ -160,9 +160,14 @@ def _index(v) -> int:
 
 
 def _number(v) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
-            or abs(v) > 1e7:
-        raise SimsError(f"a pin's coordinate must be a finite number of metres (got {v!r})")
+    try:
+        ok = not isinstance(v, bool) and isinstance(v, (int, float)) and abs(v) <= 1e7 \
+            and math.isfinite(v)
+    except OverflowError:           # an integer of hundreds of digits
+        ok = False
+    if not ok:
+        text = repr(v) if len(repr(v)) <= 40 else repr(v)[:40] + "…"
+        raise SimsError(f"a pin's coordinate must be a finite number of metres (got {text})")
     return float(v)
 
 

@@ -426,7 +426,8 @@ def test_pipes_in_a_drive_and_as_a_plan_never_hang_the_window(usb, tmp_path):
         w.close()
 
 
-def test_looking_through_a_large_drive_is_background_work_with_progress(tmp_path, qtbot):
+def test_looking_through_a_large_drive_is_background_work_with_progress(tmp_path, qtbot,
+                                                                       monkeypatch):
     """Thousands of folders: the window stays free (the look is a task with progress),
     and Cancel stops it."""
     from app.automation import open_window
@@ -440,6 +441,8 @@ def test_looking_through_a_large_drive_is_background_work_with_progress(tmp_path
     assert found.logs == [str(big / "walk.dat")] and any("folders looked at" in t for t in seen)
     w = open_window(None)
     try:
+        import app.window as window_mod
+        monkeypatch.setattr(window_mod, "DISCOVER_INLINE_S", 0.0)   # "large" here
         task = w.window.open_path(str(big))
         assert task is not None and w.doc.busy        # returned at once, working behind
         w.window._cancel_open()

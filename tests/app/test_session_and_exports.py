@@ -263,10 +263,13 @@ def test_the_walk_report(win, tmp_path):
     text = subprocess.run(["pdftotext", str(out), "-"], capture_output=True, text=True,
                           check=True).stdout
     assert "Viewpoint 20" in text and "SAM_0031.JPG" in text and "leg_threshold" in text
-    from app.document.problems import offset_words
     off = win.doc.match.offset_s
+    flat = text.replace("\n", " ")
     assert f"{off:.3f} s" in text                      # the clock offset used, in seconds
-    assert offset_words(off) in text.replace("\n", " ")   # and as years, days and time
+    # the rig clock was never set: the walk's date and times are the camera's, said so
+    assert "rig clock not set; times from the camera" in flat
+    assert "2011-08-14" in flat and "(camera clock)" in flat
+    assert "0377-" not in flat
     # the route image sits on page 1: rendered, it is not blank
     subprocess.run(["pdftoppm", "-f", "1", "-l", "1", "-r", "40", "-png", str(out),
                     str(tmp_path / "p")], check=True)

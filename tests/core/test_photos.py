@@ -407,3 +407,26 @@ def test_an_impossible_focal_length_is_a_problem_of_that_photo_only(tmp_path, fo
         assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr
     out = json.load(open(tmp_path / "p.json"))
     assert out["photo_match"]["matched"] == 30
+
+
+def test_an_unset_rig_clock_takes_the_walks_times_from_the_camera():
+    """The sample's rig clock reads 0377 (never set): with the photos matched, its date
+    and times are the camera's, and the clock is described as what it is."""
+    from sims_core.photos import clock, photowalk
+    from sims_core.processing.walk import Walk
+    from sims_core.settings import Settings
+    from tests.conftest import SAMPLE
+    walk = Walk.load(SAMPLE)
+    assert not clock.rig_clock_set(walk)
+    m = photowalk.match_folder(walk, os.path.join(SAMPLE, "photos"), Settings())
+    truth = json.load(open(os.path.join(SAMPLE, "truth.json")))
+    first = [p for p in truth["photos"] if p["record"] is not None][0]
+    t, which = clock.wall_time(walk, m, first["record"])
+    assert which == "camera"
+    want = dt.datetime.strptime(first["camera_time"], "%Y:%m:%d %H:%M:%S")
+    assert abs((t - want).total_seconds()) < 1.5
+    words = clock.describe(walk, m)
+    assert words.startswith("rig clock not set; times from the camera, 30 photo(s) agree")
+    assert clock.date_words(walk, m).startswith("2011-08-14 ")
+    assert clock.wall_time(walk, None, 0) == (None, None)
+    assert "time into the walk" in clock.describe(walk, None)
