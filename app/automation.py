@@ -169,10 +169,17 @@ class Window:
         return _save_qimage(image, out, os.fspath(path))
 
     def close(self) -> None:
+        from PySide6.QtCore import QCoreApplication, QEvent
+        if getattr(self, "_closed", False):     # closed already (a test, then its fixture)
+            return
+        self._closed = True
         self.wait()
         self.window.close()
         self.window.deleteLater()
         _app().processEvents()
+        # processEvents leaves deferred deletes for the event loop, which a script never
+        # returns to: closed windows (their timers, views and documents) lingered
+        QCoreApplication.sendPostedEvents(None, QEvent.Type.DeferredDelete)
 
     # --- beyond SPEC §3.1 -----------------------------------------------------------------
     def open(self, path, photos=None) -> None:
