@@ -134,6 +134,18 @@ class Window:
         """Whether there is unsaved work (the title's mark; Save changes? would ask)."""
         return bool(self.doc.modified)
 
+    def set_record(self, field: str, value: str) -> None:
+        """The inspection record's `site`, `inspector` or `notes` (the Record panel)."""
+        self._call(self.doc.set_record, field, value)
+
+    def set_viewpoint_note(self, i: int, text: str) -> None:
+        """Viewpoint i's note (0-based), printed on its page of the report."""
+        self._call(self.doc.set_viewpoint_note, i, text)
+
+    def record(self) -> dict:
+        """{"site", "inspector", "notes", "viewpoint_notes": {i: text}}."""
+        return {**self.doc.record, "viewpoint_notes": dict(self.doc.viewpoint_notes)}
+
     def settings(self) -> dict:
         return self.doc.settings.to_dict()
 

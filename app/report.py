@@ -30,6 +30,21 @@ DPI = 200
 COMPOSITE_WIDTH = 1400        # px of each composite in the report
 
 
+class Swatch:
+    """A table cell: a square of `colour`, then `text`."""
+
+    def __init__(self, colour: str, text: str):
+        self.colour, self.text = colour, text
+
+
+class Options:
+    """What the report prints beyond the record: the selected viewpoint's arrow on the
+    route, and every setting rather than those that differ from the preset."""
+
+    def __init__(self, arrow: bool = False, full_settings: bool = False):
+        self.arrow, self.full_settings = bool(arrow), bool(full_settings)
+
+
 class _Pages:
     """A cursor down A4 pages: text lines, tables and images that flow to new pages."""
 
@@ -38,12 +53,13 @@ class _Pages:
         self.p = QPainter()
         if not self.p.begin(writer):
             raise SimsError("the PDF could not be started")
-        self.rect = QRectF(writer.pageLayout().paintRectPixels(DPI))
+        self.dpi = writer.resolution() or DPI      # a printer's own, or the PDF's
+        self.rect = QRectF(writer.pageLayout().paintRectPixels(self.dpi))
         self.width = self.rect.width()
         self.y = 0.0
         self.page = 1
         self.title = title
-        self.pt = DPI / 72.0
+        self.pt = self.dpi / 72.0
         self._footer()
 
     def font(self, size, bold=False):
@@ -89,22 +105,47 @@ class _Pages:
         self.p.setPen(QColor("#000000"))
         self.y += r.height() + gap * self.pt
 
-    def table(self, header, rows, widths, size=8.5):
+    def table(self, header, rows, widths, size=8.5, wrap=False):
+        """Rows of cells under a bold header; a cell too wide is elided in the middle, or
+        with `wrap`, its words wrap onto as many lines as they need (the record's facts)."""
         fm = self.font(size)
         lh = fm.height() * 1.25
         xs = [0.0]
         for wf in widths:
             xs.append(xs[-1] + wf * self.width)
+        flags = int(Qt.TextFlag.TextWordWrap) | int(Qt.AlignmentFlag.AlignTop)
 
         def line(cells, bold=False):
-            self.need(lh)
+            fm = self.font(size, bold)
+            h = lh
+            if wrap:
+                for k, cell in enumerate(cells):
+                    if not isinstance(cell, Swatch):
+                        r = fm.boundingRect(QRectF(0, 0, xs[k + 1] - xs[k] - 4 * self.pt,
+                                                   1e5).toRect(), flags, str(cell))
+                        h = max(h, r.height() + 0.25 * fm.height())
+            self.need(h)
             fm = self.font(size, bold)
             for k, cell in enumerate(cells):
+                x0 = xs[k]
+                if isinstance(cell, Swatch):       # a filled square of the colour, then text
+                    side = lh * 0.7
+                    self.p.setPen(QPen(QColor("#202020"), 0.5 * self.pt))
+                    self.p.setBrush(QColor(cell.colour))
+                    self.p.drawRect(QRectF(x0, self.y + (lh - side) / 2, side, side))
+                    self.p.setBrush(Qt.BrushStyle.NoBrush)
+                    self.p.setPen(QColor("#000000"))
+                    x0 += side + 3 * self.pt
+                    cell = cell.text
+                if wrap:
+                    self.p.drawText(QRectF(x0, self.y + 0.125 * fm.height(),
+                                           xs[k + 1] - x0 - 4 * self.pt, h), flags, str(cell))
+                    continue
                 text = fm.elidedText(str(cell), Qt.TextElideMode.ElideMiddle,
-                                     int(xs[k + 1] - xs[k] - 4 * self.pt))
-                self.p.drawText(QRectF(xs[k], self.y, xs[k + 1] - xs[k], lh),
+                                     int(xs[k + 1] - x0 - 4 * self.pt))
+                self.p.drawText(QRectF(x0, self.y, xs[k + 1] - x0, lh),
                                 Qt.AlignmentFlag.AlignVCenter, text)
-            self.y += lh
+            self.y += h
         line(header, True)
         self.p.setPen(QPen(QColor("#999999"), 0.6 * self.pt))
         self.p.drawLine(0, int(self.y), int(self.width), int(self.y))
@@ -179,8 +220,37 @@ def coverage(doc, shown) -> str:
             f"({', '.join(on) if on else 'none is ticked'})")
 
 
-def gather(doc) -> dict:
+def settings_rows(settings, full: bool = False):
+    """(the preset compared with, rows of [setting, value, the preset's value]): the
+    settings that differ from the nearest preset, or every one (`full`)."""
+    from sims_core import settings as st
+    name = st.nearest_preset(settings)
+    base = st.preset(name).to_dict()
+    rows = [[k, _value(v), "" if base.get(k) == v else _value(base.get(k))]
+            for k, v in settings.to_dict().items() if full or base.get(k) != v]
+    return name, rows
+
+
+def _value(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return str(v)
+
+
+def record_name(doc) -> str:
+    """The file name a report of `doc` is suggested under: site-date.pdf (the walk's name
+    without a site; the date from the walk's clock, or none)."""
+    import re
+    from sims_core.photos import clock
+    site = (doc.record.get("site") or "").strip() or doc.name or "walk"
+    day = clock.walk_day(doc.walk, doc.match) if doc.walk is not None else None
+    stem = re.sub(r"[^\w.-]+", "-", site, flags=re.UNICODE).strip("-._") or "walk"
+    return f"{stem[:80]}{'-' + day if day else ''}.pdf"
+
+
+def gather(doc, options: Options | None = None) -> dict:
     """What the report says, taken from the document on the GUI thread."""
+    options = options or Options()
     if doc.processed is None:
         raise SimsError("no walk is open: nothing to report")
     r = doc.processed.route
@@ -200,6 +270,9 @@ def gather(doc) -> dict:
                          f"{rd['t_s']:.1f} s", f"{rd['yaw']:.1f}°", f"{rd['pitch']:+.1f}°",
                          f"{rd['category']} {cat.name if cat else ''}".strip()])
         vps.append({"index": i, "x": vp.x, "y": vp.y, "t_s": vp.t_s, "rows": rows,
+                    "note": doc.viewpoint_notes.get(i, ""),
+                    "time": (doc.reading(int(vp.records[0]))["time"] or "")[:19]
+                    if len(vp.records) else "",
                     "matched": any(ph is not None for _, ph in doc.viewpoint_photos(i))})
     m = doc.match
     matching = None
@@ -209,17 +282,20 @@ def gather(doc) -> dict:
         offset = "not found (no photo matches a snapshot)"
     else:
         from sims_core.photos import clock
-        offset = f"{clock.describe(doc.walk, m)} (camera − rig = {m.offset_s:.3f} s)"
+        offset = clock.describe(doc.walk, m)          # the raw value is in the appendix
         matching = (f"offset {m.method}; {m.matched} photo(s) matched" + (
             "" if m.residual_s is None else f", median residual {m.residual_s:.3f} s"))
-    defaults = type(doc.settings)().to_dict()
-    settings = [[k, str(v), "" if defaults.get(k) == v else "changed"]
-                for k, v in doc.settings.to_dict().items()]
+    preset_name, settings = settings_rows(doc.settings, options.full_settings)
+    rec = doc.record
+    site = rec.get("site") or ""
     return {
-        "title": f"SIMS walk report — {doc.name}",
+        "title": f"SIMS inspection record — {site or doc.name}",
         "facts": [
-            ("Walk log", doc.log_path), ("Photos", doc.photos_dir or "none"),
+            ("Site", site or "(not given)"),
+            ("Inspector", rec.get("inspector") or "(not given)"),
             ("Date", _date(doc)),
+            *((("Notes", rec["notes"]),) if rec.get("notes") else ()),
+            ("Walk log", doc.log_path), ("Photos", doc.photos_dir or "none"),
             ("Records", f"{len(doc.walk):,} over {doc.walk.duration_s:.1f} s"),
             ("Heading method", doc.processed.method),
             ("Steps", f"{len(r.steps)}; path {walked.path_length:.1f} {walked_unit}"
@@ -239,8 +315,11 @@ def gather(doc) -> dict:
              f"{doc.plan.rotation_deg():.1f}°)"),
             ("Made", f"{_dt.datetime.now().isoformat(sep=' ', timespec='seconds')} by SIMS "
                      f"{__version__}")],
-        "settings": settings, "viewpoints": vps, "all_viewpoints": len(r.viewpoints),
+        "settings": settings, "preset": preset_name, "full_settings": options.full_settings,
+        "viewpoints": vps, "all_viewpoints": len(r.viewpoints),
         "categories": [(c.number, c.name, c.colour, c.visible) for c in doc.categories.values()],
+        "problems": [(p.kind, p.subject, p.text) for p in doc.problems],
+        "has_photos": doc.match is not None,
     }
 
 
@@ -268,9 +347,6 @@ def _job(job, info, route_img, processed, match, options, outputs, path):
 
 
 def _render(job, info, route_img, processed, match, options, tmp, path):
-    from sims_core.photos import photowalk
-    from sims_core.photos.composite import layout, render_report
-    from .document.images import pil_to_qimage
     writer = QPdfWriter(tmp)
     writer.setResolution(DPI)
     writer.setPageLayout(QPageLayout(QPageSize(QPageSize.PageSizeId.A4),
@@ -281,53 +357,109 @@ def _render(job, info, route_img, processed, match, options, tmp, path):
     writer.setCreator(f"SIMS {__version__}")
     pg = _Pages(writer, info["title"])
     try:
-        pg.text(info["title"], 16, True, 6)
-        pg.table(["", ""], [[k, v] for k, v in info["facts"]], [0.22, 0.78], 9)
-        pg.text("Route (north up; markers split into one sector per category present; "
-                "dashed: the loop-closure gap from the final viewpoint to the start)",
-                8.5, colour="#444444")
-        pg.image(route_img, 0.55)
-        pg.table(["category", "name", "colour", "shown"],
-                 [[n, name, col, "yes" if vis else "no"]
-                  for n, name, col, vis in info["categories"]], [0.15, 0.45, 0.2, 0.2])
-        pg.new_page()
-        pg.text("Settings used", 13, True, 4)
-        pg.table(["setting", "value", ""], info["settings"], [0.4, 0.4, 0.2], 8)
-        vps = info["viewpoints"]
-        pg.new_page()
-        for k, vp in enumerate(vps):
-            job.check()
-            job.progress(k, len(vps), f"viewpoint {vp['index'] + 1}")
-            pg.need(pg.rect.height() * 0.3)
-            pg.text(f"Viewpoint {vp['index'] + 1} at ({vp['x']:.1f}, {vp['y']:.1f}), "
-                    f"{vp['t_s']:.1f} s", 11, True, 3)
-            img = None
-            if match is not None and vp["matched"]:
-                try:
-                    items = photowalk.viewpoint_items(processed, match, vp["index"])
-                    lay = layout(items, options)
-                    pil, drawn, notes = render_report(lay, options, cancel=job.cancelled)
-                    img = pil_to_qimage(pil) if drawn else None
-                    for note in lay.notes + notes:
-                        pg.text(note, 8, colour="#a00000")
-                except SimsError as e:
-                    pg.text(str(e), 8, colour="#a00000")
-            if img is not None:
-                pg.image(img, 0.32)
-            elif match is None:
-                pg.text("(no photo folder: no composite)", 8.5, colour="#666666")
-            pg.table(["photo", "time", "into walk", "heading", "pitch", "category"],
-                     vp["rows"], [0.2, 0.27, 0.12, 0.11, 0.1, 0.2], 8)
-        if not vps and info["all_viewpoints"]:
-            pg.text("No viewpoint is in this report: every category is unticked "
-                    "(tick categories in the Categories panel to include theirs).", 10)
-        elif not vps:
-            pg.text("The walk has no viewpoints (no snapshots).", 10)
-        job.progress(len(vps), len(vps), "writing the PDF")
+        paint(pg, info, route_img, lambda vp: composite(job, processed, match, options, vp),
+              job)
     finally:
         painted = pg.end()
     del writer                   # closes the file
     _check_pdf(tmp, painted, path)
+
+
+def composite(job, processed, match, options, vp) -> tuple:
+    """(QImage or None, [notes]) of one viewpoint of the report (None: no photo of it)."""
+    from sims_core.photos import photowalk
+    from sims_core.photos.composite import layout, render_report
+    from .document.images import pil_to_qimage
+    if match is None or not vp["matched"]:
+        return None, []
+    try:
+        items = photowalk.viewpoint_items(processed, match, vp["index"])
+        lay = layout(items, options)
+        pil, drawn, notes = render_report(lay, options, cancel=job.cancelled)
+        return (pil_to_qimage(pil) if drawn else None), lay.notes + notes
+    except SimsError as e:
+        return None, [str(e)]
+
+
+def composites_job(job, info, processed, match, options) -> dict:
+    """Every composite the report shows, made ahead (the print preview paints its pages on
+    the GUI thread, where they must not be made): {viewpoint index: (QImage, notes)}."""
+    out = {}
+    vps = info["viewpoints"]
+    for k, vp in enumerate(vps):
+        job.check()
+        job.progress(k, len(vps), f"viewpoint {vp['index'] + 1}")
+        out[vp["index"]] = composite(job, processed, match, options, vp)
+    return out
+
+
+def paint(pg, info, route_img, composite_of, job=None) -> None:
+    """The report's pages on `pg` (a PDF writer's or a printer's): the record, the route,
+    the categories, each viewpoint (`composite_of(vp)` gives its composite), the
+    appendices."""
+    pg.text(info["title"], 16, True, 6)
+    pg.table(["", ""], [[k, v] for k, v in info["facts"]], [0.22, 0.78], 9, wrap=True)
+    pg.text("Route (north up; each marker carries its viewpoint's number and is split "
+            "into one sector per category present; dashed: the loop-closure gap from "
+            "the final viewpoint to the start)", 8.5, colour="#444444")
+    pg.image(route_img, 0.46)
+    pg.table(["category", "name", "shown"],
+             [[n, Swatch(col, name), "yes" if vis else "no"]
+              for n, name, col, vis in info["categories"]], [0.15, 0.65, 0.2])
+    vps = info["viewpoints"]
+    pg.new_page()
+    for k, vp in enumerate(vps):
+        if job is not None:
+            job.check()
+            job.progress(k, len(vps), f"viewpoint {vp['index'] + 1}")
+        pg.need(pg.rect.height() * 0.3)
+        pg.text(f"Viewpoint {vp['index'] + 1}" + (f" — {vp['time']}" if vp["time"] else "")
+                + f" (at {vp['x']:.1f}, {vp['y']:.1f}; {vp['t_s']:.1f} s into the walk)",
+                11, True, 3)
+        if vp["note"]:
+            pg.text(vp["note"], 9.5, gap=3)
+        img, notes = composite_of(vp)
+        for note in notes:
+            pg.text(note, 8, colour="#a00000")
+        if img is not None:
+            pg.image(img, 0.32)
+        elif not info["has_photos"]:
+            pg.text("(no photo folder: no composite)", 8.5, colour="#666666")
+        pg.table(["photo", "time", "into walk", "heading", "pitch", "category"],
+                 vp["rows"], [0.2, 0.27, 0.12, 0.11, 0.1, 0.2], 8)
+    if not vps and info["all_viewpoints"]:
+        pg.text("No viewpoint is in this report: every category is unticked "
+                "(tick categories in the Categories panel to include theirs).", 10)
+    elif not vps:
+        pg.text("The walk has no viewpoints (no snapshots).", 10)
+    _appendix(pg, info)
+    if job is not None:
+        job.progress(len(vps), len(vps), "writing the PDF")
+
+
+def _appendix(pg, info):
+    """Problems (unmatched photos, the clock, damage: nothing of the walk is silently left
+    out of the record) and the settings that differ from the preset (or all of them)."""
+    pg.new_page()
+    pg.text("Appendix A — problems and the clock", 13, True, 4)
+    if info["problems"]:
+        for kind, subject, text in info["problems"]:
+            pg.text(f"{kind}{' — ' + subject if subject else ''}: {text}", 8.5, gap=2)
+    else:
+        pg.text("None: every photo matched a snapshot and the log is whole.", 9.5)
+    pg.y += 6 * pg.pt
+    rows = info["settings"]
+    if info["full_settings"]:
+        pg.text(f"Appendix B — every setting (compared with the {info['preset']} preset)",
+                13, True, 4)
+    else:
+        pg.text(f"Appendix B — settings that differ from the {info['preset']} preset", 13,
+                True, 4)
+    if rows:
+        pg.table(["setting", "value", f"{info['preset']} preset"], rows, [0.4, 0.3, 0.3], 8)
+    else:
+        pg.text(f"None: the walk was processed with the {info['preset']} preset as it is.",
+                9.5)
 
 
 #: the route's image on the page, px wide; the figure's own width (as on a screen: markers,
@@ -337,10 +469,12 @@ FIGURE_WIDTH = 640
 ROUTE_SHAPE = (0.6, 1.25)
 
 
-def route_image(doc, width: int = ROUTE_WIDTH):
+def route_image(doc, width: int = ROUTE_WIDTH, options: Options | None = None):
     """The route of `doc` as the report prints it, `width` px wide: a figure of its own,
     light, fitted to the whole route, with the markers of the categories shown and the
-    floor plan beneath; no selection, no replay. On the GUI thread."""
+    floor plan beneath, each marker numbered; no selection, no replay, unless `options` ask
+    for the selected viewpoint's arrow. On the GUI thread."""
+    options = options or Options()
     from PySide6.QtCore import Qt
     from .views.route_figure import RouteFigure
     if doc.processed is None:
@@ -360,8 +494,12 @@ def route_image(doc, width: int = ROUTE_WIDTH):
     try:
         plot.show()
         brushes = {c: fig.brush(k.colour) for c, k in doc.categories.items()}
+        fig.markers.numbered = True
         fig.set_route(xs, ys, mx, my, doc.marker_cats, doc.categories_shown(), brushes, -1,
                       doc.processed.units)
+        bearing = doc.arrow_bearing() if options.arrow else None
+        if bearing is not None and 0 <= doc.selected < len(mx):
+            fig.arrow.set_arrow((float(mx[doc.selected]), float(my[doc.selected])), bearing)
         if doc.processed.correction is not None:        # the route as walked, and pins
             pins = doc.pinned_positions()
             fig.set_correction(doc.route_xy(walked=True), pins)
@@ -376,13 +514,13 @@ def route_image(doc, width: int = ROUTE_WIDTH):
     return img
 
 
-def export(doc, path: str, done, progress=None):
+def export(doc, path: str, done, progress=None, report_options: Options | None = None):
     """Make the report of `doc` at `path` in the background; `done(path)` once it is in
     place (failures reach the document's `failed`)."""
     outputs = doc.outputs()
     outputs.check(path)
-    info = gather(doc)
-    img = route_image(doc)
+    info = gather(doc, report_options)
+    img = route_image(doc, options=report_options)
     options = doc.composite_options()
     options.canvas_width = COMPOSITE_WIDTH
     options.border_px = max(3, COMPOSITE_WIDTH // 160) if doc.border else 0
@@ -390,11 +528,71 @@ def export(doc, path: str, done, progress=None):
                    done=done, name=f"the report {path}", progress=progress)
 
 
+#: the composites' width for the print preview (made ahead and kept while it is open)
+PRINT_COMPOSITE_WIDTH = 1000
+
+
+_previews: list = []          # (preview dialog, its printer) of each preview open
+
+
+def print_report(doc, parent, progress=None, report_options: Options | None = None,
+                 shown=None):
+    """Print the report of `doc`: its composites made in the background, then Qt's print
+    preview (its Print button opens the print dialog), painted by the same `paint` as the
+    PDF. `shown(dialog)` is called with the preview once it is open."""
+    from PySide6.QtPrintSupport import QPrinter, QPrintPreviewDialog
+    info = gather(doc, report_options)
+    img = route_image(doc, options=report_options)
+    options = doc.composite_options()
+    options.canvas_width = PRINT_COMPOSITE_WIDTH
+    options.border_px = max(3, PRINT_COMPOSITE_WIDTH // 160) if doc.border else 0
+
+    def ready(made):
+        printer = QPrinter(QPrinter.PrinterMode.HighResolution)
+        printer.setPageLayout(QPageLayout(QPageSize(QPageSize.PageSizeId.A4),
+                                          QPageLayout.Orientation.Portrait,
+                                          QMarginsF(15, 15, 15, 15),
+                                          QPageLayout.Unit.Millimeter))
+        printer.setDocName(info["title"])
+        dlg = QPrintPreviewDialog(printer, parent)
+        dlg.setObjectName("printPreview")
+        dlg.setWindowTitle(f"Print — {info['title']}")
+
+        def pages(pr):
+            pg = _Pages(pr, info["title"])
+            try:
+                paint(pg, info, img, lambda vp: made.get(vp["index"], (None, [])))
+            finally:
+                pg.end()
+        dlg.paintRequested.connect(pages)
+        # the printer is Python's to free: kept with the preview while it is open
+        _previews.append((dlg, printer))
+
+        def closed(_result, dlg=dlg):
+            _previews[:] = [e for e in _previews if e[0] is not dlg]
+            dlg.deleteLater()
+        dlg.finished.connect(closed)
+        dlg.resize(900, 1000)
+        dlg.open()
+        if shown is not None:
+            shown(dlg)
+    return doc.run(composites_job, info, doc.processed, doc.match, options, done=ready,
+                   name="the report to print", progress=progress)
+
+
+def documents_dir() -> str:
+    """Where a report is suggested: the user's documents folder (home without one)."""
+    from PySide6.QtCore import QStandardPaths
+    d = QStandardPaths.writableLocation(QStandardPaths.StandardLocation.DocumentsLocation)
+    return d if d and os.path.isdir(d) else os.path.expanduser("~")
+
+
 #: how long `sims report` waits for the walk to open and the report to be made
 TIMEOUT_S = 3600
 
 
-def make_report(log, photos, output, session_path=None, settings=None, progress=None) -> dict:
+def make_report(log, photos, output, session_path=None, settings=None, progress=None,
+                record=None) -> dict:
     """`sims report`: the report of the walk at `log` with the photos in `photos` (and the
     session's categories, floor plan and settings), at `output`: a document of its own,
     opened and reported as the window does, with no window."""
@@ -423,6 +621,9 @@ def make_report(log, photos, output, session_path=None, settings=None, progress=
         wait()
         if doc.processed is None:
             raise SimsError(f"{os.fspath(log)}: the walk did not open")
+        for field, value in (record or {}).items():        # --site, --inspector, --notes
+            if value is not None:
+                doc.set_record(field, value)
         made = []
         export(doc, os.fspath(output), made.append, progress)
         wait()

@@ -83,6 +83,9 @@ def to_dict(doc, session_path: str) -> dict:
                         "visible": c.visible} for c in doc.categories.values()],
         "floor_plan": plan,
         "constraints": doc.constraints.to_json() if doc.constraints else None,
+        "record": {**doc.record,
+                   "viewpoint_notes": {str(i): t for i, t in
+                                       sorted(doc.viewpoint_notes.items())}},
         "view": {"selected_viewpoint": doc.selected, "border": doc.border,
                  "highlight": doc.highlight},
     }
@@ -103,7 +106,7 @@ class Session:
     was saved with is pinned in its settings."""
 
     def __init__(self, path, log, photos, settings, clock_offset_s, categories, plan, view,
-                 constraints=None, log_identity=None, notes=()):
+                 constraints=None, log_identity=None, notes=(), record=None):
         from sims_core.processing.correction import Constraints
         self.path, self.log, self.photos, self.settings = path, log, photos, settings
         self.clock_offset_s, self.categories, self.plan, self.view = (
@@ -111,6 +114,8 @@ class Session:
         self.constraints = constraints if constraints is not None else Constraints()
         self.log_identity = log_identity       # {"size", "sha256"} saved, or None
         self.notes = list(notes)               # which copy of a file it found, and why
+        # the inspection record: {"site", "inspector", "notes", "viewpoint_notes": {i: text}}
+        self.record = record or {"viewpoint_notes": {}}
 
 
 def _find(entry, here, what, name, notes=None) -> str | None:
@@ -238,9 +243,35 @@ def read(path: str) -> Session:
     from sims_core.processing.correction import Constraints
     constraints = Constraints.from_json(data.get("constraints"),
                                         f"{name}: damaged session file (constraints)")
+    record = _record(data.get("record"), name)
     out = Session(name, log, photos, settings, offset, cats, plan, view, constraints,
-                  identity, notes)
+                  identity, notes, record)
     check_log(out, log)
+    return out
+
+
+def _record(entry, name: str) -> dict:
+    """The session's inspection record, checked: text fields, notes by viewpoint index."""
+    from .document.model import RECORD_FIELDS, RECORD_MAX
+    out = {"viewpoint_notes": {}}
+    if entry is None:
+        return out
+    bad = f"{name}: damaged session file (the record"
+    if not isinstance(entry, dict):
+        raise SimsError(f"{bad} is not an object)")
+    for f in RECORD_FIELDS:
+        v = entry.get(f, "")
+        if not isinstance(v, str) or len(v) > RECORD_MAX:
+            raise SimsError(f"{bad}'s {f} is not text of at most {RECORD_MAX:,} characters)")
+        out[f] = v
+    notes = entry.get("viewpoint_notes") or {}
+    if not isinstance(notes, dict):
+        raise SimsError(f"{bad}'s viewpoint notes are not an object)")
+    for k, v in notes.items():
+        if not (isinstance(k, str) and k.isdigit() and len(k) < 10) or \
+                not isinstance(v, str) or len(v) > RECORD_MAX:
+            raise SimsError(f"{bad}: the note of viewpoint {str(k)[:20]!r})")
+        out["viewpoint_notes"][int(k)] = v
     return out
 
 
@@ -262,6 +293,16 @@ def restore(doc, s: Session) -> None:
     h = s.view.get("highlight")
     doc.highlight = h if h in (1, 2, 3, 4) else None
     doc.session_path = s.path
+    from .document.model import RECORD_FIELDS
+    doc.record = {f: s.record.get(f, "") for f in RECORD_FIELDS}
+    n = len(doc.processed.route.viewpoints) if doc.processed is not None else 0
+    doc.viewpoint_notes = {i: t for i, t in s.record["viewpoint_notes"].items()
+                           if i < n and t}
+    lost = sorted(i for i in s.record["viewpoint_notes"] if i >= n)
+    if lost:
+        s.notes.append(f"notes of viewpoint(s) {', '.join(str(i + 1) for i in lost)} are "
+                       f"left out: this walk has {n} viewpoints")
+    doc.recordChanged.emit()
     if s.constraints:       # as saved, not an undoable change; one that no longer applies
         doc.constraints = s.constraints          # (another walk log?) is a problem listed
         doc._set_constraints(s.constraints)

@@ -68,6 +68,8 @@ class MainWindow(QMainWindow):
         self.live_panel = LivePanel(self)
         self.coverage = CoverageView(self.doc)
         self.constraints = ConstraintsPanel(self.doc, self)
+        from .panels.record import RecordPanel
+        self.record = RecordPanel(self.doc, self)
         self.constraints.show_walked.toggled.connect(self.route.set_show_walked)
         self.route.partner.connect(lambda a, b: (self.constraints.other.setValue(b + 1),
                                                  self.docks["constraints"].raise_()))
@@ -79,7 +81,8 @@ class MainWindow(QMainWindow):
                 ("live", "Live", self.live_panel, Qt.DockWidgetArea.LeftDockWidgetArea),
                 ("constraints", "Route constraints", self.constraints,
                  Qt.DockWidgetArea.LeftDockWidgetArea),
-                ("coverage", "Coverage", self.coverage, Qt.DockWidgetArea.RightDockWidgetArea)):
+                ("coverage", "Coverage", self.coverage, Qt.DockWidgetArea.RightDockWidgetArea),
+                ("record", "Record", self.record, Qt.DockWidgetArea.LeftDockWidgetArea)):
             d = QDockWidget(title, self)
             d.setObjectName(f"{key}Dock")
             d.setWidget(widget)
@@ -87,6 +90,7 @@ class MainWindow(QMainWindow):
             self.docks[key] = d
         self.tabifyDockWidget(self.docks["categories"], self.docks["live"])
         self.tabifyDockWidget(self.docks["live"], self.docks["constraints"])
+        self.tabifyDockWidget(self.docks["constraints"], self.docks["record"])
         self.docks["categories"].raise_()
         # the lab's panels: calibration (tabs beside the composite) and the step signal
         self.calibration = {k: CalibrationPanel(self.doc, k) for k in CALIBRATION_TITLES}
@@ -190,7 +194,8 @@ class MainWindow(QMainWindow):
             a.setToolTip(tip)
         a.setCheckable(checkable)
         a.setObjectName(name or text.replace("…", "").replace("&", "").strip())
-        a.triggered.connect(slot)
+        if slot is not None:
+            a.triggered.connect(slot)
         self.addAction(a)
         return a
 
@@ -218,10 +223,24 @@ class MainWindow(QMainWindow):
                         name="exportTagged"),
             "hugin": A("Hugin project of the viewpoint shown…", lambda: self.ask_export("hugin"),
                        name="exportHugin"),
-            "report": A("Walk report (PDF)…", lambda: self.ask_export("report"), "Ctrl+P",
-                        "A printable report: route, every composite with its photos, settings",
-                        name="exportReport"),
+            "report": A("Inspection record (PDF)…", lambda: self.ask_export("report"),
+                        "Ctrl+Shift+P", "The record as a PDF: site, inspector, the numbered "
+                        "route, every composite with its photos, problems", name="exportReport"),
         }
+        self.a_print = A("&Print record…", self.ask_print, QKeySequence.StandardKey.Print,
+                         "Print the inspection record, with a preview", "printReport")
+        self.a_report_arrow = A("Record: print the selected viewpoint's arrow", None, None,
+                                "The route in the record carries the arrow of the viewpoint "
+                                "selected now", "reportArrow", checkable=True)
+        self.a_report_full = A("Record: list every setting", None, None,
+                               "Appendix B lists every setting, not only those changed from "
+                               "the preset", "reportFullSettings", checkable=True)
+        self.a_report_arrow.setChecked(prefs.get("report/arrow", "false") == "true")
+        self.a_report_full.setChecked(prefs.get("report/full_settings", "false") == "true")
+        self.a_report_arrow.toggled.connect(
+            lambda on: prefs.put("report/arrow", "true" if on else "false"))
+        self.a_report_full.toggled.connect(
+            lambda on: prefs.put("report/full_settings", "true" if on else "false"))
         self.a_undo = self.doc.undo_stack.createUndoAction(self, "&Undo")
         self.a_undo.setShortcut(QKeySequence.StandardKey.Undo)
         self.a_redo = self.doc.undo_stack.createRedoAction(self, "&Redo")
@@ -274,6 +293,10 @@ class MainWindow(QMainWindow):
         em = f.addMenu("&Export")
         for k in exports.KINDS:
             em.addAction(self.ex[k])
+        f.addAction(self.a_print)
+        ro = f.addMenu("Record &options")
+        ro.addAction(self.a_report_arrow)
+        ro.addAction(self.a_report_full)
         f.addSeparator()
         f.addAction(self.a_quit)
         e = mb.addMenu("&Edit")
@@ -333,7 +356,7 @@ class MainWindow(QMainWindow):
     def _actions_state(self):
         has = self.doc.processed is not None
         for a in (self.a_save, self.a_save_as, self.a_photos, self.a_plan, self.a_offset,
-                  self.ex["route_png"], self.ex["route_svg"], self.ex["csv"], self.ex["report"]):
+                  self.ex["route_png"], self.ex["route_svg"], self.ex["csv"], self.ex["report"], self.a_print):
             a.setEnabled(has)
         shown = self.doc.shown is not None
         self.ex["composite_png"].setEnabled(shown)
@@ -691,12 +714,70 @@ class MainWindow(QMainWindow):
                                                     self._last_dir())
         else:
             name, filt = self._EX_FILTERS[kind]
+            where = self._last_dir()
             if kind == "composite_png" and self.doc.shown is not None:
                 name = f"viewpoint-{self.doc.shown.viewpoint + 1}.png"
-            path, _ = QFileDialog.getSaveFileName(self, "Export",
-                                                  os.path.join(self._last_dir(), name), filt)
+            if kind == "report":        # the record: site-date.pdf among the documents,
+                name = report.record_name(self.doc)        # never on the rig's drive
+                where = str(prefs.get("paths/reports", report.documents_dir()))
+                if not os.path.isdir(where) or self._on_walk_drive(where):
+                    where = report.documents_dir()
+            path, _ = QFileDialog.getSaveFileName(self, "Export", os.path.join(where, name),
+                                                  filt)
         if path:
             self.export(kind, path)
+
+    def _on_walk_drive(self, folder: str) -> bool:
+        """Whether `folder` is on the drive (file system) the open walk's log is read from,
+        when that is not the one the user's documents are on (a USB drive, a card)."""
+        if self.doc.log_path is None:
+            return False
+        try:
+            walk_dev = os.stat(os.path.dirname(os.path.abspath(self.doc.log_path))).st_dev
+            return os.stat(folder).st_dev == walk_dev and \
+                os.stat(report.documents_dir()).st_dev != walk_dev
+        except OSError:
+            return False
+
+    def report_options(self) -> "report.Options":
+        return report.Options(arrow=self.a_report_arrow.isChecked(),
+                              full_settings=self.a_report_full.isChecked())
+
+    def ask_print(self):
+        """File ▸ Print record: the composites made in the background, then the preview."""
+        if self.doc.processed is None or not self._confirm_report():
+            return
+        try:
+            report.print_report(self.doc, self, report_options=self.report_options(),
+                                shown=self._print_shown)
+        except SimsError as e:
+            self.show_error(str(e))
+
+    def _print_shown(self, dlg):
+        self.print_preview = dlg        # for a test to see (and close) it
+
+    def _offer_open(self, path: str):
+        """'Saved to …' with Open and Show folder (not asked of a script's window)."""
+        self.statusBar().showMessage(f"Record saved to {path}", 10000)
+        if self.quiet:
+            return
+        from PySide6.QtCore import QUrl
+        from PySide6.QtGui import QDesktopServices
+        box = QMessageBox(QMessageBox.Icon.Information, "SIMS — record saved",
+                          f"The inspection record is saved as\n{path}",
+                          QMessageBox.StandardButton.Close, self)
+        box.setObjectName("recordSavedBox")
+        opn = box.addButton("Open", QMessageBox.ButtonRole.AcceptRole)
+        folder = box.addButton("Show folder", QMessageBox.ButtonRole.ActionRole)
+
+        def clicked(b):
+            if b is opn:
+                QDesktopServices.openUrl(QUrl.fromLocalFile(path))
+            elif b is folder:
+                QDesktopServices.openUrl(QUrl.fromLocalFile(os.path.dirname(path)))
+        box.buttonClicked.connect(clicked)
+        box.finished.connect(box.deleteLater)
+        box.open()
 
     def _confirm_report(self) -> bool:
         """A report of more than `report.CONFIRM_VIEWPOINTS` viewpoints is asked about
@@ -750,7 +831,11 @@ class MainWindow(QMainWindow):
             elif kind == "tagged":
                 exports.tagged(self.doc, path, finished)
             elif kind == "report":
-                report.export(self.doc, path, finished)
+                def saved(result, finished=finished):
+                    prefs.put("paths/reports", os.path.dirname(os.path.abspath(result)))
+                    finished(result)
+                    self._offer_open(result)
+                report.export(self.doc, path, saved, report_options=self.report_options())
             else:
                 raise SimsError(f"unknown export {kind!r}")
         except SimsError as e:
@@ -804,7 +889,7 @@ class MainWindow(QMainWindow):
                                                        for s in a.shortcuts()))
                 for a in (self.a_open, self.a_open_folder, self.a_save, self.a_undo, self.a_redo,
                           self.a_fit, self.a_zoom_in, self.a_zoom_out, self.a_next, self.a_prev,
-                          self.a_align, self.ex["report"], self.a_dark)]
+                          self.a_align, self.a_print, self.ex["report"], self.a_dark)]
         html = "<table>" + "".join(f"<tr><td>{t}</td><td><b>{k}</b></td></tr>" for t, k in rows) \
             + "</table>"
         QMessageBox.information(self, "SIMS — keyboard shortcuts", html)

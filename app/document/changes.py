@@ -88,3 +88,30 @@ class PlanCommand(QUndoCommand):
 
     def undo(self):
         self.doc._set_plan(self.old)
+
+
+class RecordCommand(QUndoCommand):
+    """One change of the inspection record: a field (`site`, `inspector`, `notes`) or a
+    viewpoint's note (`field` the viewpoint's index). Typing on in the same field merges
+    into one step."""
+
+    ID = 2501
+
+    def __init__(self, doc, field, old: str, new: str, text: str):
+        super().__init__(text)
+        self.doc, self.field, self.old, self.new = doc, field, old, new
+
+    def id(self):
+        return self.ID
+
+    def mergeWith(self, other):
+        if not isinstance(other, RecordCommand) or other.field != self.field:
+            return False
+        self.new = other.new
+        return True
+
+    def redo(self):
+        self.doc._set_record(self.field, self.new)
+
+    def undo(self):
+        self.doc._set_record(self.field, self.old)

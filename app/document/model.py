@@ -28,7 +28,7 @@ from ..workers import Task
 from . import categories, floorplan, images, jobs, problems
 from .categories import Category, default_colour, hex_to_rgb, valid_colour
 from .changes import (PHOTO_SETTINGS, CategoryCommand, ConstraintsCommand, PlanCommand,
-                      SettingsCommand)
+                      RecordCommand, SettingsCommand)
 from .floorplan import FloorPlan, initial_placement
 from .images import SCREEN_COMPOSITE_WIDTH, THUMB_SIZE, Shown
 from .problems import Problem
@@ -52,6 +52,7 @@ class Document(TaskHost):
     labWalksChanged = Signal()      # the lab's walk folders (sweeps, method comparison)
     constraintsChanged = Signal()   # the route's pins, closed walk or same-place pairs
     modifiedChanged = Signal(bool)  # there is (or no longer is) work a session has not kept
+    recordChanged = Signal()        # the inspection record: site, inspector, notes, a note
     progress = Signal(int, int, str)   # the long import: i of n, what it is doing
 
     def __init__(self, parent=None):
@@ -97,6 +98,10 @@ class Document(TaskHost):
         self.rejected_revisits: set = set()     # suggested revisits the inspector refused
         self._unsaved = False           # unsaved work the undo stack does not hold
         self._plan_before = None        # the plan before a drag's alignment began
+        # the inspection record (issue 25): what the report prints as the record's head,
+        # and a note per viewpoint (by index); kept in the session
+        self.record = dict.fromkeys(RECORD_FIELDS, "")
+        self.viewpoint_notes: dict[int, str] = {}
         self.undo_stack.cleanChanged.connect(self._clean_changed)
 
     # --- naming ---------------------------------------------------------------------------
@@ -177,6 +182,7 @@ class Document(TaskHost):
         self.constraints, self.correction_error, self._drag_from = Constraints(), None, None
         self.rejected_revisits = set()
         self._unsaved, self._plan_before = False, None
+        self.record, self.viewpoint_notes = dict.fromkeys(RECORD_FIELDS, ""), {}
         self.plan = None
         self.session_path = None
         self.highlight = None
@@ -602,6 +608,38 @@ class Document(TaskHost):
         if what == "colour" and self.border and self.shown is not None:
             self._render_composite()
 
+    # --- the inspection record ------------------------------------------------------------
+    def set_record(self, field: str, value: str) -> None:
+        """The record's `site`, `inspector` or `notes` (undoable; typing merges)."""
+        if field not in RECORD_FIELDS:
+            raise SimsError(f"{field!r} is not a field of the record (it has "
+                            f"{', '.join(RECORD_FIELDS)})")
+        value = _record_text(value, field)
+        if self.record[field] != value:
+            self.undo_stack.push(RecordCommand(self, field, self.record[field], value,
+                                               f"{field} {value[:30]!r}"))
+
+    def set_viewpoint_note(self, i: int, text: str) -> None:
+        """Viewpoint i's note (0-based; undoable), printed on its page of the report."""
+        n = 0 if self.processed is None else len(self.processed.route.viewpoints)
+        if isinstance(i, bool) or not isinstance(i, (int, np.integer)) or not 0 <= i < n:
+            raise SimsError(f"viewpoint {i!r} is not in this walk (it has {n})")
+        text = _record_text(text, "a viewpoint's note")
+        old = self.viewpoint_notes.get(int(i), "")
+        if old != text:
+            self.undo_stack.push(RecordCommand(self, int(i), old, text,
+                                               f"note of viewpoint {int(i) + 1}"))
+
+    def _set_record(self, field, value: str) -> None:
+        if isinstance(field, int):
+            if value:
+                self.viewpoint_notes[field] = value
+            else:
+                self.viewpoint_notes.pop(field, None)
+        else:
+            self.record[field] = value
+        self.recordChanged.emit()
+
     # --- unsaved work ----------------------------------------------------------------------
     @property
     def modified(self) -> bool:
@@ -949,6 +987,20 @@ class Document(TaskHost):
             from sims_core.photos import clock
             text += f" · {self.match.matched} photos matched · {clock.date_words(w, self.match)}"
         return text
+
+
+#: the inspection record's fields, and the longest text one may hold (a page of notes)
+RECORD_FIELDS = ("site", "inspector", "notes")
+RECORD_MAX = 20000
+
+
+def _record_text(value, what: str) -> str:
+    if not isinstance(value, str):
+        raise SimsError(f"{what} must be text, not {type(value).__name__}")
+    value = value.replace("\r\n", "\n").strip()
+    if len(value) > RECORD_MAX:
+        raise SimsError(f"{what} is {len(value):,} characters long; at most {RECORD_MAX:,}")
+    return value
 
 
 def _constraint_words(r) -> str:

@@ -48,6 +48,13 @@ def _export_scale(item) -> float:
     return float(opts.get("resolutionScale", 1.0)) if opts else 1.0
 
 
+def _scaled(font, k: float):
+    from PySide6.QtGui import QFont
+    f = QFont(font)
+    f.setPointSizeF(font.pointSizeF() * k)
+    return f
+
+
 def _polygon(x: np.ndarray, y: np.ndarray) -> QPolygonF:
     if len(x) == 0:
         return QPolygonF()
@@ -205,6 +212,11 @@ class Markers(_PixelSized):
         self.sel_pen.setCosmetic(True)
         self._sprites = {}
         self._per_marker = None       # (dpr, [sprite of each marker]) until something changes
+        # each marker's viewpoint number beside it (the report: "Viewpoint 7" is found on
+        # the map); a number that would overlap one drawn already is left out
+        self.numbered = False
+        self.text_colour = QColor(LIGHT["text"])
+        self.halo_colour = QColor(LIGHT["background"])
 
     def set_markers(self, x, y, cats, visible, brushes):
         self.cats, self.visible, self.brushes = list(cats), np.asarray(visible, bool), brushes
@@ -322,7 +334,45 @@ class Markers(_PixelSized):
             draw = p.drawPixmap
             for i in order:
                 draw(QPointF(xs[i], ys[i]), sprites[i])
+        if self.numbered:
+            self._draw_numbers(p, X, Y, order, r, k)
         p.restore()
+
+    def _draw_numbers(self, p, X, Y, order, r, k):
+        """Viewpoint numbers (1-based) to the upper right of the markers in `order`, on a
+        halo of the background; in viewpoint order, each on the first side of its marker
+        where no number is yet (a number with no free side is left out)."""
+        from PySide6.QtGui import QFont
+        font = QFont()
+        font.setPointSizeF(7.5)
+        font.setBold(True)
+        p.setFont(font)
+        fm = p.fontMetrics()
+        s = max(k, 1.0)
+        big = font if k <= 1 else _scaled(font, k)
+        cell = 40.0 * s
+        taken: dict = {}             # grid cell -> the number boxes drawn there
+        halo = QPen(self.halo_colour, 3 * s)
+        for i in sorted(order):
+            label = str(i + 1)
+            w, h = fm.horizontalAdvance(label) * s, fm.height() * s
+            # upper right of the marker, else lower right, upper left, lower left
+            for bx, by in ((X[i] + 0.7 * r, Y[i] - 0.7 * r - h), (X[i] + 0.7 * r, Y[i] + 0.7 * r),
+                           (X[i] - 0.7 * r - w, Y[i] - 0.7 * r - h),
+                           (X[i] - 0.7 * r - w, Y[i] + 0.7 * r)):
+                box = QRectF(bx, by, w, h)
+                cx, cy = int(box.left() // cell), int(box.top() // cell)
+                near = [b for dx in (-1, 0, 1) for dy in (-1, 0, 1)
+                        for b in taken.get((cx + dx, cy + dy), ())]
+                if not any(box.intersects(b) for b in near):
+                    break
+            else:
+                continue
+            taken.setdefault((cx, cy), []).append(box.adjusted(-1, -1, 1, 1))
+            path = QPainterPath()
+            path.addText(box.left(), box.bottom() - fm.descent() * s, big, label)
+            p.strokePath(path, halo)
+            p.fillPath(path, QBrush(self.text_colour))
 
 
 class Arrow(pg.GraphicsObject):
@@ -478,6 +528,8 @@ class RouteFigure:
         self.walked.setPen(pg.mkPen(c["walked"], width=1.2, style=Qt.PenStyle.DotLine))
         self.pins.setPen(pg.mkPen(c["pin"], width=3))
         self.markers.outline.setColor(QColor(c["outline"]))
+        self.markers.text_colour = QColor(c["text"])
+        self.markers.halo_colour = QColor(c["background"])
         self.markers.sel_pen.setColor(QColor(c["selected"]))
         self.arrow.pen.setColor(QColor(c["arrow"]))
         self.arrow.halo.setColor(QColor(c["arrow_halo"]))

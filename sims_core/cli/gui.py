@@ -66,7 +66,9 @@ def cmd_report(args) -> int:
         print(f"sims report: [{i}/{n}] {text}", file=sys.stderr)
 
     summary = make_report(args.log, args.photos, args.output, session_path=args.session,
-                          settings=settings, progress=progress)
+                          settings=settings, progress=progress,
+                          record={"site": args.site, "inspector": args.inspector,
+                                  "notes": args.notes})
     print(json.dumps(summary))
     return 0
 
@@ -90,7 +92,8 @@ def add_parsers(sub) -> None:
     from ..settings import METHODS, PRESETS
     r = sub.add_parser("report", help="the inspector's walk report as a PDF (offscreen)",
                        description="Make the walk report (route, every viewpoint's composite "
-                                   "with its photos, the settings and the clock offset) as a "
+                                   "with its photos, the record's site, inspector and notes, the "
+                                   "problems and the settings changed) as a "
                                    "PDF, rendered offscreen by the window's own views. With "
                                    "--session, its settings, categories and floor plan are "
                                    "used.")
@@ -103,4 +106,8 @@ def add_parsers(sub) -> None:
                    help="start from a preset: default or thesis (the thesis's constants)")
     r.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="change a setting (repeatable)")
+    r.add_argument("--site", metavar="T", help="the site inspected (the record's head; "
+                   "replaces the session's)")
+    r.add_argument("--inspector", metavar="T", help="who inspected it")
+    r.add_argument("--notes", metavar="T", help="notes on the inspection")
     r.set_defaults(func=cmd_report)

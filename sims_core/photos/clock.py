@@ -88,3 +88,9 @@ def time_words(walk, match, record: int) -> str:
     """A record's wall-clock time for a table, or '—' when there is none."""
     t, _clock = wall_time(walk, match, record)
     return "—" if t is None else t.isoformat(sep=" ", timespec="milliseconds")
+
+
+def walk_day(walk, match) -> str | None:
+    """The walk's date as 'YYYY-MM-DD' (its start, wall-clock), or None when unknown."""
+    a, _b, _clock = walk_span(walk, match)
+    return None if a is None else a.strftime("%Y-%m-%d")

@@ -254,6 +254,7 @@ def test_hugin_project_of_the_viewpoint_shown(win, tmp_path):
 def test_the_walk_report(win, tmp_path):
     out = tmp_path / "report.pdf"
     win.select_viewpoint(2)
+    win.set_setting("leg_threshold", 123)
     win.export_report(out)
     data = out.read_bytes()
     assert data.startswith(b"%PDF")
@@ -265,7 +266,7 @@ def test_the_walk_report(win, tmp_path):
     assert "Viewpoint 20" in text and "SAM_0031.JPG" in text and "leg_threshold" in text
     off = win.doc.match.offset_s
     flat = text.replace("\n", " ")
-    assert f"{off:.3f} s" in text                      # the clock offset used, in seconds
+    assert f"{off:.3f} s" in text          # the clock offset used, in seconds (appendix A)
     # the rig clock was never set: the walk's date and times are the camera's, said so
     assert "rig clock not set; times from the camera" in flat
     assert "2011-08-14" in flat and "(camera clock)" in flat
