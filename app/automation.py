@@ -137,10 +137,28 @@ class Window:
     def set_record(self, field: str, value: str) -> None:
         """The inspection record's `site`, `inspector` or `notes` (the Record panel)."""
         self._call(self.doc.set_record, field, value)
+        if self.window._site_timer.isActive():      # a library walk's list entry, now
+            self.window._site_timer.stop()
+            self.window._library_site()
 
     def set_viewpoint_note(self, i: int, text: str) -> None:
         """Viewpoint i's note (0-based), printed on its page of the report."""
         self._call(self.doc.set_viewpoint_note, i, text)
+
+    def import_drive(self, path) -> list:
+        """Copy the walks on a drive or folder into the library (all of them, not opened);
+        the library folders of the walks (those already in it included)."""
+        got = []
+        self._call(self.window.importer.start, os.fspath(path), None, False, got.extend)
+        return got
+
+    def library(self) -> list:
+        """The library's walks, newest first: [{"path", "date", "site", "duration_s",
+        "photos"}] (and "steps", "viewpoints", "thumbnail")."""
+        from sims_core import library as lib
+        from .library import root
+        return [{k: w[k] for k in ("path", "date", "site", "duration_s", "photos", "steps",
+                                   "viewpoints", "thumbnail")} for w in lib.walks(root())]
 
     def record(self) -> dict:
         """{"site", "inspector", "notes", "viewpoint_notes": {i: text}}."""

@@ -19,9 +19,9 @@ from PySide6.QtWidgets import (QCommandLinkButton, QFrame, QLabel, QSizePolicy, 
                                QWidget)
 
 CHOICES = (
-    ("usb", "Open a USB drive or walk folder…",
-     "Choose the rig's USB drive (or a copy of it): SIMS finds the walk log and the "
-     "photos on it."),
+    ("usb", "Import the rig's USB drive…",
+     "Choose the rig's drive (or a copy of it): SIMS copies its walks and their photos into "
+     "the library on this machine, checked file by file, then opens them."),
     ("sample", "Open the sample walk",
      "A ten-lap walk around a table with its photos, shipped with SIMS, to try every view "
      "before your own."),
@@ -77,8 +77,10 @@ class WelcomePage(QFrame):
         self.buttons["usb"].clicked.connect(self.open_usb)
         self.buttons["sample"].clicked.connect(self.open_sample)
         self.buttons["live"].clicked.connect(self.connect_live)
-        more = QLabel("Also: <b>File ▸ Open…</b> (Ctrl+O) for a single log or a saved session, "
-                      "<b>File ▸ Open recent</b>, or drop a folder on the window.")
+        more = QLabel("Also: <b>File ▸ Library</b> (Ctrl+Shift+L) for walks imported before, "
+                      "<b>File ▸ Open…</b> (Ctrl+O) or <b>Open folder…</b> for a log, a folder "
+                      "or a saved session where it is, <b>File ▸ Open recent</b>, or drop a "
+                      "drive or folder on the window.")
         more.setWordWrap(True)
         more.setObjectName("welcomeMore")
         lay.addWidget(more)
@@ -98,8 +100,8 @@ class WelcomePage(QFrame):
 
     # --- the three choices ----------------------------------------------------------------
     def open_usb(self) -> None:
-        """File ▸ Open folder: the folder dialog, then the walk found on the drive."""
-        self.window.ask_open_folder()
+        """File ▸ Import drive: the folder dialog, then the walks on the drive imported."""
+        self.window.importer.ask()
 
     def open_sample(self) -> None:
         """The bundled sample walk with its photos, as `sims demo` opens it."""

@@ -118,9 +118,22 @@ class Session:
         self.record = record or {"viewpoint_notes": {}}
 
 
-def _find(entry, here, what, name, notes=None) -> str | None:
+class MissingFile(SimsError):
+    """A file the session names is not where it was saved, nor beside the session: the
+    window offers Locate… (`what`: "walk log", "photo folder" or "floor plan")."""
+
+    def __init__(self, message: str, what: str, path: str):
+        super().__init__(message)
+        self.what, self.path = what, path
+
+
+def _find(entry, here, what, name, notes=None, located=None) -> str | None:
     if entry is None:
         return None
+    if located and located.get(what):
+        if notes is not None:
+            notes.append(f"{what}: located by hand at {located[what]}")
+        return os.path.abspath(located[what])
     if isinstance(entry, str):
         entry = {"path": entry, "relative": None}
     if not isinstance(entry, dict):
@@ -144,10 +157,14 @@ def _find(entry, here, what, name, notes=None) -> str | None:
         tried.append(full)
     if not tried:
         return None
-    raise SimsError(f"{name}: its {what} {tried[-1]} is missing (moved or on another drive?)")
+    raise MissingFile(f"{name}: its {what} {tried[-1]} is missing (moved, or on a drive "
+                      f"that is not plugged in?)", what, tried[-1])
 
 
-def read(path: str) -> Session:
+def read(path: str, located: dict | None = None) -> Session:
+    """The session at `path`, checked. `located` gives files the user located by hand
+    ({"walk log": path, "photo folder": path}): a located log must be the one saved (its
+    size and checksum), and the photos are then looked for beside it."""
     name = os.fspath(path)
     try:
         with open(name, "rb") as f:
@@ -179,10 +196,19 @@ def read(path: str) -> Session:
     if not isinstance(walk, dict) or walk.get("log") is None:
         raise SimsError(f"{name}: damaged session file (no walk log)")
     notes = []
-    log = _find(walk.get("log"), here, "walk log", name, notes)
+    log = _find(walk.get("log"), here, "walk log", name, notes, located)
     if log is None:
         raise SimsError(f"{name}: damaged session file (no walk log path)")
-    photos = _find(walk.get("photos"), here, "photo folder", name, notes)
+    try:
+        photos = _find(walk.get("photos"), here, "photo folder", name, notes, located)
+    except MissingFile:
+        if not (located and located.get("walk log")):
+            raise
+        from sims_core.discover import photos_beside      # moved with the log
+        photos = photos_beside(log)
+        if photos is None:
+            raise
+        notes.append(f"photo folder: found beside the located log, {photos}")
     ident = walk.get("log") if isinstance(walk.get("log"), dict) else {}
     identity = None
     if "sha256" in ident or "size" in ident:
@@ -219,7 +245,8 @@ def read(path: str) -> Session:
         if not isinstance(plan, dict):
             raise SimsError(f"{name}: damaged session file (floor_plan)")
         plan = dict(plan)
-        plan["image"] = _find(plan.get("image"), here, "floor plan", name)
+        plan["image"] = _find(plan.get("image"), here, "floor plan", name,
+                               located=located)
     offset = data.get("clock_offset_s")
     if offset is not None:
         try:

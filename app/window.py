@@ -11,11 +11,11 @@ from PySide6.QtWidgets import (QApplication, QComboBox, QDockWidget, QFileDialog
                                QInputDialog, QLabel, QMainWindow, QMessageBox,
                                QProgressDialog, QToolBar)
 
-from sims_core import __version__
+from sims_core import __version__, discover
 from sims_core.errors import SimsError
 from sims_core.settings import METHODS, Settings, differences, nearest_preset, preset_of
 
-from . import discover, exports, prefs, report, session
+from . import exports, prefs, report, session
 from .qapp import apply_palette
 from .document.changes import PHOTO_SETTINGS
 from .document.model import Document
@@ -172,6 +172,13 @@ class MainWindow(QMainWindow):
         d.compositeChanged.connect(self._actions_state)
         d.floorPlanChanged.connect(self._actions_state)
         d.modifiedChanged.connect(self._title)
+        # a library walk's site is shown in the library's list: written to its manifest
+        # once the typing pauses
+        self._site_timer = QTimer(self)
+        self._site_timer.setSingleShot(True)
+        self._site_timer.setInterval(600)
+        self._site_timer.timeout.connect(self._library_site)
+        d.recordChanged.connect(self._site_timer.start)
         self.route.status.connect(lambda t: self.statusBar().showMessage(t, 15000))
         self.problems.offsetRequested.connect(self.ask_offset)
         self._restore_layout()
@@ -213,6 +220,16 @@ class MainWindow(QMainWindow):
         self.a_save_as = A("Save session &as…", self.save_as, QKeySequence.StandardKey.SaveAs,
                            name="saveAs")
         self.a_quit = A("&Quit", self.close, QKeySequence.StandardKey.Quit, name="quit")
+        from .library import Importer, choose_root
+        self.importer = Importer(self)
+        self.library_dialog = None
+        self.a_import = A("&Import drive…", self.importer.ask, "Ctrl+I",
+                          "Copy the walks and photos on the rig's drive into the library "
+                          "(checked, never writing to the drive), then open them", "importDrive")
+        self.a_library = A("&Library…", self.show_library, "Ctrl+Shift+L",
+                           "The walks kept on this machine: search, open", "library")
+        self.a_library_root = A("Library fol&der…", lambda: choose_root(self), None,
+                                "Where imported walks are kept", "libraryFolder")
         self.ex = {
             "route_png": A("Route as PNG…", lambda: self.ask_export("route_png"), name="exportRoutePng"),
             "route_svg": A("Route as SVG…", lambda: self.ask_export("route_svg"), name="exportRouteSvg"),
@@ -282,10 +299,12 @@ class MainWindow(QMainWindow):
 
         mb = self.menuBar()
         f = mb.addMenu("&File")
-        for a in (self.a_open, self.a_open_folder, self.a_photos):
+        for a in (self.a_import, self.a_library, self.a_open, self.a_open_folder,
+                  self.a_photos):
             f.addAction(a)
         self.recent_menu = f.addMenu("Open &recent")
         self.recent_menu.setObjectName("recentMenu")
+        f.addAction(self.a_library_root)
         f.addSeparator()
         f.addAction(self.a_save)
         f.addAction(self.a_save_as)
@@ -465,7 +484,7 @@ class MainWindow(QMainWindow):
         if self.progress is None:
             self.progress = QProgressDialog(text, "Cancel", 0, n, self)
             self.progress.setObjectName("importProgress")
-            self.progress.setWindowTitle("SIMS — opening")
+            self.progress.setWindowTitle(getattr(self, "_progress_title", "SIMS — opening"))
             self.progress.setMinimumDuration(400)
             self.progress.setWindowModality(Qt.WindowModality.WindowModal)
             self.progress.canceled.connect(self._cancel_open)
@@ -475,6 +494,36 @@ class MainWindow(QMainWindow):
         dialog.setMaximum(n)
         dialog.setLabelText(text)
         dialog.setValue(i)
+
+    def _end_progress(self):
+        if self.progress is not None:
+            self.progress.reset()
+            self.progress = None
+        self._progress_title = "SIMS — opening"
+
+    def _library_site(self):
+        from sims_core import library
+        folder = library.walk_folder_of(self.doc.log_path)
+        if folder is None:
+            return
+        try:
+            library.set_site(folder, self.doc.record.get("site", ""))
+        except SimsError as e:
+            self.statusBar().showMessage(str(e), 10000)
+        if self.library_dialog is not None and self.library_dialog.isVisible():
+            self.library_dialog.refresh()
+
+    def show_library(self):
+        """File ▸ Library: the walks kept on this machine (a window of its own)."""
+        from .library import LibraryDialog
+        if self.library_dialog is None:
+            self.library_dialog = LibraryDialog(self)
+        else:
+            self.library_dialog.refresh()
+        self.library_dialog.show()
+        self.library_dialog.raise_()
+        self.library_dialog.search.setFocus()
+        return self.library_dialog
 
     def _cancel_open(self):
         task, self._discovering = getattr(self, "_discovering", None), None
@@ -598,9 +647,17 @@ class MainWindow(QMainWindow):
                                         labels, 0, False)
         return logs[labels.index(item)] if ok else None
 
-    def open_session(self, path: str):
+    def open_session(self, path: str, located: dict | None = None, locate=None):
+        """Open a saved session. When a file it names has moved, Locate… asks where it is
+        now (`locate(what, missing_path)` instead of the dialog: a path, or None)."""
         try:
-            s = session.read(path)
+            s = session.read(path, located)
+        except session.MissingFile as e:
+            where = self._locate(e, locate)
+            if where is None:
+                self.show_error(str(e))
+                return None
+            return self.open_session(path, {**(located or {}), e.what: where}, locate)
         except SimsError as e:
             self.show_error(str(e))
             return None
@@ -616,6 +673,34 @@ class MainWindow(QMainWindow):
             self.composite.border.setChecked(doc.border)
         return self.doc.open(s.log, s.photos, s.settings,
                              after=lambda doc: session.restore(doc, s), then=then)
+
+    def _locate(self, e, locate=None) -> str | None:
+        """Where the session's missing file is now: asked (Locate… or Cancel)."""
+        if locate is not None:
+            return locate(e.what, e.path)
+        if self.quiet:
+            return None
+        box = QMessageBox(QMessageBox.Icon.Question, "SIMS — a file has moved",
+                          f"{e}\n\nLocate the {e.what} to open the session with it (a walk "
+                          f"log must be the very file saved: its checksum is checked).",
+                          QMessageBox.StandardButton.Cancel, self)
+        box.setObjectName("locateBox")
+        find = box.addButton("Locate…", QMessageBox.ButtonRole.AcceptRole)
+        box.setDefaultButton(find)
+        box.exec()
+        if box.clickedButton() is not find:
+            return None
+        start = os.path.dirname(e.path)
+        start = start if os.path.isdir(start) else self._last_dir()
+        if e.what == "walk log":
+            p, _ = QFileDialog.getOpenFileName(self, f"Locate {os.path.basename(e.path)}",
+                                               start, LOG_FILTER)
+        elif e.what == "floor plan":
+            p, _ = QFileDialog.getOpenFileName(self, f"Locate {os.path.basename(e.path)}",
+                                               start, "Images (*.png *.jpg *.jpeg *.bmp)")
+        else:
+            p = QFileDialog.getExistingDirectory(self, f"Locate the {e.what}", start)
+        return p or None
 
     def ask_open(self):
         path, _ = QFileDialog.getOpenFileName(self, "Open a walk", self._last_dir(), LOG_FILTER)
@@ -663,9 +748,15 @@ class MainWindow(QMainWindow):
             ev.acceptProposedAction()
 
     def dropEvent(self, ev):
+        """A drive dropped (a mount point: the rig's USB drive, a card) is imported into
+        the library; any other folder or file opens where it is."""
         for u in ev.mimeData().urls():
             if u.isLocalFile():
-                self.open_path(u.toLocalFile())
+                path = u.toLocalFile()
+                if os.path.isdir(path) and os.path.ismount(path):
+                    self.importer.start(path)
+                else:
+                    self.open_path(path)
                 ev.acceptProposedAction()
                 return
 

@@ -17,6 +17,12 @@ def make_records(n, seed=0, t0=T0, period_s=1 / 30):
     return random_records(n, seed, t0=t0, period_s=period_s)
 
 
+@pytest.fixture(autouse=True)
+def _private_library(tmp_path, monkeypatch):
+    """Never import into the user's own library."""
+    monkeypatch.setenv("SIMS_LIBRARY", str(tmp_path / "library"))
+
+
 @pytest.fixture
 def records():
     return make_records(300, seed=7)

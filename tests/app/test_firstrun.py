@@ -55,9 +55,9 @@ def test_the_sample_choice_opens_the_sample_walk_with_its_photos_and_the_page_go
     assert blank.window.windowTitle() == "SIMS — sample_walk"
 
 
-def test_the_usb_choice_asks_for_a_folder_and_opens_the_walk_found_on_it(qtbot, blank,
-                                                                       monkeypatch,
-                                                                       sample_copy):
+def test_the_usb_choice_imports_the_drive_into_the_library_and_opens_it(qtbot, blank,
+                                                                      monkeypatch,
+                                                                      sample_copy):
     from PySide6.QtWidgets import QFileDialog
     asked = []
     drive = sample_copy.parent / "USBDRIVE"
@@ -69,9 +69,12 @@ def test_the_usb_choice_asks_for_a_folder_and_opens_the_walk_found_on_it(qtbot, 
         return str(drive)
     monkeypatch.setattr(QFileDialog, "getExistingDirectory", staticmethod(fake))
     click(qtbot, blank, "usb")
-    assert asked == ["Open a walk folder or USB drive"]
-    assert blank.doc.log_path == str(drive / "SIMS" / "walk1" / "walk.dat")
-    assert blank.doc.photos_dir == str(drive / "SIMS" / "walk1" / "photos")
+    assert asked == ["Import the rig's drive (or a walk folder) into the library"]
+    (entry,) = blank.library()
+    assert blank.doc.log_path == os.path.join(entry["path"], "walk.dat")
+    assert blank.doc.photos_dir == os.path.join(entry["path"], "photos")
+    assert open(blank.doc.log_path, "rb").read() == \
+        open(drive / "SIMS" / "walk1" / "walk.dat", "rb").read()
     assert not page(blank).isVisible()
 
 

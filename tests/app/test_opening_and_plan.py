@@ -431,7 +431,7 @@ def test_looking_through_a_large_drive_is_background_work_with_progress(tmp_path
     """Thousands of folders: the window stays free (the look is a task with progress),
     and Cancel stops it."""
     from app.automation import open_window
-    from app import discover
+    from sims_core import discover
     big = tmp_path / "big"
     for i in range(600):
         (big / f"d{i // 30}" / f"e{i}").mkdir(parents=True)
