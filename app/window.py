@@ -7,7 +7,7 @@ import os
 
 from PySide6.QtCore import QByteArray, Qt, QTimer
 from PySide6.QtGui import QAction, QKeySequence
-from PySide6.QtWidgets import (QApplication, QComboBox, QDockWidget, QFileDialog,
+from PySide6.QtWidgets import (QApplication, QComboBox, QDialog, QDockWidget, QFileDialog,
                                QInputDialog, QLabel, QMainWindow, QMessageBox,
                                QProgressDialog, QToolBar)
 
@@ -284,7 +284,8 @@ class MainWindow(QMainWindow):
                          "alignPlan")
         self.a_unplan = A("&Remove floor plan", self.doc.remove_plan, name="removePlan")
         self.a_offset = A("&Clock offset…", self.ask_offset, None,
-                          "Give the camera − rig clock offset by hand, or 'auto'", "clockOffset")
+                          "Correct the camera clock: this photo was taken at …, with a "
+                          "preview of what then matches", "clockOffset")
         self.presets = {
             "default": A("Preset: &Default", lambda: self.apply_preset("default"), None,
                          "SIMS's defaults: what measured best (the adaptive heading, swing "
@@ -933,22 +934,39 @@ class MainWindow(QMainWindow):
             self.show_error(str(e))
 
     # --- photos and plan ------------------------------------------------------------------
-    def ask_offset(self):
+    def ask_offset(self, dialog_done=None):
+        """Photos ▸ Clock offset: "this photo was taken at …" with a preview of what then
+        matches (app.clock_dialog); without photos, the offset in seconds."""
         if self.doc.walk is None:
             return
-        cur = self.doc.settings.photo_offset_s
-        if cur == "auto" and self.doc.match is not None and self.doc.match.offset_s is not None:
-            shown = f"{self.doc.match.offset_s:.3f}"
-        else:
-            shown = str(cur)
-        text, ok = QInputDialog.getText(self, "SIMS — clock offset",
-                                        "Camera clock minus rig clock, in seconds (or 'auto' "
-                                        "to estimate it from the photo times):", text=shown)
-        if ok:
-            try:
-                self.doc.set_setting("photo_offset_s", text.strip())
-            except SimsError as e:
-                self.show_error(str(e))
+        if self.doc.match is None or not self.doc.match.photos:
+            cur = self.doc.settings.photo_offset_s
+            text, ok = QInputDialog.getText(self, "SIMS — clock offset",
+                                            "Camera clock minus rig clock, in seconds (or "
+                                            "'auto' to estimate it from the photo times):",
+                                            text=str(cur))
+            if ok:
+                self._set_offset(text.strip())
+            return
+        from .clock_dialog import ClockDialog
+        dlg = ClockDialog(self.doc, self)
+        self.clock_dialog = dlg            # for a test to drive
+
+        def finished(result):
+            if result == QDialog.DialogCode.Accepted and dlg.chosen is not None:
+                self._set_offset(dlg.chosen)
+            dlg.deleteLater()
+            if dialog_done is not None:
+                dialog_done(result)
+        dlg.finished.connect(finished)
+        dlg.open()
+        return dlg
+
+    def _set_offset(self, value):
+        try:
+            self.doc.set_setting("photo_offset_s", value)
+        except SimsError as e:
+            self.show_error(str(e))
 
     def ask_plan(self):
         path, _ = QFileDialog.getOpenFileName(self, "Floor plan image", self._last_dir(),

@@ -96,6 +96,9 @@ class PhotoMatch:
     # the probability that photos of another walk would line up as well (estimated
     # offsets; None when given or when nothing was estimated)
     chance: float | None = None
+    # every photo read (PhotoInfo), in camera-time order: what a correction of the offset
+    # matches again ("this photo was taken at …")
+    photos: list = field(default_factory=list, repr=False)
 
     @property
     def matched(self) -> int:
@@ -382,6 +385,14 @@ def _file_name(p: PhotoInfo, photos_dir) -> str:
 
 
 def match_photos(walk, photos, options: PhotoOptions | None = None) -> PhotoMatch:
+    """Pair a walk's snapshot records with photos by their times (SPEC §2.4); see
+    `_match_photos`. The match keeps every photo it was given (`photos`)."""
+    m = _match_photos(walk, photos, options)
+    m.photos = sorted(photos, key=sort_key)
+    return m
+
+
+def _match_photos(walk, photos, options: PhotoOptions | None = None) -> PhotoMatch:
     """Pair a walk's snapshot records with photos by their times (SPEC §2.4).
 
     With `options.offset_s` the offset is taken as given ('manual'); otherwise it is

@@ -1,0 +1,53 @@
+"""Photos ▸ Clock offset (issue 25): "this photo was taken at …" with a preview of which
+photos then match, applied as one undoable step."""
+import pytest
+from PySide6.QtWidgets import QDialog
+
+
+@pytest.fixture
+def dlg(win):
+    d = win.window.ask_offset()
+    yield d
+    if d.isVisible():
+        d.reject()
+
+
+def test_it_starts_at_the_photo_that_matched_nothing(win, dlg):
+    assert dlg.current_photo().name == "SAM_0001.JPG"          # taken with the rig off
+    assert "rig clock not set; times from the camera" in dlg.findChild(
+        type(dlg.preview), "clockNow").text()
+    assert not dlg.at_time.isEnabled()           # no wall-clock time for an unset rig clock
+
+
+def test_the_preview_says_what_then_matches_and_ok_is_undoable(win, dlg):
+    m = win.doc.match
+    r, photo = m.pairs[4]
+    dlg.photo.setCurrentIndex([p.name for p in dlg.photos].index(photo.name))
+    dlg.snapshot.setCurrentIndex(dlg.snaps.index(int(r)))
+    off = dlg.offset()
+    # the snapshot it matched: the offset within the pair's residual of the estimate
+    assert off == pytest.approx(m.offset_s, abs=1.0)      # EXIF times are whole seconds
+    assert "30 of 31 photos" in dlg.preview.text() and "SAM_0001.JPG" in dlg.preview.text()
+    # a wrong snapshot: the preview says how few then match
+    dlg.snapshot.setCurrentIndex((dlg.snaps.index(int(r)) + 7) % len(dlg.snaps))
+    wrong = int(dlg.preview.text().split("<b>")[1].split(" of")[0])
+    assert wrong < 30
+    dlg.snapshot.setCurrentIndex(dlg.snaps.index(int(r)))
+    dlg.accept()
+    win.wait()
+    assert win.settings()["photo_offset_s"] == pytest.approx(off)
+    assert win.doc.match.method == "manual" and win.doc.match.matched == 30
+    win.undo()
+    assert win.settings()["photo_offset_s"] == "auto"
+
+
+def test_typed_seconds_and_estimate_again(win, dlg):
+    dlg.seconds.setText("12.5")
+    dlg.seconds.textEdited.emit("12.5")
+    assert dlg.offset() == 12.5 and "0 of 31 photos" in dlg.preview.text()
+    dlg.seconds.setText("x")
+    dlg.seconds.textEdited.emit("x")
+    assert dlg.offset() is None and not dlg.ok.isEnabled()
+    dlg.auto.click()
+    win.wait()
+    assert dlg.result() == QDialog.DialogCode.Accepted and win.settings()["photo_offset_s"] == "auto"
