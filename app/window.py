@@ -57,6 +57,7 @@ class MainWindow(QMainWindow):
         self.quiet = quiet              # automation: messages are recorded, not shown
         self.messages: list[str] = []
         self.doc = Document(self)
+        self.doc.settings = self.default_settings()     # the user's default, if any
         self.route = RouteView(self.doc)
         self.setCentralWidget(self.route)
         self.categories = CategoriesPanel(self.doc)
@@ -295,6 +296,19 @@ class MainWindow(QMainWindow):
                         "The thesis's own constants (Kalman heading, unit strides, the "
                         "−5.2 °/s gyro offset, fixed step thresholds)", "presetThesis",
                         checkable=True)}
+        self.a_keep = A("&Keep these settings for the next walk", None, None,
+                        "A walk opened next starts with the settings in use now (otherwise "
+                        "with the default ones; a session always brings its own)",
+                        "keepSettings", checkable=True)
+        self.a_keep.setChecked(prefs.get("settings/carry", "false") == "true")
+        self.a_keep.toggled.connect(
+            lambda on: prefs.put("settings/carry", "true" if on else "false"))
+        self.a_make_default = A("Make these settings the &default", self.make_default, None,
+                                "Every walk opened anew starts with the settings in use now",
+                                "makeDefaultSettings")
+        self.a_forget_default = A("Back to SIMS's default settings", self.forget_default,
+                                  None, "Walks opened anew start with SIMS's own defaults",
+                                  "forgetDefaultSettings")
         self.a_about = A("&About SIMS", self.about, name="about")
         self.a_keys = A("&Keyboard shortcuts", self.shortcuts_help, "F1", name="shortcuts")
 
@@ -347,6 +361,10 @@ class MainWindow(QMainWindow):
         st.setObjectName("settingsMenu")
         for a in self.presets.values():
             st.addAction(a)
+        st.addSeparator()
+        st.addAction(self.a_keep)
+        st.addAction(self.a_make_default)
+        st.addAction(self.a_forget_default)
         h = mb.addMenu("&Help")
         h.addAction(self.a_keys)
         h.addAction(self.a_about)
@@ -405,6 +423,9 @@ class MainWindow(QMainWindow):
             path = opened if mine else self.doc.log_path
         if path:            # written to disk a turn later, out of the walk's first paint
             self.doc.later(lambda: self._remember(path), 50)
+        note, self._settings_note = getattr(self, "_settings_note", None), None
+        if note:
+            self.statusBar().showMessage(note, 20000)
 
     def _remember(self, path):
         prefs.add_recent(path)
@@ -461,6 +482,46 @@ class MainWindow(QMainWindow):
         self.preset_label.setText(f"Settings: {near}, {len(diff)} changed")
         self.preset_label.setToolTip(f"Changed from the {near} preset: " + ", ".join(
             f"{k} = {v}" for k, v in diff.items()))
+
+    # --- the settings a walk starts with ----------------------------------------------------
+    def default_settings(self) -> Settings:
+        """The settings a walk opened anew starts with: the user's own default (Settings ▸
+        Make these settings the default), else SIMS's."""
+        import json
+        raw = prefs.get("settings/default", "")
+        if raw:
+            try:
+                return Settings.from_dict(json.loads(str(raw)))
+            except (ValueError, SimsError):
+                pass        # one saved by another SIMS: SIMS's own
+        return Settings()
+
+    def make_default(self):
+        import json
+        d = self.doc.settings.replace(photo_offset_s="auto").to_dict()
+        prefs.put("settings/default", json.dumps(d))
+        self.statusBar().showMessage("These settings are now the default for walks opened "
+                                     "anew", 8000)
+
+    def forget_default(self):
+        prefs.put("settings/default", "")
+        self.statusBar().showMessage("Walks opened anew start with SIMS's default settings",
+                                     8000)
+
+    def _open_walk(self, log, photos):
+        """Open a walk anew (not a session): with the default settings, or those in use
+        when the user keeps them for the next walk (Settings ▸ Keep…); a walk's own
+        settings live in its session."""
+        settings = None                      # the ones in use, offset estimated afresh
+        if self.doc.walk is not None and not self.a_keep.isChecked():
+            settings = self.default_settings()
+            if settings.replace(photo_offset_s="auto") != \
+                    self.doc.settings.replace(photo_offset_s="auto"):
+                self._settings_note = ("This walk starts with the default settings; the "
+                                       "ones tuned on the last walk are kept in its session "
+                                       "(Settings ▸ Keep these settings for the next walk "
+                                       "carries them over)")
+        return self.doc.open(log, photos, settings)
 
     def apply_preset(self, name: str):
         """Settings ▸ Preset: every processing setting of `name` (one undoable step; the
@@ -598,7 +659,7 @@ class MainWindow(QMainWindow):
                 log = path
                 if photos is None:
                     photos = discover.photos_beside(log)
-            return self.doc.open(log, photos)
+            return self._open_walk(log, photos)
         except SimsError as e:
             self._opened_path = before
             self.show_error(str(e))
@@ -634,7 +695,7 @@ class MainWindow(QMainWindow):
                 # the photos beside the chosen log first (a folder of two walks, each with
                 # its photos/), then the likeliest folder of the drive
                 photos = discover.photos_beside(log) or found.photos
-            return self.doc.open(log, photos)
+            return self._open_walk(log, photos)
         except SimsError as e:
             self.show_error(str(e))
             return None

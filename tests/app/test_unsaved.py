@@ -83,3 +83,50 @@ def test_a_session_opened_is_not_modified(win, tmp_path):
     s = win.save_session(tmp_path / "s.sims.json")
     win.open(s)
     assert not win.modified()
+
+
+def test_tuned_settings_stay_with_their_walk_unless_kept(qtbot, sample_copy):
+    """A walk opened next starts with the default settings (the tuned ones are its
+    session's); Settings ▸ Keep these settings carries them over when the user says so."""
+    from app.automation import open_window
+    w = open_window(SAMPLE, show=True)
+    try:
+        w.set_setting("leg_threshold", 123)
+        w.open(sample_copy)
+        assert w.settings()["leg_threshold"] == 110.0
+        assert "starts with the default settings" in w.window.statusBar().currentMessage()
+        w.set_setting("leg_threshold", 124)
+        w.window.a_keep.setChecked(True)
+        w.open(SAMPLE)
+        assert w.settings()["leg_threshold"] == 124
+        assert w.doc.undo_stack.count() == 0
+    finally:
+        w.close()
+    # remembered in the preferences
+    w = open_window(None)
+    try:
+        assert w.window.a_keep.isChecked()
+    finally:
+        w.close()
+
+
+def test_a_default_of_ones_own(qtbot, sample_copy):
+    from app.automation import open_window
+    w = open_window(SAMPLE)
+    try:
+        w.set_setting("leg_threshold", 131)
+        w.window.make_default()
+    finally:
+        w.close()
+    w = open_window(None)
+    try:
+        assert w.settings()["leg_threshold"] == 131       # a new window starts with it
+        w.open(SAMPLE)
+        w.set_setting("leg_threshold", 99)
+        w.open(sample_copy)                              # and every walk opened anew
+        assert w.settings()["leg_threshold"] == 131
+        w.window.forget_default()
+        w.open(SAMPLE)
+        assert w.settings()["leg_threshold"] == 110.0
+    finally:
+        w.close()
