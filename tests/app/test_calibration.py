@@ -370,7 +370,9 @@ def test_the_thesis_preset_is_one_click_away_and_the_window_says_which_is_in_for
     assert win.doc.settings == preset("default").replace(photo_offset_s=offset)
     assert label.text() == "Settings: default" and default.isChecked()
     menu = w.findChild(type(w.menuBar().actions()[0].menu()), "settingsMenu")
-    assert [a.objectName() for a in menu.actions()] == ["presetDefault", "presetThesis"]
+    assert [a.objectName() for a in menu.actions()][:2] == ["presetDefault", "presetThesis"]
+    assert [a.objectName() for a in menu.actions()][3:] == [
+        "keepSettings", "makeDefaultSettings", "forgetDefaultSettings"]
 
 
 def test_the_docks_are_in_the_window_and_the_view_menu(win, qtbot):

@@ -51,3 +51,35 @@ def test_typed_seconds_and_estimate_again(win, dlg):
     dlg.auto.click()
     win.wait()
     assert dlg.result() == QDialog.DialogCode.Accepted and win.settings()["photo_offset_s"] == "auto"
+
+
+def test_with_the_rig_clock_set_a_photo_is_given_its_time(qtbot, tmp_path):
+    """The rig's clock set, the camera's two minutes fast: "this photo was taken at" its
+    snapshot's wall-clock time gives the offset, and every photo then matches."""
+    from app.automation import open_window
+    from sims_core.cli.main import main
+    from sims_core.photos.photowalk import rig_datetime
+    out = tmp_path / "walk"
+    assert main(["simulate", str(out), "--seed", "5", "--laps", "1", "--rig-start",
+                 "2026-03-02T09:00:00", "--camera-offset", "120", "--photo-size",
+                 "160x120"]) == 0
+    w = open_window(out)
+    try:
+        w.set_setting("photo_offset_s", 0)            # the camera's clock taken as right
+        assert w.doc.match.matched == 0
+        dlg = w.window.ask_offset()
+        assert dlg.at_time.isEnabled()
+        r, photo = next((int(r), p) for r, p in zip(w.doc.walk.snapshot_idx, dlg.photos[1:]))
+        dlg.photo.setCurrentIndex(dlg.photos.index(photo))
+        dlg.at_time.setChecked(True)
+        t = rig_datetime(int(w.doc.walk.records["timestamp"][r]))
+        from PySide6.QtCore import QDateTime
+        dlg.when.setDateTime(QDateTime(t.year, t.month, t.day, t.hour, t.minute, t.second))
+        assert dlg.offset() == pytest.approx(120, abs=1.5)
+        n = len(dlg.photos)
+        assert f"of {n} photos" in dlg.preview.text()
+        dlg.accept()
+        w.wait()
+        assert w.doc.match.matched >= n - 1
+    finally:
+        w.close()
