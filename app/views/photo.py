@@ -144,26 +144,25 @@ class PhotoView(QGraphicsView):
 
 
 class PhotoDialog(QDialog):
-    """One photo at full size (fitted to the window, zoomable to 1:1) with its readings."""
+    """One photo at full size (fitted to the window, zoomable to 1:1) with its readings;
+    the walk's other photos a key away (→ ← PageDown PageUp Space Backspace Home End)."""
 
     def __init__(self, doc, record: int, parent=None):
         super().__init__(parent)
         self.doc = doc
         self.setObjectName("photoDialog")
-        ph = None
-        if doc.match is not None:
-            ph = doc.match.photo_for(record)
-        self.photo = ph
-        self.full_size = None
-        self._full_asked = False
-        rd = doc.reading(record)
-        self.setWindowTitle(f"SIMS — {ph.name if ph else 'record ' + str(record)}")
         self.view = PhotoView()
         self.status = QLabel("Loading…")
         self.status.setObjectName("photoZoom")
+        self.position = QLabel()
+        self.position.setObjectName("photoPosition")
         bar = QHBoxLayout()
         self.buttons = {}
         for key, text, tip, keys, slot in (
+                ("previous", "◀", "The walk's previous photo (←, PageUp, Backspace; Home: "
+                 "the first)", ("Left", "PgUp", "Backspace"), lambda: self.step(-1)),
+                ("next", "▶", "The walk's next photo (→, PageDown, Space; End: the last)",
+                 ("Right", "PgDown", "Space"), lambda: self.step(1)),
                 ("fit", "Fit", "Fit the photo to the window (F, Ctrl+0)", ("F", "Ctrl+0"),
                  self.view.fit),
                 ("actual", "1:1", "One photo pixel to one screen pixel (1, Ctrl+1)",
@@ -175,20 +174,90 @@ class PhotoDialog(QDialog):
             b = QToolButton()
             b.setText(text)
             b.setToolTip(tip)
+            b.setAccessibleName(tip.split(" (")[0])
             b.setObjectName(f"photo_{key}")
+            b.setFocusPolicy(Qt.FocusPolicy.TabFocus)   # Space steps, never clicks a button
             b.clicked.connect(lambda _=False, s=slot: s())
             bar.addWidget(b)
             self.buttons[key] = b
             for k in keys:
                 QShortcut(QKeySequence(k), self, activated=slot)
+            if key == "next":
+                bar.addWidget(self.position)
+        QShortcut(QKeySequence("Home"), self, activated=lambda: self.go(0))
+        QShortcut(QKeySequence("End"), self, activated=lambda: self.go(len(self.records) - 1))
         bar.addWidget(self.status, 1)
         left = QWidget()
         lay_left = QVBoxLayout(left)
         lay_left.setContentsMargins(0, 0, 0, 0)
         lay_left.addLayout(bar)
         lay_left.addWidget(self.view, 1)
+        self.table = QTableWidget(0, 2)
+        self.table.setObjectName("readings")
+        self.table.setAccessibleName("The photo's readings")
+        self.table.horizontalHeader().setVisible(False)
+        self.table.verticalHeader().setVisible(False)
+        self.table.horizontalHeader().setSectionResizeMode(1, QHeaderView.ResizeMode.Stretch)
+        self.table.setEditTriggers(QTableWidget.EditTrigger.NoEditTriggers)
+        self.table.setWordWrap(True)
+        self.table.setTextElideMode(Qt.TextElideMode.ElideLeft)
+        self.table.setMaximumWidth(460)
+        self.table.setFocusPolicy(Qt.FocusPolicy.ClickFocus)
+        close = QDialogButtonBox(QDialogButtonBox.StandardButton.Close)
+        close.rejected.connect(self.reject)
+        split = QSplitter()
+        split.addWidget(left)
+        split.addWidget(self.table)
+        split.setStretchFactor(0, 3)
+        lay = QVBoxLayout(self)
+        lay.addWidget(split)
+        lay.addWidget(close)
+        self.resize(1100, 700)
+        self.view.zoomChanged.connect(self._status)
+        self.view.wantsFullResolution.connect(self._ask_full)
+        self.view.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
+        self._tasks = []            # its decodes, cancelled when it closes or moves on
+        # the walk's photos in the order they were taken (their snapshots' order); a
+        # snapshot with no photo is shown alone
+        pairs = sorted((int(r), p) for r, p in doc.match.pairs) if doc.match else []
+        self.records = [r for r, _p in pairs]
+        if int(record) not in self.records:
+            self.records = [int(record)]
+        self.go(self.records.index(int(record)))
+
+    def step(self, delta: int) -> None:
+        self.go(self.index + delta)
+
+    def go(self, k: int) -> None:
+        """Show the walk's k-th photo (clamped to the first and the last)."""
+        k = max(0, min(int(k), len(self.records) - 1))
+        if getattr(self, "index", None) == k and getattr(self, "record", None) is not None:
+            return
+        self.index = k
+        self.show_record(self.records[k])
+
+    def show_record(self, record: int) -> None:
+        doc = self.doc
+        for t in self._tasks:
+            if t.running:
+                t.cancel()
+        self._tasks = []
+        self.record = int(record)
+        ph = doc.match.photo_for(record) if doc.match is not None else None
+        self.photo = ph
+        self.full_size = None
+        self._full_asked = False
+        self._full_failed = None
+        rd = doc.reading(record)
+        self.setWindowTitle(f"SIMS — {ph.name if ph else 'record ' + str(record)}")
+        n = len(self.records)
+        self.position.setText(f"photo {self.index + 1} of {n}" if n > 1 else "")
+        self.buttons["previous"].setEnabled(self.index > 0)
+        self.buttons["next"].setEnabled(self.index < n - 1)
         cat = doc.categories.get(rd["category"])
-        rows = [("File", ph.path if ph else "(no photo)"),
+        import os
+        rows = [("File", os.path.basename(ph.path) if ph else "(no photo)"),
+                ("Folder", os.path.dirname(ph.path) if ph else ""),
                 ("Record", str(rd["record"])),
                 (f"Time ({rd['clock']} clock)" if rd["time"] else "Time", rd["time"] or
                  "— (the rig clock is not set and no photo matched)"),
@@ -206,42 +275,30 @@ class PhotoDialog(QDialog):
                 ("Angle of view", "unknown" if ph is None or ph.hfov is None
                  else f"{ph.hfov:.2f}° × {ph.vfov:.2f}°"),
                 ("Size", "" if ph is None else f"{ph.width} × {ph.height} px")]
-        self.table = QTableWidget(len(rows), 2)
-        self.table.setObjectName("readings")
-        self.table.horizontalHeader().setVisible(False)
-        self.table.verticalHeader().setVisible(False)
-        self.table.horizontalHeader().setSectionResizeMode(1, QHeaderView.ResizeMode.Stretch)
-        self.table.setEditTriggers(QTableWidget.EditTrigger.NoEditTriggers)
+        self.table.setRowCount(len(rows))
         for i, (k, v) in enumerate(rows):
             self.table.setItem(i, 0, QTableWidgetItem(k))
-            self.table.setItem(i, 1, QTableWidgetItem(v))
+            item = QTableWidgetItem(v)
+            item.setToolTip(v)
+            self.table.setItem(i, 1, item)
         self.table.resizeColumnToContents(0)
-        self.table.setMaximumWidth(420)
+        self.table.resizeRowsToContents()
         self.readings = dict(rows)
-        close = QDialogButtonBox(QDialogButtonBox.StandardButton.Close)
-        close.rejected.connect(self.reject)
-        split = QSplitter()
-        split.addWidget(left)
-        split.addWidget(self.table)
-        split.setStretchFactor(0, 3)
-        lay = QVBoxLayout(self)
-        lay.addWidget(split)
-        lay.addWidget(close)
-        self.resize(1100, 700)
-        self.view.zoomChanged.connect(self._status)
-        self.view.wantsFullResolution.connect(self._ask_full)
-        for b in self.buttons.values():
-            b.setEnabled(False)
-        self._tasks = []            # its decodes, cancelled when it closes
-        self._full_failed = None
+        if ph is not None:                 # "File" keeps the whole path for a script
+            self.readings["File"] = ph.path
+        for key in ("fit", "actual", "out", "in"):
+            self.buttons[key].setEnabled(False)
         if ph is not None:
+            self.status.setText("Loading…")
             screen = self.screen()
             side = 1600
             if screen is not None:
                 g = screen.availableGeometry()
                 side = round(max(g.width(), g.height()) * screen.devicePixelRatio())
             self._tasks.append(doc.photo_image(ph.path, side, self._shown,
-                                               failed=self._not_shown))
+                                               failed=lambda m, p=ph.path: self._not_shown(m)
+                                               if self.photo and self.photo.path == p
+                                               else None))
         else:
             self.status.setText("No photo matched this snapshot")
 
@@ -257,11 +314,13 @@ class PhotoDialog(QDialog):
     def _shown(self, result):
         if not self.isVisible():
             return
-        _, (w, h), img = result
+        path, (w, h), img = result
+        if self.photo is None or path != self.photo.path:
+            return                  # a photo stepped past already
         self.full_size = (w, h)
         self.view.set_image(img, (w, h))
-        for b in self.buttons.values():
-            b.setEnabled(True)
+        for key in ("fit", "actual", "out", "in"):
+            self.buttons[key].setEnabled(True)
         self._status()
 
     def _not_shown(self, message: str):

@@ -330,7 +330,7 @@ def test_the_report_covers_the_viewpoints_of_the_ticked_categories(win, tmp_path
     out = tmp_path / "three.pdf"
     win.export_report(out)
     text = _pdf_text(out)
-    got = sorted(int(n) for n in re.findall(r"Viewpoint (\d+) at", text))
+    got = sorted(int(n) for n in re.findall(r"Viewpoint (\d+) — ", text))
     assert got == keep
     flat = " ".join(text.split())
     assert f"{len(keep)} of {len(win.markers())} viewpoints: those of the categories shown " \
