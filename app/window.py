@@ -182,6 +182,8 @@ class MainWindow(QMainWindow):
         d.recordChanged.connect(self._site_timer.start)
         self.route.status.connect(lambda t: self.statusBar().showMessage(t, 15000))
         self.problems.offsetRequested.connect(self.ask_offset)
+        self.problems.problemActivated.connect(self.problem_action)
+        self._initial_layout = self.saveState(self._layout_version())  # View ▸ Reset layout
         self._restore_layout()
         self._title()
         self._summary()
@@ -309,6 +311,9 @@ class MainWindow(QMainWindow):
         self.a_forget_default = A("Back to SIMS's default settings", self.forget_default,
                                   None, "Walks opened anew start with SIMS's own defaults",
                                   "forgetDefaultSettings")
+        self.a_reset_layout = A("&Reset layout", self.reset_layout, None,
+                                "Every panel back where it was at first, the window sized "
+                                "to the screen", "resetLayout")
         self.a_about = A("&About SIMS", self.about, name="about")
         self.a_keys = A("&Keyboard shortcuts", self.shortcuts_help, "F1", name="shortcuts")
 
@@ -348,6 +353,7 @@ class MainWindow(QMainWindow):
         v.addAction(self.replay_bar.toggleViewAction())
         v.addSeparator()
         v.addAction(self.a_dark)
+        v.addAction(self.a_reset_layout)
         ph = mb.addMenu("&Photos")
         ph.addAction(self.a_photos)
         ph.addAction(self.a_offset)
@@ -482,6 +488,27 @@ class MainWindow(QMainWindow):
         self.preset_label.setText(f"Settings: {near}, {len(diff)} changed")
         self.preset_label.setToolTip(f"Changed from the {near} preset: " + ", ".join(
             f"{k} = {v}" for k, v in diff.items()))
+
+    def problem_action(self, p):
+        """A Problems row activated: go where it is put right."""
+        kind = p.kind
+        if kind in ("clock offset", "unmatched photo", "unmatched snapshot"):
+            dlg = self.ask_offset()
+            if dlg is not None and kind == "unmatched photo":
+                names = [ph.name for ph in dlg.photos]
+                if p.subject in names:
+                    dlg.photo.setCurrentIndex(names.index(p.subject))
+        elif kind == "photos":
+            self.ask_photos()
+        elif kind == "route correction":
+            self.docks["constraints"].show()
+            self.docks["constraints"].raise_()
+        elif kind == "reference":
+            self.docks["reference"].show()
+            self.docks["reference"].raise_()
+        else:
+            self.statusBar().showMessage(f"{kind}: {p.subject + ': ' if p.subject else ''}"
+                                         f"{p.text}", 20000)
 
     # --- the settings a walk starts with ----------------------------------------------------
     def default_settings(self) -> Settings:
@@ -1079,6 +1106,15 @@ class MainWindow(QMainWindow):
         import zlib
         return zlib.crc32(",".join([LAYOUT_REVISION, *sorted(self.docks)]).encode()) \
             & 0x7FFFFFFF
+
+    def reset_layout(self):
+        """View ▸ Reset layout: the docks as a first start lays them out, the window fitted
+        to the screen; remembered from then on."""
+        self.restoreState(self._initial_layout, self._layout_version())
+        if not self.isMaximized() and not self.isFullScreen():
+            self.resize(*default_size())
+        self.save_layout()
+        self.statusBar().showMessage("Layout reset", 5000)
 
     def save_layout(self):
         prefs.put("window/geometry", self.saveGeometry())

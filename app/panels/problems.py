@@ -10,6 +10,7 @@ from PySide6.QtWidgets import (QHBoxLayout, QLabel, QPushButton, QTreeWidget,
 
 class ProblemsPanel(QWidget):
     offsetRequested = Signal()
+    problemActivated = Signal(object)    # a row double-clicked (or Enter): its Problem
 
     def __init__(self, doc, parent=None):
         super().__init__(parent)
@@ -21,9 +22,13 @@ class ProblemsPanel(QWidget):
         self.tree.setRootIsDecorated(False)
         self.tree.setAlternatingRowColors(True)
         self.tree.setWordWrap(True)
+        self.tree.setAccessibleName("Problems")
+        self.tree.setToolTip("Double-click a row (or press Enter) to go where it is put right")
+        self.tree.itemActivated.connect(self._activated)
         self.summary = QLabel("")
         self.offset = QPushButton("Clock offset…")
-        self.offset.setToolTip("Give the camera − rig clock offset by hand (photo_offset_s)")
+        self.offset.setToolTip("Correct the camera clock: this photo was taken at … "
+                               "(photo_offset_s)")
         self.offset.clicked.connect(self.offsetRequested)
         top = QHBoxLayout()
         top.addWidget(self.summary, 1)
@@ -46,7 +51,13 @@ class ProblemsPanel(QWidget):
         # offset not found, ambiguous or weak is something to check
         files = sum(1 for p in self.doc.problems if p.kind != "clock offset"
                     or not p.text.startswith(("estimated:", "given:")))
-        self.summary.setText(f"{files} item(s) to check" if files else "No problems with the files")
+        self.summary.setText(f"{files} {'item' if files == 1 else 'items'} to check" if files
+                             else "No problems with the files")
+
+    def _activated(self, item, _column=0):
+        k = self.tree.indexOfTopLevelItem(item)
+        if 0 <= k < len(self.doc.problems):
+            self.problemActivated.emit(self.doc.problems[k])
 
     def rows(self) -> list:
         return [(self.tree.topLevelItem(i).text(0), self.tree.topLevelItem(i).text(1),

@@ -44,6 +44,12 @@ class RouteViewBox(pg.ViewBox):
 class RouteView(QWidget):
     """The central view. Listens to the document; sends it selections."""
 
+    def _to_end(self, first: bool) -> None:
+        """The first (or last) viewpoint shown selected."""
+        vis = [i for i in range(len(self.doc.marker_cats)) if self.doc.marker_visible(i)]
+        if vis:
+            self.doc.select_viewpoint(vis[0] if first else vis[-1])
+
     status = Signal(str)          # a hint for the status bar (alignment steps)
     partner = Signal(int, int)    # Ctrl+click on a second marker: (selected, clicked)
 
@@ -59,6 +65,20 @@ class RouteView(QWidget):
         lay.addWidget(self.plot)
         self.north = f.north
         self.north.setObjectName("northIndicator")
+        # the keyboard on the route itself: arrows step through the viewpoints shown
+        self.plot.setAccessibleName("Route")
+        self.plot.setAccessibleDescription(
+            "The walk's route, north up, with a marker per viewpoint; arrow keys step "
+            "through the viewpoints, Home and End go to the first and the last")
+        self.plot.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
+        from PySide6.QtGui import QKeySequence, QShortcut
+        for key, delta in (("Right", 1), ("Down", 1), ("Left", -1), ("Up", -1)):
+            QShortcut(QKeySequence(key), self.plot, lambda d=delta: self.doc.step_viewpoint(d),
+                      context=Qt.ShortcutContext.WidgetWithChildrenShortcut)
+        QShortcut(QKeySequence("Home"), self.plot, lambda: self._to_end(first=True),
+                  context=Qt.ShortcutContext.WidgetWithChildrenShortcut)
+        QShortcut(QKeySequence("End"), self.plot, lambda: self._to_end(first=False),
+                  context=Qt.ShortcutContext.WidgetWithChildrenShortcut)
         # the figure's items, by the names the window and the tests know them
         self.plan_item, self.path, self.dots, self.gap, self.ends = (
             f.plan_item, f.path, f.dots, f.gap, f.ends)

@@ -348,7 +348,7 @@ def test_a_few_photos_that_could_line_up_by_chance_are_flagged(sample_copy, kept
                 ("30 record(s)", "no photo matched to the walk's 30 snapshot(s): no clock "
                                  "offset")]
             # a missing offset counts among the items to check
-            assert w.window.problems.summary.text() == f"{len(every)} item(s) to check"
+            assert w.window.problems.summary.text() == f"{len(every)} items to check"
         if len(kept) == 1:
             assert w.doc.match.offset_s is None
             assert rows == ["not found: no clock offset matches enough photos to snapshots "

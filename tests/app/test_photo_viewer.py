@@ -59,3 +59,53 @@ def test_the_file_is_named_whole(win, qtbot):
         assert d.readings["File"] == pairs[3][1].path
     finally:
         d.close()
+
+
+def test_a_problems_row_goes_where_it_is_put_right(win, qtbot):
+    """Double-click (Enter) on an unmatched photo opens the clock dialog at that photo; the
+    summary counts in words ("1 item to check")."""
+    panel = win.window.problems
+    assert panel.summary.text() == "1 item to check"
+    rows = [r[0] for r in panel.rows()]
+    k = rows.index("unmatched photo")
+    item = panel.tree.topLevelItem(k)
+    panel.tree.itemActivated.emit(item, 0)
+    dlg = win.window.clock_dialog
+    try:
+        assert dlg.isVisible() and dlg.current_photo().name == "SAM_0001.JPG"
+    finally:
+        dlg.reject()
+
+
+def test_arrow_keys_on_the_route_step_through_the_viewpoints(win, qtbot):
+    plot = win.window.route.plot
+    plot.setFocus()
+    qtbot.waitUntil(plot.hasFocus, timeout=3000)
+    assert plot.accessibleName() == "Route"
+    qtbot.keyClick(plot, Qt.Key.Key_Home)
+    assert win.doc.selected == 0
+    qtbot.keyClick(plot, Qt.Key.Key_Right)
+    qtbot.keyClick(plot, Qt.Key.Key_Down)
+    assert win.doc.selected == 2
+    qtbot.keyClick(plot, Qt.Key.Key_Left)
+    assert win.doc.selected == 1
+    qtbot.keyClick(plot, Qt.Key.Key_End)
+    assert win.doc.selected == len(win.markers()) - 1
+    for c in win.doc.categories:                             # only those shown
+        win.set_category_visible(c, c != 1)
+    shown = [m["viewpoint"] for m in win.markers() if m["visible"]]
+    assert 0 < len(shown) < len(win.markers())
+    qtbot.keyClick(plot, Qt.Key.Key_Home)
+    assert win.doc.selected == shown[0]
+    qtbot.keyClick(plot, Qt.Key.Key_Right)
+    assert win.doc.selected == shown[1]
+
+
+def test_reset_layout_puts_every_panel_back(win, qtbot):
+    w = win.window
+    w.docks["problems"].hide()
+    w.docks["record"].setFloating(True)
+    w.a_reset_layout.trigger()
+    assert w.docks["problems"].isVisible() and not w.docks["record"].isFloating()
+    assert "resetLayout" in [a.objectName() for a in next(
+        a.menu() for a in w.menuBar().actions() if a.text() == "&View").actions()]
