@@ -84,11 +84,7 @@ class MainWindow(QMainWindow):
                  Qt.DockWidgetArea.LeftDockWidgetArea),
                 ("coverage", "Coverage", self.coverage, Qt.DockWidgetArea.RightDockWidgetArea),
                 ("record", "Record", self.record, Qt.DockWidgetArea.LeftDockWidgetArea)):
-            d = QDockWidget(title, self)
-            d.setObjectName(f"{key}Dock")
-            d.setWidget(widget)
-            self.addDockWidget(area, d)
-            self.docks[key] = d
+            self._add_dock(key, title, widget, area)
         self.tabifyDockWidget(self.docks["categories"], self.docks["live"])
         self.tabifyDockWidget(self.docks["live"], self.docks["constraints"])
         self.tabifyDockWidget(self.docks["constraints"], self.docks["record"])
@@ -112,17 +108,13 @@ class MainWindow(QMainWindow):
                  Qt.DockWidgetArea.BottomDockWidgetArea),
                 ("reference", "Reference", self.reference, Qt.DockWidgetArea.RightDockWidgetArea),
                 ("sweeps", "Sweeps", self.sweeps, Qt.DockWidgetArea.RightDockWidgetArea)):
-            d = QDockWidget(title, self)
-            d.setObjectName(f"{key}Dock")
-            d.setWidget(widget)
-            self.addDockWidget(area, d)
-            self.docks[key] = d
+            self._add_dock(key, title, widget, area)
         self.tabifyDockWidget(self.docks["composite"], self.docks["steps"])
         self.tabifyDockWidget(self.docks["steps"], self.docks["heading"])
         self.docks["composite"].raise_()
         for d in self.docks.values():     # a tab brought up: its view draws what it skipped
             d.visibilityChanged.connect(lambda on, d=d: on and QTimer.singleShot(
-                0, lambda: getattr(d.widget(), "catch_up", lambda: None)()))
+                0, lambda: getattr(d.panel, "catch_up", lambda: None)()))
         self.tabifyDockWidget(self.docks["heading"], self.docks["reference"])
         self.tabifyDockWidget(self.docks["reference"], self.docks["sweeps"])
         self.tabifyDockWidget(self.docks["problems"], self.docks["signals"])
@@ -134,7 +126,7 @@ class MainWindow(QMainWindow):
         # the right-hand panels run the window's full height (the composite needs it); the
         # route keeps the middle, with Problems and the plots beneath it
         self.setCorner(Qt.Corner.BottomRightCorner, Qt.DockWidgetArea.RightDockWidgetArea)
-        self.resizeDocks([self.docks["composite"], self.docks["categories"]], [500, 230],
+        self.resizeDocks([self.docks["composite"], self.docks["categories"]], [500, 300],
                          Qt.Orientation.Horizontal)
         self.resizeDocks([self.docks["problems"]], [190], Qt.Orientation.Vertical)
         # the replay: a transport bar along the bottom, the width of the window
@@ -192,6 +184,29 @@ class MainWindow(QMainWindow):
         self.welcome = welcome(self)
 
     # --- actions and menus ----------------------------------------------------------------
+    #: docks whose panels scroll when the window is small: they shrink before the route does
+    SCROLLED = ("categories", "live", "constraints", "record", "steps", "heading",
+                "reference", "sweeps", "headings", "composite")
+
+    def _add_dock(self, key, title, widget, area):
+        from PySide6.QtWidgets import QFrame, QScrollArea
+        d = QDockWidget(title, self)
+        d.setObjectName(f"{key}Dock")
+        d.panel = widget
+        if key in self.SCROLLED:
+            sc = QScrollArea()
+            sc.setObjectName(f"{key}Scroll")
+            sc.setWidgetResizable(True)
+            sc.setFrameShape(QFrame.Shape.NoFrame)
+            sc.setWidget(widget)
+            sc.setMinimumSize(120, 80)
+            d.setWidget(sc)
+        else:
+            d.setWidget(widget)
+        self.addDockWidget(area, d)
+        self.docks[key] = d
+        return d
+
     def _act(self, text, slot, shortcut=None, tip=None, name=None, checkable=False):
         a = QAction(text, self)
         if shortcut is not None:
@@ -1120,10 +1135,53 @@ class MainWindow(QMainWindow):
         prefs.put("window/geometry", self.saveGeometry())
         prefs.put("window/state", self.saveState(self._layout_version()))
 
+    def fit_screen(self):
+        """The whole window on its screen's available area (a first start, a small screen,
+        a layout saved on a larger one): docks shrink (their panels scroll) before the
+        route does."""
+        screen = self.screen()
+        if screen is None or self.isMaximized() or self.isFullScreen():
+            return
+        g = screen.availableGeometry()
+        fw = self.frameGeometry().width() - self.width()
+        fh = self.frameGeometry().height() - self.height()
+        w = min(self.width(), g.width() - fw)
+        h = min(self.height(), g.height() - fh)
+        if (w, h) != (self.width(), self.height()):
+            self.resize(w, h)
+        self._share_with_route()
+        fr = self.frameGeometry()
+        x = min(max(fr.x(), g.x()), g.right() - fr.width() + 1)
+        y = min(max(fr.y(), g.y()), g.bottom() - fr.height() + 1)
+        if (x, y) != (fr.x(), fr.y()):
+            self.move(x, y)
+
+    #: the route's least share of the window: docks narrower than they would like first
+    ROUTE_SHARE = (0.45, 0.5)
+
+    def _share_with_route(self):
+        """On a small screen (or a large scale factor) the side and bottom docks give way
+        so the route, the main view, keeps about half the window."""
+        W, H = self.width(), self.height()
+        r = self.route.size()
+        if r.width() < self.ROUTE_SHARE[0] * W:
+            side = [(k, f) for k, f in (("categories", 0.22), ("composite", 0.30))
+                    if self.docks[k].isVisible() and not self.docks[k].isFloating()]
+            if side:
+                self.resizeDocks([self.docks[k] for k, _f in side],
+                                 [max(120, int(W * f)) for _k, f in side],
+                                 Qt.Orientation.Horizontal)
+        if r.height() < self.ROUTE_SHARE[1] * H and self.docks["problems"].isVisible() \
+                and not self.docks["problems"].isFloating():
+            self.resizeDocks([self.docks["problems"]], [max(80, int(H * 0.2))],
+                             Qt.Orientation.Vertical)
+
     def showEvent(self, ev):
         super().showEvent(ev)
         if not getattr(self, "_shown_once", False):
             self._shown_once = True
+            self.fit_screen()
+            QTimer.singleShot(0, self.fit_screen)      # once the frame is known
             # once the window is up, move what exists out of the garbage collector's way:
             # its full passes over the objects of Qt and numpy are pauses every thread waits
             # for (the kernels load in the background from `app.main.run`)
