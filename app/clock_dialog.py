@@ -109,6 +109,8 @@ class ClockDialog(QDialog):
         self.seconds.textEdited.connect(self._update)
         self.resize(640, 0)
         self._update()
+        from . import a11y
+        a11y.fill(self)
 
     def _time_of_photo(self):
         """The time field starts at the photo's own camera time (the one to correct)."""

@@ -63,6 +63,8 @@ class Chooser(QDialog):
         b.rejected.connect(self.reject)
         lay.addWidget(b)
         self.resize(620, 320)
+        from . import a11y
+        a11y.fill(self)
 
     def chosen(self) -> list:
         return [c for k, c in enumerate(self.candidates)
@@ -206,6 +208,8 @@ class LibraryDialog(QDialog):
         self.walks: list = []
         self.resize(860, 460)
         self.refresh()
+        from . import a11y
+        a11y.fill(self)
 
     def refresh(self):
         lib = root()

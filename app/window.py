@@ -176,6 +176,9 @@ class MainWindow(QMainWindow):
         self.problems.offsetRequested.connect(self.ask_offset)
         self.problems.problemActivated.connect(self.problem_action)
         self._initial_layout = self.saveState(self._layout_version())  # View ▸ Reset layout
+        from . import a11y
+        a11y.fill(self)                 # every control named for a screen reader
+        d.loaded.connect(lambda: QTimer.singleShot(0, lambda: a11y.fill(self)))
         self._restore_layout()
         self._title()
         self._summary()
@@ -200,6 +203,7 @@ class MainWindow(QMainWindow):
             sc.setFrameShape(QFrame.Shape.NoFrame)
             sc.setWidget(widget)
             sc.setMinimumSize(120, 80)
+            sc.setFocusPolicy(Qt.FocusPolicy.NoFocus)   # Tab goes to what it holds
             d.setWidget(sc)
         else:
             d.setWidget(widget)
@@ -1155,6 +1159,25 @@ class MainWindow(QMainWindow):
         y = min(max(fr.y(), g.y()), g.bottom() - fr.height() + 1)
         if (x, y) != (fr.x(), fr.y()):
             self.move(x, y)
+
+    def focusNextPrevChild(self, next_: bool) -> bool:
+        """Tab and Shift+Tab pass over the panels of docks that are tabs behind others
+        (Qt counts them as shown)."""
+        ok = super().focusNextPrevChild(next_)
+        for _ in range(400):
+            f = QApplication.focusWidget()
+            if not ok or f is None or not self._behind_a_tab(f):
+                return ok
+            ok = super().focusNextPrevChild(next_)
+        return ok
+
+    def _behind_a_tab(self, w) -> bool:
+        x = w
+        while x is not None and x is not self:
+            if isinstance(x, QDockWidget):
+                return x.visibleRegion().isEmpty()
+            x = x.parentWidget()
+        return False
 
     #: the route's least share of the window: docks narrower than they would like first
     ROUTE_SHARE = (0.45, 0.5)

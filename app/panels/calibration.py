@@ -162,6 +162,12 @@ class _Binding:
                 row.addWidget(self.special)
         self.label = QLabel(f.name)
         self.label.setToolTip(tip)
+        # a screen reader says the setting's name, then what it does
+        for w in (self.spin, self.combo, self.line, self.special):
+            if w is not None:
+                w.setAccessibleName(f.name.replace("_", " ") if w is not self.special
+                                    else f"{f.name.replace('_', ' ')}: {w.text()}")
+                w.setAccessibleDescription(md.get("doc", "") or tip)
         self.note = None
         if md.get("auto") or f.name == "step_calibration":
             self.note = QLabel("")

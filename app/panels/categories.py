@@ -14,15 +14,18 @@ class CategoryRow:
         self.check = QCheckBox()
         self.check.setObjectName(f"categoryCheck{cat.number}")
         self.check.setToolTip(f"Show markers with photos of category {cat.number}")
+        self.check.setAccessibleName(f"Show category {cat.number}")
         self.name = QLineEdit(cat.name)
         self.name.setMinimumWidth(130)
         self.name.setObjectName(f"categoryName{cat.number}")
         self.name.setToolTip(f"The name of category {cat.number} (pad button "
                              f"{cat.number}); remembered for later walks")
+        self.name.setAccessibleName(f"Name of category {cat.number}")
         self.colour = QPushButton()
         self.colour.setObjectName(f"categoryColour{cat.number}")
         self.colour.setFixedWidth(44)
         self.colour.setToolTip("Choose the category's colour")
+        self.colour.setAccessibleName(f"Colour of category {cat.number}")
         self.count = QLabel()
 
 

@@ -52,6 +52,7 @@ class LivePanel(QWidget):
         row.addWidget(self.refresh_btn)
         form.addRow("Port", row)
         self.baud = QComboBox()
+        self.baud.setAccessibleName("Baud rate")
         for b in BAUDS:
             self.baud.addItem(str(b), b)
         self.baud.setCurrentText("115200")
@@ -61,6 +62,8 @@ class LivePanel(QWidget):
         self.capture.setToolTip("Every byte received is kept here, unmodified; an existing "
                                 "file is never overwritten")
         browse = QPushButton("…")
+        browse.setAccessibleName("Choose the capture file")
+        browse.setToolTip("Choose the capture file")
         browse.clicked.connect(self._browse)
         crow.addWidget(self.capture, 1)
         crow.addWidget(browse)
@@ -82,6 +85,7 @@ class LivePanel(QWidget):
         self.port_help_link = help_link(self)   # permissions (dialout) and port names
         lay.addWidget(self.port_help_link)
         self.log = QListWidget()
+        self.log.setAccessibleName("Live messages")
         # whole messages, wrapped to the panel's width (not cut at its edge)
         self.log.setWordWrap(True)
         self.log.setResizeMode(QListView.ResizeMode.Adjust)

@@ -194,6 +194,10 @@ class CompositePanel(QWidget):
         for b in (zout, zin, fit):
             bar.addWidget(b)
         self.view = CompositeView()
+        self.view.setAccessibleName("Composite")
+        self.view.setAccessibleDescription(
+            "The photos of the viewpoint selected, placed by the camera's orientation; "
+            "double-click a photo to open it")
         self.message = QLabel("")
         self.message.setObjectName("compositeMessage")
         self.message.setWordWrap(True)

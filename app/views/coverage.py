@@ -50,6 +50,9 @@ class CoverageView(QWidget):
         self.plot = pg.PlotWidget(axisItems={"bottom": CompassAxis("bottom"),
                                              "left": PitchAxis("left")})
         self.plot.setAspectLocked(True)
+        self.plot.setAccessibleName("Coverage")
+        self.plot.setAccessibleDescription("Where the camera has looked from this spot (yaw "
+                                           "and pitch of each photo) and where it points now")
         self.plot.setLabel("bottom", "yaw (°, clockwise from north)")
         self.plot.setLabel("left", "pitch (°)")
         self.plot.showGrid(x=True, y=True, alpha=0.25)

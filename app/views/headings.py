@@ -182,6 +182,9 @@ class HeadingView(QWidget):
         row.addWidget(self.info)
 
         self.glw = pg.GraphicsLayoutWidget()
+        self.glw.setAccessibleName("Heading plots")
+        self.glw.setAccessibleDescription("Each method's heading over the walk, and their "
+                                          "differences")
         self.glw.setBackground("#fbfbf8")
         self.upper = self.glw.addPlot(row=0, col=0)
         self.lower = self.glw.addPlot(row=1, col=0)

@@ -224,6 +224,8 @@ class PhotoDialog(QDialog):
         if int(record) not in self.records:
             self.records = [int(record)]
         self.go(self.records.index(int(record)))
+        from .. import a11y
+        a11y.fill(self)
 
     def step(self, delta: int) -> None:
         self.go(self.index + delta)
