@@ -13,7 +13,7 @@ from PySide6.QtCore import QPointF, Qt, Signal
 from PySide6.QtGui import QBrush, QColor
 from PySide6.QtWidgets import QToolTip, QVBoxLayout, QWidget
 
-from .route_figure import CURSOR, MARKER_RADIUS, WALKER, Arrow, RouteFigure
+from .route_figure import CURSOR, MARKER_RADIUS, WALKER, Arrow, Drawn, RouteFigure
 
 
 class RouteViewBox(pg.ViewBox):
@@ -89,11 +89,11 @@ class RouteView(QWidget):
         self.trail.setVisible(False)
         self.walker = Arrow(length_px=34, start_px=0)
         self.walker.pen.setColor(QColor(WALKER))
-        self.walker_dot = pg.ScatterPlotItem(pxMode=True, size=12, symbol="o",
+        self.walker_dot = Drawn(pxMode=True, size=12, symbol="o",
                                              brush=pg.mkBrush(WALKER),
                                              pen=pg.mkPen("#ffffff", width=2))
         # the time cursor of the signal plots: where the walker was at the hovered time
-        self.cursor_dot = pg.ScatterPlotItem(pxMode=True, size=14, symbol="o",
+        self.cursor_dot = Drawn(pxMode=True, size=14, symbol="o",
                                              brush=pg.mkBrush(0, 0, 0, 0),
                                              pen=pg.mkPen(CURSOR, width=3))
         for z, item in ((4, self.trail), (7, self.walker), (8, self.walker_dot),

@@ -375,6 +375,15 @@ class Markers(_PixelSized):
             p.fillPath(path, QBrush(self.text_colour))
 
 
+class Drawn(pg.ScatterPlotItem):
+    """Points that are drawn, never clicked (the start and end, the pins' rings, the
+    replay's walker): a marker beneath them, a photo where the walk began, takes the
+    click."""
+
+    def mouseClickEvent(self, ev):
+        ev.ignore()
+
+
 class Arrow(pg.GraphicsObject):
     """The direction arrow from the selected viewpoint (§6.4.2.4): a fixed length in
     pixels, pointing along a compass bearing (degrees clockwise from north)."""
@@ -491,7 +500,7 @@ class RouteFigure:
         self.dots = StepDots()
         self.gap = pg.PlotCurveItem(pen=pg.mkPen(LIGHT["gap"], width=2,
                                                  style=Qt.PenStyle.DashLine))
-        self.ends = pg.ScatterPlotItem(pxMode=True)
+        self.ends = Drawn(pxMode=True)
         self.start_label = pg.TextItem("start", anchor=(-0.25, 1.1), color=LIGHT["text"])
         self.end_label = pg.TextItem("end", anchor=(-0.25, -0.1), color=LIGHT["text"])
         self.markers = Markers()
@@ -501,7 +510,7 @@ class RouteFigure:
         self.walked = pg.PlotCurveItem(pen=pg.mkPen(LIGHT["walked"], width=1.2,
                                                     style=Qt.PenStyle.DotLine))
         self.walked.setVisible(False)
-        self.pins = pg.ScatterPlotItem(pxMode=True, symbol="o", size=2 * MARKER_RADIUS + 12,
+        self.pins = Drawn(pxMode=True, symbol="o", size=2 * MARKER_RADIUS + 12,
                                        brush=pg.mkBrush(0, 0, 0, 0),
                                        pen=pg.mkPen(LIGHT["pin"], width=3))
         self._start = (0.0, 0.0)

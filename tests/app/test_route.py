@@ -325,6 +325,11 @@ from app.views.route import MARKER_RADIUS
 from PySide6.QtGui import QColor
 w = open_window(sys.argv[1], photos=sys.argv[2], show=True)
 w.wait()
+# the offscreen screen is 400 x 300 at this scale, and the window fits it; markers are
+# looked at in a route of a usual size
+w.window.resize(1400, 900)
+w.window.route.fit()
+w.wait()
 img = w.window.route.plot.viewport().grab().toImage()
 dpr = img.devicePixelRatio()
 sprites = w.window.route.markers._per_marker
@@ -446,3 +451,18 @@ def test_the_mouse_over_a_marker_shows_its_tooltip_and_leaving_hides_it(win, qtb
     move(empty)
     assert shown[-1] is None
     assert not vp.testAttribute(Qt.WidgetAttribute.WA_SetCursor)  # the hand is gone
+
+
+def test_a_marker_on_the_start_square_can_be_clicked(win, qtbot):
+    """A photo where the walk began puts its marker on the start square: the square is
+    drawn, the marker takes the click."""
+    win.set_closed(False)
+    win.pin_viewpoint(0, 0.0, 0.0)
+    win.pin_viewpoint(5, *(lambda m: (m["x"], m["y"]))(win.markers()[5]))
+    m0 = win.markers()[0]
+    assert abs(m0["x"]) < 0.05 and abs(m0["y"]) < 0.05          # on the start
+    win.select_viewpoint(3)
+    qtbot.mouseClick(win.window.route.plot.viewport(), Qt.MouseButton.LeftButton,
+                     pos=_marker_pos(win, 0))
+    win.wait()
+    assert win.doc.selected == 0
