@@ -409,17 +409,46 @@ class MainWindow(QMainWindow):
         self.method.currentTextChanged.connect(self._method_chosen)
         tb.addWidget(self.method)
         tb.addSeparator()
-        tb.addAction(self.a_undo)
-        tb.addAction(self.a_redo)
+        # the toolbar's Undo and Redo keep their words ("Undo", "Redo") and their width;
+        # what they would undo is in their tooltips (the Edit menu's say it in full)
+        self.tb_undo = QAction("Undo", self)
+        self.tb_undo.setObjectName("toolbarUndo")
+        self.tb_redo = QAction("Redo", self)
+        self.tb_redo.setObjectName("toolbarRedo")
+        stack = self.doc.undo_stack
+        self.tb_undo.triggered.connect(stack.undo)
+        self.tb_redo.triggered.connect(stack.redo)
+
+        def follow(*_):
+            try:
+                self._follow_undo(stack)
+            except RuntimeError:          # the window is being taken down
+                pass
+
+        stack.indexChanged.connect(follow)
+        stack.cleanChanged.connect(follow)
+        follow()
+        tb.addAction(self.tb_undo)
+        tb.addAction(self.tb_redo)
         tb.addSeparator()
         tb.addAction(self.a_plan)
         tb.addAction(self.a_align)
         self._recent()
 
+    def _follow_undo(self, stack):
+        """The toolbar's Undo and Redo: enabled as the stack allows, the step in the tip."""
+        self.tb_undo.setEnabled(stack.canUndo())
+        self.tb_redo.setEnabled(stack.canRedo())
+        self.tb_undo.setToolTip(f"Undo {stack.undoText()} (Ctrl+Z)" if stack.canUndo()
+                                else "Nothing to undo")
+        self.tb_redo.setToolTip(f"Redo {stack.redoText()} (Ctrl+Shift+Z)"
+                                if stack.canRedo() else "Nothing to redo")
+
     def _actions_state(self):
         has = self.doc.processed is not None
         for a in (self.a_save, self.a_save_as, self.a_photos, self.a_plan, self.a_offset,
-                  self.ex["route_png"], self.ex["route_svg"], self.ex["csv"], self.ex["report"], self.a_print):
+                  self.ex["route_png"], self.ex["route_svg"], self.ex["csv"], self.ex["report"],
+                  self.a_print):
             a.setEnabled(has)
         shown = self.doc.shown is not None
         self.ex["composite_png"].setEnabled(shown)

@@ -328,6 +328,29 @@ def numeric_names() -> list:
     return [f.name for f in dataclasses.fields(Settings) if "choices" not in f.metadata]
 
 
+#: the significant digits a setting's value is given to (a dragged or stepped value)
+STEP_DIGITS = 3
+
+
+def step_of(name: str) -> float:
+    """The step a setting's value is given in: its default's third significant digit
+    (110 ADC counts → 1, 0.65 m → 0.001, 60 s → 0.1), 0.01 for a setting whose default is
+    not a number or is zero."""
+    f = _field(name)
+    d = f.default
+    if isinstance(d, bool) or not isinstance(d, (int, float)) or d == 0:
+        return 0.01
+    return 10.0 ** (math.floor(math.log10(abs(float(d)))) - (STEP_DIGITS - 1))
+
+
+def round_to_step(name: str, value: float) -> float:
+    """`value` rounded to the setting's step (a float without binary tails: 118.0,
+    0.657)."""
+    step = step_of(name)
+    digits = max(0, -int(math.floor(math.log10(step))))
+    return round(round(float(value) / step) * step, digits)
+
+
 def describe() -> list:
     """(name, default, unit, range, doc, thesis section) for every setting (README, panels)."""
     out = []

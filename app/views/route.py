@@ -160,6 +160,9 @@ class RouteView(QWidget):
         else:
             self._live_drawn = None
         vps = doc.processed.route.viewpoints
+        # the whole route was in view: a change that takes it (or a marker) out refits,
+        # where a view zoomed in on a part stays as the user left it
+        whole = doc.live is None and self._in_view(self._bounds())
         self._mx = np.array([vp.x for vp in vps], float)
         self._my = np.array([vp.y for vp in vps], float)
         unit = doc.processed.units
@@ -167,8 +170,27 @@ class RouteView(QWidget):
                                  doc.markers_visible(), self._category_brushes(),
                                  doc.selected, unit):
             self.fit()          # steps and metres: the range shown before means nothing
+        elif whole and not self._in_view(self._bounds()):
+            self.fit()
         self._correction()
         self._arrow()
+
+    def _bounds(self):
+        """(x0, x1, y0, y1) of the route drawn and its markers (None: nothing drawn)."""
+        x, y = self.path.getData() if self.path.getData()[0] is not None else ([], [])
+        mx, my = getattr(self, "_mx", ()), getattr(self, "_my", ())
+        ax = np.concatenate((np.asarray(x, float), np.asarray(mx, float)))
+        ay = np.concatenate((np.asarray(y, float), np.asarray(my, float)))
+        if not len(ax):
+            return None
+        return float(ax.min()), float(ax.max()), float(ay.min()), float(ay.max())
+
+    def _in_view(self, b) -> bool:
+        if b is None:
+            return False
+        (vx0, vx1), (vy0, vy1) = self.vb.viewRange()
+        x0, x1, y0, y1 = b
+        return vx0 <= x0 and x1 <= vx1 and vy0 <= y0 and y1 <= vy1
 
     def _correction(self):
         """A corrected route: the route as walked beneath it (when asked for) and the

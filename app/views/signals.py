@@ -416,7 +416,8 @@ class SignalsView(QWidget):
         line = getattr(self, "_drag_line", self.line)
         name = self.setting_of(line)
         md = self._meta(name)
-        v = round(float(line.value()), 4)
+        from sims_core.settings import round_to_step
+        v = round_to_step(name, float(line.value()))     # 119 ADC counts, not 118.567
         lo = md["lo"] + (10 ** -4 if md.get("lo_open") else 0.0)
         v = min(max(v, lo), md["hi"])
         self._last_sent = time.monotonic()

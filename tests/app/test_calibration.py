@@ -262,6 +262,10 @@ def test_dragging_the_threshold_line_sets_it_and_the_steps_follow(win, qtbot, wa
     px = view.plot.getPlotItem().vb.viewPixelSize()[1]
     assert s.leg_threshold == pytest.approx(150.0, abs=3 * px + 1e-3)
     assert s.leg_threshold != 110 and view.line.value() == pytest.approx(s.leg_threshold)
+    # given to the setting's own step, whole ADC counts (not 118.567)
+    assert s.leg_threshold == int(s.leg_threshold)
+    assert win.window.calibration["steps"].widget("leg_threshold").text() == \
+        f"{int(s.leg_threshold)} ADC counts"
     core = detect_steps(walk, s)
     assert len(win.doc.processed.steps) == len(core) < n0
     np.testing.assert_array_equal(win.doc.processed.steps.idx, core.idx)

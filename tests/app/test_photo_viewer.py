@@ -109,3 +109,18 @@ def test_reset_layout_puts_every_panel_back(win, qtbot):
     assert w.docks["problems"].isVisible() and not w.docks["record"].isFloating()
     assert "resetLayout" in [a.objectName() for a in next(
         a.menu() for a in w.menuBar().actions() if a.text() == "&View").actions()]
+
+
+def test_the_toolbars_undo_keeps_its_width(win, qtbot):
+    """Undo and Redo on the toolbar keep their words (the toolbar does not jump); what they
+    would undo is in the tooltip."""
+    from PySide6.QtWidgets import QToolBar
+    tb = win.window.findChild(QToolBar, "mainToolbar")
+    button = tb.widgetForAction(win.window.tb_undo)
+    w0 = button.width()
+    win.set_record("site", "A very long site name that would widen a button a lot")
+    win.wait()
+    assert button.text() == "Undo" and button.width() == w0
+    assert "site" in win.window.tb_undo.toolTip() and button.isEnabled()
+    win.window.tb_undo.trigger()
+    assert win.record()["site"] == "" and win.window.tb_redo.isEnabled()

@@ -466,3 +466,20 @@ def test_a_marker_on_the_start_square_can_be_clicked(win, qtbot):
                      pos=_marker_pos(win, 0))
     win.wait()
     assert win.doc.selected == 0
+
+
+def test_a_change_that_takes_the_route_out_of_view_refits_it(win):
+    """The whole route in view, a change of stride that grows it past the view refits
+    (the markers stay in sight); a view zoomed in on a part stays as it was."""
+    view = win.window.route
+    view.fit()
+    win.wait()
+    win.set_setting("stride_m", 2.0)
+    win.set_setting("stride_mode", "metres")
+    (x0, x1), (y0, y1) = view.vb.viewRange()
+    for m in win.markers():
+        assert x0 <= m["x"] <= x1 and y0 <= m["y"] <= y1
+    view.zoom(4)
+    zoomed = view.vb.viewRange()
+    win.set_setting("stride_m", 1.0)
+    assert view.vb.viewRange() == zoomed

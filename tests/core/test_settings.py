@@ -87,3 +87,13 @@ def test_every_setting_is_described():
 def test_saved_settings_with_odd_values_are_refused(value, words):
     with pytest.raises(SimsError, match=words):
         Settings.from_dict({"leg_threshold": value})
+
+
+def test_a_setting_is_given_to_its_own_step():
+    from sims_core.settings import round_to_step, step_of
+    assert step_of("leg_threshold") == 1.0 and round_to_step("leg_threshold", 118.567) == 119.0
+    assert step_of("stride_m") == pytest.approx(0.001)
+    assert round_to_step("stride_m", 0.65749) == 0.657
+    assert step_of("adaptive_tau_s") == pytest.approx(0.1)
+    assert step_of("gyro_bias") == 0.01                  # "auto" by default
+    assert repr(round_to_step("min_step_interval_s", 0.1 + 0.2)) == "0.3"
