@@ -23,7 +23,7 @@ SAMPLE := resources/sample_walk
 run: setup
 	$(BIN)/sims demo
 
-# real screenshots of the window (offscreen) for the README: docs/screenshots/*.png
+# real screenshots of the window (offscreen) for the README: resources/screenshots/*.png
 screenshots: setup
 	QT_QPA_PLATFORM=offscreen $(BIN)/python scripts/screenshots.py
 

@@ -334,7 +334,10 @@ class MainWindow(QMainWindow):
                                 "Every panel back where it was at first, the window sized "
                                 "to the screen", "resetLayout")
         self.a_about = A("&About SIMS", self.about, name="about")
-        self.a_keys = A("&Keyboard shortcuts", self.shortcuts_help, "F1", name="shortcuts")
+        self.a_handbook = A("&Handbook", self.show_handbook, "F1",
+                            "The user's guide: the tour of the window, with its pictures",
+                            "handbook")
+        self.a_keys = A("&Keyboard shortcuts", self.shortcuts_help, "Ctrl+F1", name="shortcuts")
 
         mb = self.menuBar()
         f = mb.addMenu("&File")
@@ -391,6 +394,7 @@ class MainWindow(QMainWindow):
         st.addAction(self.a_make_default)
         st.addAction(self.a_forget_default)
         h = mb.addMenu("&Help")
+        h.addAction(self.a_handbook)
         h.addAction(self.a_keys)
         h.addAction(self.a_about)
 
@@ -1128,6 +1132,17 @@ class MainWindow(QMainWindow):
                           f"from a wearable sensor rig's walk log.</p><p>The system of the "
                           f"thesis <i>Sensor-Enhanced Imaging</i>. Originals are never "
                           f"altered.</p>")
+
+    def show_handbook(self):
+        """Help ▸ Handbook (F1): the user's guide, in a window of its own."""
+        from .handbook import Handbook
+        if getattr(self, "handbook", None) is None:
+            self.handbook = Handbook(self)
+            from . import a11y
+            a11y.fill(self.handbook)
+        self.handbook.show()
+        self.handbook.raise_()
+        return self.handbook
 
     def shortcuts_help(self):
         rows = [(a.text().replace("&", ""), ", ".join(s.toString(QKeySequence.SequenceFormat.NativeText)

@@ -3,7 +3,7 @@
 Opens the window on the bundled sample walk (offscreen unless a platform is set), does what
 a user does — picks a viewpoint, moves the mouse over its composite, filters a category,
 turns on borders, opens a photo, lays the route over a plan, switches to the dark palette —
-and grabs the window after each step into docs/screenshots/.
+and grabs the window after each step into resources/screenshots/.
 """
 from __future__ import annotations
 
@@ -142,7 +142,7 @@ def lab_shots(win, shot) -> None:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("-o", "--out", default=os.path.join(ROOT, "docs", "screenshots"))
+    ap.add_argument("-o", "--out", default=os.path.join(ROOT, "resources", "screenshots"))
     args = ap.parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
     prefs = tempfile.NamedTemporaryFile(suffix=".ini", delete=False)

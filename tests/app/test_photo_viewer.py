@@ -1,5 +1,7 @@
 """The photo viewer is no dead end (issue 26): the walk's next and previous photos by key
 and button, Space steps photos (never the replay behind), the file name whole."""
+import os
+
 from PySide6.QtCore import Qt
 
 
@@ -124,3 +126,30 @@ def test_the_toolbars_undo_keeps_its_width(win, qtbot):
     assert "site" in win.window.tb_undo.toolTip() and button.isEnabled()
     win.window.tb_undo.trigger()
     assert win.record()["site"] == "" and win.window.tb_redo.isEnabled()
+
+
+def test_the_handbook_opens_inside_the_app_with_its_pictures(win, qtbot):
+    w = win.window
+    hb = w.show_handbook()
+    qtbot.waitExposed(hb)
+    doc = hb.view.document()
+    text = doc.toPlainText()
+    assert "A tour of the window" in text and "Import a USB drive" in text
+    assert "For developers" not in text                # the user's part
+    # its screenshots are the shipped files, and they load
+    import re
+    shots = re.findall(r"\]\((file://[^)]+\.png)\)", hb.md)
+    assert len(shots) >= 10
+    from PySide6.QtCore import QUrl
+    for url in shots:
+        path = QUrl(url).toLocalFile()
+        assert os.path.isfile(path) and "/screenshots/" in path
+    img = doc.resource(doc.ResourceType.ImageResource.value, QUrl(shots[0]))
+    assert img is not None and not img.isNull()
+    # contents go to a section; search finds text
+    k = [t for _l, t in hb.sections].index("Save the session")
+    hb.contents.setCurrentRow(k)
+    assert hb.view.textCursor().selectedText() == "Save the session"
+    hb.search.setText("Locate")
+    assert hb.find_next() and hb.view.textCursor().selectedText() == "Locate"
+    hb.close()
