@@ -7,7 +7,7 @@ import os
 
 from PySide6.QtCore import QByteArray, Qt, QTimer
 from PySide6.QtGui import QAction, QKeySequence
-from PySide6.QtWidgets import (QApplication, QComboBox, QDialog, QDockWidget, QFileDialog,
+from PySide6.QtWidgets import (QApplication, QDialog, QDockWidget, QFileDialog,
                                QInputDialog, QLabel, QMainWindow, QMessageBox,
                                QProgressDialog, QToolBar)
 
@@ -188,8 +188,8 @@ class MainWindow(QMainWindow):
 
     # --- actions and menus ----------------------------------------------------------------
     #: docks whose panels scroll when the window is small: they shrink before the route does
-    SCROLLED = ("categories", "live", "constraints", "record", "steps", "heading",
-                "reference", "sweeps", "headings", "composite")
+    SCROLLED = ("categories", "live", "constraints", "record", "reference", "sweeps",
+                "headings", "composite")      # (the settings panels scroll of their own)
 
     def _add_dock(self, key, title, widget, area):
         from PySide6.QtWidgets import QFrame, QScrollArea
@@ -405,12 +405,16 @@ class MainWindow(QMainWindow):
             tb.addAction(a)
         tb.addSeparator()
         tb.addWidget(QLabel(" Heading method: "))
-        self.method = QComboBox()
+        from sims_core.settings import METHOD_WORDS
+        from .choice_box import ChoiceBox
+        self.method = ChoiceBox()
         self.method.setObjectName("methodCombo")
-        self.method.addItems(list(METHODS))
+        self.method.set_choices(list(METHODS), METHOD_WORDS)
         self.method.setToolTip("The heading method (§6.3); the route is recomputed")
+        self.method.setAccessibleName("Heading method")
         self.method.setCurrentText(self.doc.settings.method)
-        self.method.currentTextChanged.connect(self._method_chosen)
+        self.method.currentIndexChanged.connect(
+            lambda _i: self._method_chosen(self.method.currentText()))
         tb.addWidget(self.method)
         tb.addSeparator()
         # the toolbar's Undo and Redo keep their words ("Undo", "Redo") and their width;

@@ -328,6 +328,90 @@ def numeric_names() -> list:
     return [f.name for f in dataclasses.fields(Settings) if "choices" not in f.metadata]
 
 
+#: each heading method in one line (the method box's descriptions)
+METHOD_WORDS = {
+    "compass": "the rig's compass heading as it reads (thesis §6.3.1)",
+    "gyro": "the torso gyro integrated from the first compass reading (§6.3.2)",
+    "compass2d": "the magnetometer's own 2-D heading, Eq. 4.2 (§6.3.3)",
+    "complementary": "gyro and compass blended by a fixed constant z (§6.3.4)",
+    "kalman": "a Kalman filter of compass and gyro (§6.3.5, the thesis's choice)",
+    "toggle": "the gyro while it turns, the compass while it is steady (§6.3.6)",
+    "compensating": "the compass only where the field's strength is right (§6.3.7)",
+    "adaptive": "SIMS's: the gyro, its bias learnt, corrected by a compass checked for "
+                "disturbances (the default)",
+}
+
+#: the methods that integrate the gyro (and so use its bias)
+GYRO_METHODS = ("gyro", "complementary", "kalman", "toggle", "compensating", "adaptive")
+#: the methods that read the magnetometer itself (its calibration applies)
+MAG_METHODS = ("compass2d", "compensating", "adaptive")
+#: each method's own constants, by prefix
+METHOD_PREFIXES = {"complementary": ("comp_z",), "kalman": ("kalman_",),
+                   "toggle": ("toggle_",), "compensating": ("comp_field", "comp_c"),
+                   "adaptive": ("adaptive_",)}
+
+
+def _is(name: str, keys) -> bool:
+    return any(name == k or (k.endswith("_") and name.startswith(k)) for k in keys)
+
+
+def used(name: str, s: "Settings") -> bool:
+    """Whether the setting `name` changes anything with the settings `s`: the chosen
+    heading method's constants, the chosen step sensor's and detector's levels, the stride
+    mode's length (what the settings panels show; the others wait, unchanged)."""
+    m, sensor, det = s.method, s.step_sensor, s.step_method
+    if name in ("method", "step_sensor", "step_method", "stride_mode", "min_step_interval_s"):
+        return True
+    if name == "step_calibration":
+        return det == "threshold"
+    if name == "leg_rest":
+        return sensor == "legs"
+    for sens in ("leg", "accnorm", "accz"):
+        if name in (f"{sens}_threshold", f"{sens}_rearm"):
+            return det == "threshold" and sensor == ("legs" if sens == "leg" else sens)
+    if name == "zc_window_s":
+        return det == "zero_crossing"
+    if name == "stride_m":
+        return s.stride_mode == "metres"
+    if name == "leg_length_m":
+        return s.stride_mode == "swing"
+    if name == "gyro_bias":
+        return m in GYRO_METHODS
+    if name.startswith("still_"):
+        return m in GYRO_METHODS and s.gyro_bias == "auto"
+    if name == "declination":
+        return m == "compass2d"
+    if name == "mag_calibration":
+        return m in MAG_METHODS
+    for method, keys in METHOD_PREFIXES.items():
+        if _is(name, keys):
+            return m == method
+    return True
+
+
+#: the settings panels' groups: (panel, title, prefixes), in the order shown
+SETTING_GROUPS = (
+    ("steps", "Sensor and detector", ("step_sensor", "step_method", "step_calibration")),
+    ("steps", "Levels", ("leg_", "accnorm_", "accz_")),
+    ("steps", "Timing", ("zc_window_s", "min_step_interval_s")),
+    ("steps", "Stride", ("stride_", "leg_length_m")),
+    ("heading", "Method", ("method",)),
+    ("heading", "Gyroscope", ("gyro_bias", "still_")),
+    ("heading", "Compass", ("declination", "mag_calibration")),
+    ("heading", "Method's constants", ("comp_", "kalman_", "toggle_", "adaptive_")),
+)
+
+
+def group_of(name: str) -> str | None:
+    """The title of the settings group `name` is shown in (None: in none)."""
+    for _panel, title, keys in SETTING_GROUPS:
+        if name == "leg_length_m" and title == "Levels":
+            continue
+        if _is(name, keys):
+            return title
+    return None
+
+
 #: the significant digits a setting's value is given to (a dragged or stepped value)
 STEP_DIGITS = 3
 

@@ -13,7 +13,7 @@ import dataclasses
 import math
 
 from PySide6.QtCore import Qt
-from PySide6.QtWidgets import (QAbstractSpinBox, QCheckBox, QComboBox, QDoubleSpinBox,
+from PySide6.QtWidgets import (QAbstractSpinBox, QCheckBox, QDoubleSpinBox,
                                QFormLayout, QHBoxLayout, QLabel, QLineEdit, QPushButton,
                                QScrollArea, QVBoxLayout, QWidget)
 
@@ -98,7 +98,10 @@ class _Spin(QDoubleSpinBox):
             ev.ignore()         # the scroll area scrolls instead
 
 
-class _Combo(QComboBox):
+from ..choice_box import ChoiceBox  # noqa: E402
+
+
+class _Combo(ChoiceBox):
     def __init__(self):
         super().__init__()
         self.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
@@ -123,7 +126,9 @@ class _Binding:
         tip = tooltip(f)
         if "choices" in md and md["choices"]:
             self.combo = _Combo()
-            self.combo.addItems(list(md["choices"]))
+            from sims_core.settings import METHOD_WORDS
+            self.combo.set_choices(list(md["choices"]),
+                                   METHOD_WORDS if f.name == "method" else None)
             self.combo.setObjectName(f"setting_{f.name}")
             self.combo.setToolTip(tip)
             self.combo.currentTextChanged.connect(self._changed)
@@ -235,23 +240,68 @@ def found_words(cal) -> str:
 
 
 class CalibrationPanel(QWidget):
-    """One panel (`"steps"` or `"heading"`): a form of its settings and a reset button."""
+    """One panel (`"steps"` or `"heading"`): its settings in groups, those the chosen method
+    and detector use (the others on request), with a search, a mark and a reset on each
+    value changed from the preset in force, and a reset of the whole panel."""
 
     def __init__(self, doc, panel: str, parent=None):
         super().__init__(parent)
+        from PySide6.QtWidgets import QGroupBox, QToolButton
+        from sims_core.settings import SETTING_GROUPS, group_of
         self.doc, self.panel = doc, panel
         self.setObjectName(f"calibration_{panel}")
         self.bindings: dict[str, _Binding] = {}
+        self.search = QLineEdit()
+        self.search.setObjectName(f"calibration_{panel}_search")
+        self.search.setPlaceholderText("Search the settings…")
+        self.search.setAccessibleName(f"Search the {TITLES.get(panel, panel).lower()} "
+                                      f"settings")
+        self.search.setClearButtonEnabled(True)
+        self.search.textChanged.connect(lambda _t: self._filter())
+        self.show_all = QCheckBox("Show the settings not in use")
+        self.show_all.setObjectName(f"calibration_{panel}_all")
+        self.show_all.setToolTip("Also the constants of the other methods and detectors "
+                                 "(they wait, unchanged, until one is chosen)")
+        self.show_all.toggled.connect(lambda _on: self._filter())
         inner = QWidget()
-        self.form = QFormLayout(inner)
-        self.form.setFieldGrowthPolicy(QFormLayout.FieldGrowthPolicy.AllNonFixedFieldsGrow)
-        self.form.setLabelAlignment(Qt.AlignmentFlag.AlignRight)
-        for f in fields_of(doc.settings, panel):
+        column = QVBoxLayout(inner)
+        column.setContentsMargins(0, 0, 0, 0)
+        self.groups: dict[str, QGroupBox] = {}
+        self.forms: dict[str, QFormLayout] = {}
+        titles = [t for p, t, _k in SETTING_GROUPS if p == panel]
+        fields = fields_of(doc.settings, panel)
+        for f in fields:                  # a field of no group: a group of its own name
+            g = group_of(f.name)
+            if g is None or g not in titles:
+                titles.append("Other")
+                break
+        for t in titles:
+            box = QGroupBox(t)
+            box.setObjectName(f"group_{panel}_{t}")
+            form = QFormLayout(box)
+            form.setFieldGrowthPolicy(QFormLayout.FieldGrowthPolicy.AllNonFixedFieldsGrow)
+            form.setLabelAlignment(Qt.AlignmentFlag.AlignRight)
+            self.groups[t], self.forms[t] = box, form
+            column.addWidget(box)
+        column.addStretch(1)
+        self.form = None                  # (one form per group: `forms`)
+        self.resets: dict[str, QToolButton] = {}
+        for f in fields:
             b = _Binding(self, f)
             self.bindings[f.name] = b
-            self.form.addRow(b.label, b.widget)
+            g = group_of(f.name)
+            form = self.forms.get(g if g in self.forms else "Other")
+            r = QToolButton()
+            r.setText("↺")
+            r.setObjectName(f"reset_{f.name}")
+            r.setAccessibleName(f"Reset {f.name.replace('_', ' ')}")
+            r.setAutoRaise(True)
+            r.clicked.connect(lambda _=False, n=f.name: self.reset_one(n))
+            b.widget.layout().addWidget(r)
+            self.resets[f.name] = r
+            form.addRow(b.label, b.widget)
             if b.note is not None:
-                self.form.addRow("", b.note)
+                form.addRow("", b.note)
         scroll = QScrollArea()
         scroll.setWidgetResizable(True)
         scroll.setWidget(inner)
@@ -268,6 +318,10 @@ class CalibrationPanel(QWidget):
         self.reset.clicked.connect(self.reset_defaults)
         lay = QVBoxLayout(self)
         lay.setContentsMargins(4, 4, 4, 4)
+        top = QHBoxLayout()
+        top.addWidget(self.search, 1)
+        top.addWidget(self.show_all)
+        lay.addLayout(top)
         lay.addWidget(scroll, 1)
         lay.addWidget(self.message)
         lay.addWidget(self.reset)
@@ -275,6 +329,54 @@ class CalibrationPanel(QWidget):
         doc.loaded.connect(self.refresh)
         doc.routeChanged.connect(self._estimates)
         self.refresh()
+
+    # --- what is shown ---------------------------------------------------------------------
+    def shown_names(self) -> list:
+        """The settings whose rows show now (in use, or all; matching the search)."""
+        return [n for n, b in self.bindings.items() if b.widget.isVisibleTo(self)]
+
+    def _filter(self) -> None:
+        from sims_core.settings import used
+        s = self.doc.settings
+        words = self.search.text().lower().split()
+        for name, b in self.bindings.items():
+            hay = f"{name} {name.replace('_', ' ')} {b.f.metadata.get('doc', '')}".lower()
+            on = (self.show_all.isChecked() or bool(words) or used(name, s)) and \
+                all(w in hay for w in words)
+            for form in self.forms.values():
+                row = form.getWidgetPosition(b.widget)[0]
+                if row >= 0:
+                    form.setRowVisible(row, on)
+                    if b.note is not None:
+                        form.setRowVisible(row + 1, on and bool(b.note.text()))
+        for t, box in self.groups.items():
+            form = self.forms[t]
+            box.setVisible(any(form.isRowVisible(k) for k in range(form.rowCount())))
+
+    def _marks(self) -> None:
+        """A value changed from the preset in force: its name bold with a dot, and its own
+        reset."""
+        from sims_core.settings import nearest_preset, preset
+        s = self.doc.settings
+        name_of = nearest_preset(s)
+        base = preset(name_of)
+        for name, b in self.bindings.items():
+            default = getattr(base, name)
+            changed = getattr(s, name) != default
+            b.label.setText(f"● {name}" if changed else name)
+            f = b.label.font()
+            f.setBold(changed)
+            b.label.setFont(f)
+            r = self.resets[name]
+            r.setVisible(changed)
+            r.setToolTip(f"Back to the {name_of} preset's {default!r}")
+            b.label.setAccessibleName(f"{name} (changed from the {name_of} preset's "
+                                      f"{default!r})" if changed else name)
+
+    def reset_one(self, name: str) -> None:
+        """One setting back to the preset in force (one undoable step)."""
+        from sims_core.settings import nearest_preset, preset
+        self.request(name, getattr(preset(nearest_preset(self.doc.settings)), name))
 
     def widget(self, name: str):
         """The main widget of a setting (spin box, combo box or line edit)."""
@@ -286,6 +388,8 @@ class CalibrationPanel(QWidget):
         for name, b in self.bindings.items():
             b.show(getattr(s, name))
         self._estimates()
+        self._marks()
+        self._filter()
 
     def _estimates(self):
         p = self.doc.processed

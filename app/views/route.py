@@ -44,6 +44,23 @@ class RouteViewBox(pg.ViewBox):
 class RouteView(QWidget):
     """The central view. Listens to the document; sends it selections."""
 
+    _STEP_KEYS = {Qt.Key.Key_Right: 1, Qt.Key.Key_Down: 1, Qt.Key.Key_Left: -1,
+                  Qt.Key.Key_Up: -1}
+
+    def eventFilter(self, obj, ev):
+        from PySide6.QtCore import QEvent
+        if obj is self.plot and ev.type() == QEvent.Type.KeyPress and \
+                ev.modifiers() in (Qt.KeyboardModifier.NoModifier,
+                                   Qt.KeyboardModifier.KeypadModifier):
+            k = ev.key()
+            if k in self._STEP_KEYS:
+                self.doc.step_viewpoint(self._STEP_KEYS[k])
+                return True
+            if k in (Qt.Key.Key_Home, Qt.Key.Key_End):
+                self._to_end(first=k == Qt.Key.Key_Home)
+                return True
+        return super().eventFilter(obj, ev)
+
     def _to_end(self, first: bool) -> None:
         """The first (or last) viewpoint shown selected."""
         vis = [i for i in range(len(self.doc.marker_cats)) if self.doc.marker_visible(i)]
@@ -71,14 +88,9 @@ class RouteView(QWidget):
             "The walk's route, north up, with a marker per viewpoint; arrow keys step "
             "through the viewpoints, Home and End go to the first and the last")
         self.plot.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
-        from PySide6.QtGui import QKeySequence, QShortcut
-        for key, delta in (("Right", 1), ("Down", 1), ("Left", -1), ("Up", -1)):
-            QShortcut(QKeySequence(key), self.plot, lambda d=delta: self.doc.step_viewpoint(d),
-                      context=Qt.ShortcutContext.WidgetWithChildrenShortcut)
-        QShortcut(QKeySequence("Home"), self.plot, lambda: self._to_end(first=True),
-                  context=Qt.ShortcutContext.WidgetWithChildrenShortcut)
-        QShortcut(QKeySequence("End"), self.plot, lambda: self._to_end(first=False),
-                  context=Qt.ShortcutContext.WidgetWithChildrenShortcut)
+        # (keys the route takes while it has the focus, not shortcuts: Home on the replay's
+        # slider stays the slider's)
+        self.plot.installEventFilter(self)
         # the figure's items, by the names the window and the tests know them
         self.plan_item, self.path, self.dots, self.gap, self.ends = (
             f.plan_item, f.path, f.dots, f.gap, f.ends)

@@ -387,8 +387,8 @@ def test_the_docks_are_in_the_window_and_the_view_menu(win, qtbot):
                        ("signals", "Step signal")):
         dock = win.window.docks[key]
         assert dock.windowTitle() == title and title in toggles
-        assert dock.widget() is (win.window.signals if key == "signals"
-                                 else win.window.calibration[key])
+        assert dock.panel is (win.window.signals if key == "signals"
+                                else win.window.calibration[key])
         toggles[title].trigger()
         assert dock.isHidden()
         toggles[title].trigger()

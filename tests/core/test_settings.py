@@ -97,3 +97,41 @@ def test_a_setting_is_given_to_its_own_step():
     assert step_of("adaptive_tau_s") == pytest.approx(0.1)
     assert step_of("gyro_bias") == 0.01                  # "auto" by default
     assert repr(round_to_step("min_step_interval_s", 0.1 + 0.2)) == "0.3"
+
+
+def test_a_setting_not_in_use_changes_nothing():
+    """What the panels hide (settings.used) is what does not change the walk's result:
+    each such setting moved far from its value leaves the steps and headings as they were."""
+    import dataclasses
+
+    import numpy as np
+
+    from sims_core import settings as st
+    from sims_core.processing.pipeline import process
+    from sims_core.processing.walk import Walk
+    from tests.conftest import SAMPLE
+    walk = Walk.load(SAMPLE)
+    for base in (st.Settings(), st.preset("thesis"),
+                 st.Settings().replace(step_sensor="accnorm", method="compass2d")):
+        ref = process(walk, base)
+        for f in dataclasses.fields(base):
+            if st.used(f.name, base) or f.name.startswith(("photo_", "sensor_")):
+                continue
+            v = getattr(base, f.name)
+            if f.name == "mag_calibration":
+                continue            # a file name: nothing to move it to
+            if f.metadata.get("choices"):
+                other = [c for c in f.metadata["choices"] if c != v][0]
+            elif f.name.endswith("_rearm"):      # below its threshold, as it must be
+                thr = getattr(base, f.name.replace("_rearm", "_threshold"))
+                other = thr - 0.2 * abs(thr) - 0.05
+            elif isinstance(v, str):
+                other = 1.0                      # 'auto' → a number
+            else:                                # inside its range, away from its value
+                lo, hi = f.metadata["lo"], f.metadata["hi"]
+                other = v + 0.5 * abs(v) + 0.1
+                if other >= hi:
+                    other = (max(lo, 0.0) + v) / 2 if v > max(lo, 0.0) else (v + hi) / 2
+            got = process(walk, base.replace(**{f.name: other}))
+            np.testing.assert_array_equal(got.route.x, ref.route.x, err_msg=f.name)
+            np.testing.assert_array_equal(got.heading, ref.heading, err_msg=f.name)
