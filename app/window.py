@@ -115,6 +115,7 @@ class MainWindow(QMainWindow):
         for d in self.docks.values():     # a tab brought up: its view draws what it skipped
             d.visibilityChanged.connect(lambda on, d=d: on and QTimer.singleShot(
                 0, lambda: getattr(d.panel, "catch_up", lambda: None)()))
+            d.visibilityChanged.connect(lambda _on: QTimer.singleShot(0, self._whole_tab_names))
         self.tabifyDockWidget(self.docks["heading"], self.docks["reference"])
         self.tabifyDockWidget(self.docks["reference"], self.docks["sweeps"])
         self.tabifyDockWidget(self.docks["problems"], self.docks["signals"])
@@ -179,6 +180,7 @@ class MainWindow(QMainWindow):
         from . import a11y
         a11y.fill(self)                 # every control named for a screen reader
         d.loaded.connect(lambda: QTimer.singleShot(0, lambda: a11y.fill(self)))
+        d.loaded.connect(lambda: QTimer.singleShot(0, self._whole_tab_names))
         self._restore_layout()
         self._title()
         self._summary()
@@ -189,7 +191,7 @@ class MainWindow(QMainWindow):
     # --- actions and menus ----------------------------------------------------------------
     #: docks whose panels scroll when the window is small: they shrink before the route does
     SCROLLED = ("categories", "live", "constraints", "record", "reference", "sweeps",
-                "headings", "composite")      # (the settings panels scroll of their own)
+                "headings", "composite", "signals")      # (the settings panels scroll of their own)
 
     def _add_dock(self, key, title, widget, area):
         from PySide6.QtWidgets import QFrame, QScrollArea
@@ -1127,6 +1129,8 @@ class MainWindow(QMainWindow):
         self.a_dark.setChecked(dark)
         apply_palette(QApplication.instance(), dark)
         self.route.set_dark(dark)
+        for view in (self.signals, self.headings, self.sweeps, self.coverage):
+            view.set_dark(dark)
         prefs.put("view/dark", "true" if dark else "false")
 
     def about(self):
@@ -1186,6 +1190,14 @@ class MainWindow(QMainWindow):
     def save_layout(self):
         prefs.put("window/geometry", self.saveGeometry())
         prefs.put("window/state", self.saveState(self._layout_version()))
+
+    def _whole_tab_names(self):
+        """The docks' tabs say their whole names ("Composite", not "Compos…"); where they do
+        not fit, the tab bar scrolls."""
+        from PySide6.QtWidgets import QTabBar
+        for tb in self.findChildren(QTabBar):
+            tb.setElideMode(Qt.TextElideMode.ElideNone)
+            tb.setUsesScrollButtons(True)
 
     def fit_screen(self):
         """The whole window on its screen's available area (a first start, a small screen,
@@ -1253,6 +1265,7 @@ class MainWindow(QMainWindow):
             self._shown_once = True
             self.fit_screen()
             QTimer.singleShot(0, self.fit_screen)      # once the frame is known
+            QTimer.singleShot(0, self._whole_tab_names)
             # once the window is up, move what exists out of the garbage collector's way:
             # its full passes over the objects of Qt and numpy are pauses every thread waits
             # for (the kernels load in the background from `app.main.run`)

@@ -65,6 +65,11 @@ def _meta(name: str) -> dict:
 
 
 class SweepsPanel(QWidget):
+    def set_dark(self, dark: bool) -> None:
+        """The plot in the dark (or light) theme."""
+        from .. import theme
+        theme.style_plot(self.plot, dark)
+
     def __init__(self, doc, parent=None):
         super().__init__(parent)
         self.doc = doc

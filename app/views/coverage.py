@@ -40,6 +40,12 @@ class PitchAxis(pg.AxisItem):
 
 
 class CoverageView(QWidget):
+    def set_dark(self, dark: bool) -> None:
+        """The plot in the dark (or light) theme."""
+        from .. import theme
+        theme.style_plot(self.plot, dark)
+        self.now.setPen(pg.mkPen("#f0f0f0" if dark else "#111111", width=3))
+
     def __init__(self, doc):
         super().__init__()
         self.doc = doc

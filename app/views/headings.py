@@ -15,7 +15,7 @@ import functools
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import Qt
-from PySide6.QtGui import QColor, QPalette
+from PySide6.QtGui import QColor
 from PySide6.QtWidgets import QCheckBox, QHBoxLayout, QLabel, QVBoxLayout, QWidget
 
 from sims_core.settings import METHODS
@@ -23,15 +23,28 @@ from sims_core.settings import METHODS
 from .steady import SteadyText
 from .throttle import ZoomDownsampling, live_time_end, on_screen
 
-#: a colour per method (Okabe & Ito, then greys), the same in both plots
-METHOD_COLOURS = {"compass": "#000000", "gyro": "#E69F00", "compass2d": "#56B4E9",
-                  "complementary": "#009E73", "kalman": "#0072B2", "toggle": "#D55E00",
-                  "compensating": "#CC79A7", "adaptive": "#7f3fbf"}
+from .. import theme
+
+#: a colour per method, the same in both plots (the light theme's; `theme` has both)
+METHOD_COLOURS = theme.METHOD_COLOURS[False]
+#: the heading axis: every quarter labelled with its compass point
+HEADING_TICKS = [(0, "0 N"), (90, "90 E"), (180, "180 S"), (270, "270 W"), (360, "360 N")]
 #: the lower plot: what the fusion methods start from
 RAW = (("compass", "compass (tilt-compensated)"), ("compass2d", "2-D compass (Eq. 4.2)"),
        ("gyro", "integrated gyro"))
 CURSOR_PEN = pg.mkPen("#CC79A7", width=1.5)
 REPLAY_PEN = pg.mkPen("#0072B2", width=2)
+
+
+def _swatch(colour: str):
+    """A short thick line of `colour`: a check box's legend mark."""
+    from PySide6.QtGui import QIcon, QPainter, QPixmap
+    pm = QPixmap(18, 10)
+    pm.fill(Qt.GlobalColor.transparent)
+    q = QPainter(pm)
+    q.fillRect(1, 3, 16, 4, QColor(colour))
+    q.end()
+    return QIcon(pm)
 
 
 def wrapped_with_breaks(h: np.ndarray, before: float = np.nan) -> np.ndarray:
@@ -162,19 +175,25 @@ class HeadingView(QWidget):
         row = QHBoxLayout()
         row.setContentsMargins(4, 0, 4, 0)
         row.addWidget(QLabel("Methods:"))
+        self.dark = False
         for m in METHODS:
             b = QCheckBox(m)
             b.setObjectName(f"headingMethod_{m}")
             b.setChecked(m in self.chosen)
-            pal = b.palette()          # the text in the method's colour (a style sheet
-            pal.setColor(QPalette.ColorRole.WindowText,   # would redraw the box itself)
-                         QColor(METHOD_COLOURS.get(m, "#404040")))
-            b.setPalette(pal)
+            # the text in the palette's own colour (contrast), the method's colour in a
+            # line beside it: the row is the upper plot's legend
+            b.setIcon(_swatch(METHOD_COLOURS.get(m, "#404040")))
             b.setToolTip(f"Show the {m} heading in the upper plot")
             b.toggled.connect(lambda on, m=m: self.set_method_shown(m, on))
             row.addWidget(b)
             self.boxes[m] = b
         row.addStretch(1)
+        self.unwrap = QCheckBox("Unwrapped")
+        self.unwrap.setObjectName("headingUnwrap")
+        self.unwrap.setToolTip("Draw the headings continuous (turns add up past 360°) "
+                               "instead of wrapped to 0-360°")
+        self.unwrap.toggled.connect(self._unwrap_toggled)
+        row.addWidget(self.unwrap)
         # its text changes with every batch of a stream: a label there laid the window out
         self.info = SteadyText(sample="120,000 records · 3600 s",
                                align=Qt.AlignmentFlag.AlignRight)
@@ -185,7 +204,8 @@ class HeadingView(QWidget):
         self.glw.setAccessibleName("Heading plots")
         self.glw.setAccessibleDescription("Each method's heading over the walk, and their "
                                           "differences")
-        self.glw.setBackground("#fbfbf8")
+        self.glw.setBackground(theme.PLOT[False]["background"])
+        self.glw.setMinimumHeight(220)      # two plots that read (the dock scrolls below)
         self.upper = self.glw.addPlot(row=0, col=0)
         self.lower = self.glw.addPlot(row=1, col=0)
         self.lower.setXLink(self.upper)
@@ -214,11 +234,8 @@ class HeadingView(QWidget):
             p.setLabel("left", title, units="°")
             p.getAxis("left").enableAutoSIPrefix(False)
             p.setYRange(0, 360, padding=0.02)
-            p.getAxis("left").setTicks([[(v, f"{v}") for v in (0, 180, 360)],
-                                        [(v, "") for v in (90, 270)]])
-            legend = p.addLegend(offset=(-10, 2), brush=pg.mkBrush(255, 255, 255, 200),
-                                 pen=pg.mkPen("#c0c0c0"), verSpacing=-6)
-            legend.setColumnCount(4)       # one row across the top: the curves stay visible
+            p.getAxis("left").setTicks([HEADING_TICKS, []])
+            p.getAxis("left").setStyle(hideOverlappingLabels=False)
         self.lower.setLabel("bottom", "time", units="s")
         self.curves = {}
         for m in METHODS:
@@ -255,9 +272,14 @@ class HeadingView(QWidget):
                 p.addItem(ln, ignoreBounds=True)
             self.cursor_lines.append(cl)
             self.replay_lines.append(rl)
+        # the lower plot's legend, above the plots (a legend on a plot covers its data)
+        self.sensors = QLabel()
+        self.sensors.setObjectName("headingSensors")
+        self._sensor_legend()
         lay = QVBoxLayout(self)
         lay.setContentsMargins(2, 2, 2, 2)
         lay.addLayout(row)
+        lay.addWidget(self.sensors)
         lay.addWidget(self.glw, 1)
         self.glw.scene().sigMouseMoved.connect(self._mouse)
 
@@ -383,7 +405,7 @@ class HeadingView(QWidget):
                 # replay, a hover leave them as they are)
                 if on and self._drawn.get((id(curves), m)) is not h:
                     c.setDownsampling(ds=ds, auto=False, method="subsample")
-                    c.setData(t, self._wrapped[m])
+                    c.setData(t, self.drawn_series(m))
                     self._drawn[(id(curves), m)] = h
         for z in self._zoom_ds:             # to what the view shows now
             z.apply()
@@ -407,14 +429,43 @@ class HeadingView(QWidget):
             self.upper.setXRange(t0, t1, padding=0.01)
 
     def _legend(self) -> None:
-        legend = self.upper.legend
-        names = tuple(m for m in METHODS if m in self.chosen and m in self._series)
-        if getattr(self, "_legend_for", None) == names:
-            return
-        self._legend_for = names
-        legend.clear()
-        for m in names:
-            legend.addItem(self.curves[m], m)
+        """(The method check boxes, each with its line's colour, are the upper plot's
+        legend; the lower plot's is the line of text above the plots.)"""
+
+    def _sensor_legend(self) -> None:
+        cols = theme.METHOD_COLOURS[self.dark]
+        self.sensors.setText("Lower plot, the sensors: " + " &nbsp; ".join(
+            f"<span style='color:{cols[m]}'>▬▬</span> {label}" for m, label in RAW))
+
+    def set_dark(self, dark: bool) -> None:
+        """The plots and the methods' colours in the dark (or light) theme."""
+        self.dark = bool(dark)
+        cols = theme.METHOD_COLOURS[self.dark]
+        theme.style_plot(self.glw, self.dark)
+        for m, c in self.curves.items():
+            c.setPen(pg.mkPen(cols.get(m, "#808080"), width=1))
+        for m, c in self.raw.items():
+            c.setPen(pg.mkPen(cols[m], width=1))
+        for m, b in self.boxes.items():
+            b.setIcon(_swatch(cols.get(m, "#808080")))
+        self._sensor_legend()
+
+    def _unwrap_toggled(self, on: bool) -> None:
+        """Wrapped to 0-360° with the compass points, or continuous with the view fitted."""
+        self._drawn = {}
+        for p in (self.upper, self.lower):
+            if on:
+                p.getAxis("left").setTicks(None)
+                p.enableAutoRange(axis="y")
+            else:
+                p.getAxis("left").setTicks([HEADING_TICKS, []])
+                p.setYRange(0, 360, padding=0.02)
+        if self.doc.walk is not None and self._series:
+            self._draw({})
+
+    def drawn_series(self, m: str):
+        """What a curve of method `m` is given: wrapped with breaks, or unwrapped."""
+        return self._series[m] if self.unwrap.isChecked() else self._wrapped[m]
 
     # --- the time cursor and the replay ---------------------------------------------------
     def _mouse(self, pos) -> None:

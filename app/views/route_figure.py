@@ -529,6 +529,7 @@ class RouteFigure:
 
     # --- look -----------------------------------------------------------------------------
     def set_dark(self, dark: bool):
+        self.dark = bool(dark)
         c = self.colours = dict(DARK if dark else LIGHT)
         self.plot.setBackground(c["background"])
         self.path.setPen(pg.mkPen(c["path"], width=1.5))
@@ -552,6 +553,8 @@ class RouteFigure:
         if self._end is not None:
             self.set_ends(*self._end)
         self.markers.update()
+        if getattr(self, "_plan", None) is not None:
+            self.set_plan(self._plan)           # the plan's underlay in the theme too
 
     def brush(self, colour: str) -> QBrush:
         b = self._brushes.get(colour)
@@ -609,12 +612,27 @@ class RouteFigure:
         self.end_label.setPos(x, y)
 
     def set_plan(self, plan):
-        """The floor plan beneath (a `FloorPlan`, or None for none)."""
+        """The floor plan beneath (a `FloorPlan`, or None for none). In the dark theme
+        its picture is shown with its lightness inverted (a drawing's white paper dark,
+        its lines light), so the route's light lines stand out on it as on the dark
+        background; the plan's file is never touched."""
+        self._plan = plan
         if plan is None:
             self.plan_item.setVisible(False)
             return
-        if self.plan_item.image is not plan.image:
-            self.plan_item.setImage(plan.image, autoLevels=False, levels=(0, 255))
+        img = plan.image
+        if getattr(self, "dark", False):
+            key = id(plan.image)
+            if getattr(self, "_inverted", (None,))[0] != key:
+                inv = plan.image.copy()
+                if inv.ndim == 3:
+                    inv[..., :3] = 255 - inv[..., :3]       # (the alpha stays)
+                else:
+                    inv = 255 - inv
+                self._inverted = (key, inv)
+            img = self._inverted[1]
+        if self.plan_item.image is not img:
+            self.plan_item.setImage(img, autoLevels=False, levels=(0, 255))
         a, b = plan.coefficients()
         ar, ai, br, bi = a.real, a.imag, b.real, b.imag
         self.plan_item.setTransform(QTransform(ar, ai, ai, -ar, br, bi))

@@ -42,7 +42,35 @@ REARM_SETTING = {"legs": "leg_rearm", "accnorm": "accnorm_rearm", "accz": "accz_
 #: steps above which the marks share one brush
 MANY_MARKS = 1_000
 
+class _LegendText:
+    """The signal plot's legend as the line of text above it (what pyqtgraph's legend was
+    asked to show: a curve and its name)."""
+
+    def __init__(self, view):
+        self.view = view
+
+    def clear(self):
+        self.view._legend_rows = []
+        self.view.legend.setText("")
+
+    def addItem(self, curve, name):               # noqa: N802 (pyqtgraph's name)
+        rows = getattr(self.view, "_legend_rows", [])
+        colour = curve.opts["pen"].color().name() if hasattr(curve.opts.get("pen"), "color") \
+            else "#808080"
+        rows.append(f"<span style='color:{colour}'>▬▬</span> {name}")
+        self.view._legend_rows = rows
+        self.view.legend.setText(" &nbsp; ".join(rows + ["<span style='color:#b00020'>━"
+                                                         "</span> threshold (drag it)"]))
+
+
 class SignalsView(QWidget):
+    def set_dark(self, dark: bool) -> None:
+        """The plot in the dark (or light) theme; the steps' marks outlined to match."""
+        from .. import theme
+        theme.style_plot(self.plot, dark)
+        self.mark_pen.setColor(pg.mkColor("#e8e8e8" if dark else "#202020"))
+        self.marks.setPen(self.mark_pen)
+
     def __init__(self, doc, parent=None):
         super().__init__(parent)
         self.doc = doc
@@ -53,8 +81,8 @@ class SignalsView(QWidget):
         self.plot.setLabel("bottom", "time", units="s")
         self.plot.setMouseEnabled(x=True, y=False)
         self.plot.getAxis("left").enableAutoSIPrefix(False)
-        self.plot.addLegend(offset=(-10, 5), brush=pg.mkBrush(255, 255, 255, 210),
-                            pen=pg.mkPen("#c0c0c0"))
+        # (no legend on the plot, where it covered the peaks: a line of text above it)
+        self.plot.setMinimumHeight(180)     # its axis label whole (the dock scrolls below)
         self.pens = {c: pg.mkPen(c, width=1) for c in (*LEG_COLOURS, TORSO_COLOUR)}
         self.curves = []
         for name, colour in (("left leg", LEG_COLOURS[0]), ("right leg", LEG_COLOURS[1])):
@@ -123,6 +151,10 @@ class SignalsView(QWidget):
         lay = QVBoxLayout(self)
         lay.setContentsMargins(2, 2, 2, 2)
         lay.addWidget(self.info)
+        from PySide6.QtWidgets import QLabel
+        self.legend = QLabel()
+        self.legend.setObjectName("signalsLegend")
+        lay.addWidget(self.legend)
         lay.addWidget(self.plot, 1)
 
         self._key = None            # what the curves show: (walk, sensor, rest)
@@ -236,7 +268,7 @@ class SignalsView(QWidget):
             self._height_for = None
             t = self._zoom_ds.times()
             legs = s.step_sensor == "legs"
-            legend = self.plot.getPlotItem().legend
+            legend = _LegendText(self)
             # the legend only when the sensor changes: a live walk grows ten times a second
             relabel = getattr(self, "_legend_for", None) != (s.step_sensor, len(self._signals))
             if relabel:

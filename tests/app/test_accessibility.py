@@ -53,3 +53,14 @@ def test_tab_reaches_only_what_is_on_the_screen(win, qtbot):
     assert len(set(seen)) > 10                 # it goes round more than a handful
     live = w.live_panel
     assert not any(live.isAncestorOf(f) for f in seen)     # the Live tab is behind
+
+
+def test_the_dock_tabs_say_their_whole_names(win):
+    from PySide6.QtWidgets import QTabBar
+    w = win.window
+    w.docks["coverage"].show()               # the tab that squeezed the others
+    win.wait()
+    QApplication.processEvents()
+    bars = [b for b in w.findChildren(QTabBar) if b.isVisible()]
+    assert bars and all(b.elideMode() == Qt.TextElideMode.ElideNone for b in bars)
+    assert all(b.usesScrollButtons() for b in bars)

@@ -1,0 +1,75 @@
+"""One theme for every view: the plots' backgrounds, axes, grids and legends, and the
+heading methods' colours, light or dark, with the contrast WCAG asks for (4.5:1 for text,
+3:1 for lines against their background; `contrast` measures it).
+
+The route has its own palette (`views.route_figure.LIGHT`/`DARK`); the plots of the step
+signal, the headings, the sweep chart and the coverage guide take theirs from `PLOT` via
+`style_plot`, and the window switches them all at once (`MainWindow.set_dark`).
+"""
+from __future__ import annotations
+
+import pyqtgraph as pg
+
+PLOT = {
+    False: dict(background="#fbfbf8", axis="#404040", text="#202020", grid=0.2,
+                legend_brush=(255, 255, 255, 210), legend_pen="#c0c0c0"),
+    True: dict(background="#1d1f21", axis="#c8c8c8", text="#e8e8e8", grid=0.25,
+               legend_brush=(29, 31, 33, 210), legend_pen="#555555"),
+}
+
+#: a colour per heading method, distinct from one another and at least 3:1 against the
+#: plot's background in each theme
+METHOD_COLOURS = {
+    False: {"compass": "#000000", "gyro": "#7a6e00", "compass2d": "#5c5c5c",
+            "complementary": "#00795a", "kalman": "#0050a0", "toggle": "#c0392b",
+            "compensating": "#a8467f", "adaptive": "#6a2fb0"},
+    True: {"compass": "#f0f0f0", "gyro": "#e6a700", "compass2d": "#4fd0dc",
+           "complementary": "#2fcf9a", "kalman": "#6fb0ff", "toggle": "#ff8a4a",
+           "compensating": "#f08ac8", "adaptive": "#b48cff"},
+}
+
+
+def _lum(colour: str) -> float:
+    h = colour.lstrip("#")
+    r, g, b = (int(h[i:i + 2], 16) / 255 for i in (0, 2, 4))
+
+    def f(c):
+        return c / 12.92 if c <= 0.03928 else ((c + 0.055) / 1.055) ** 2.4
+    return 0.2126 * f(r) + 0.7152 * f(g) + 0.0722 * f(b)
+
+
+def contrast(a: str, b: str) -> float:
+    """The WCAG contrast ratio of two colours ('#rrggbb'), 1 to 21."""
+    la, lb = sorted((_lum(a), _lum(b)), reverse=True)
+    return (la + 0.05) / (lb + 0.05)
+
+
+def style_plot(widget_or_item, dark: bool) -> None:
+    """A pyqtgraph PlotWidget (or PlotItem, or GraphicsLayoutWidget's plots) in the theme:
+    background, axes and their labels, the grid, the legend."""
+    c = PLOT[bool(dark)]
+    items = []
+    if isinstance(widget_or_item, pg.GraphicsLayoutWidget):
+        widget_or_item.setBackground(c["background"])
+        items = [i for i in widget_or_item.ci.items if isinstance(i, pg.PlotItem)]
+    elif isinstance(widget_or_item, pg.PlotWidget):
+        widget_or_item.setBackground(c["background"])
+        items = [widget_or_item.getPlotItem()]
+    else:
+        items = [widget_or_item]
+    for p in items:
+        for name in ("left", "bottom", "right", "top"):
+            ax = p.getAxis(name)
+            if ax is None:
+                continue
+            ax.setPen(c["axis"])
+            ax.setTextPen(c["text"])
+            if ax.label is not None:
+                ax.label.setDefaultTextColor(pg.mkColor(c["text"]))
+        legend = getattr(p, "legend", None)
+        if legend is not None:
+            legend.setBrush(pg.mkBrush(*c["legend_brush"]))
+            legend.setPen(pg.mkPen(c["legend_pen"]))
+            legend.setLabelTextColor(c["text"])
+        if p.titleLabel is not None and p.titleLabel.text:
+            p.titleLabel.setText(p.titleLabel.text, color=c["text"])
