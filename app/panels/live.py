@@ -20,12 +20,28 @@ from sims_core.errors import SimsError
 from ..views.steady import SteadyText
 
 NOT_CONNECTED = "Not connected."
+#: after this long connected with no record, the panel says why that may be (s)
+SILENT_S = 3.0
 BAUDS = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)
 
 
+#: where captures go by default: a folder of the user's documents
+CAPTURES = "SIMS captures"
+
+
+def captures_folder() -> str:
+    """The documents folder's `SIMS captures` (made when first used), else home."""
+    from PySide6.QtCore import QStandardPaths
+    docs = QStandardPaths.writableLocation(QStandardPaths.StandardLocation.DocumentsLocation)
+    if not docs:
+        return os.path.expanduser("~")
+    return os.path.join(docs, CAPTURES)
+
+
 def default_capture(folder: str | None = None) -> str:
-    """A new capture name that does not exist yet: walk-live-YYYYmmdd-HHMMSS.dat."""
-    folder = folder or os.path.expanduser("~")
+    """A new capture name that does not exist yet: walk-live-YYYYmmdd-HHMMSS.dat, in the
+    documents' `SIMS captures` unless `folder` is given."""
+    folder = folder or captures_folder()
     base = time.strftime("walk-live-%Y%m%d-%H%M%S")
     name, k = os.path.join(folder, base + ".dat"), 1
     while os.path.exists(name):
@@ -61,6 +77,8 @@ class LivePanel(QWidget):
         self.capture = QLineEdit(default_capture())
         self.capture.setToolTip("Every byte received is kept here, unmodified; an existing "
                                 "file is never overwritten")
+        self.capture.textChanged.connect(self._capture_shown)
+        self._capture_shown(self.capture.text())
         browse = QPushButton("…")
         browse.setAccessibleName("Choose the capture file")
         browse.setToolTip("Choose the capture file")
@@ -104,16 +122,39 @@ class LivePanel(QWidget):
             return self.port.itemData(k) or text
         return text
 
-    def refresh_ports(self) -> None:
+    def refresh_ports(self, ports=None) -> None:
+        """The ports with their USB descriptions, USB ones (the rig's adapter) first; the
+        one plugged in chosen when nothing was typed. `ports`: list_ports()'s, for a test."""
         from sims_core.live.ports import list_ports
-        typed = self.port.currentText()
+        typed = self.port.currentText().strip()
+        listed = {self.port.itemText(k) for k in range(self.port.count())}
+        ports = list_ports() if ports is None else ports
+        ports = sorted(ports, key=lambda p: (p.get("vid") is None, p["device"]))
+        self.port.blockSignals(True)
         self.port.clear()
-        for p in list_ports():
-            label = p["device"] + (f" — {p['description']}" if p["description"]
-                                   and p["description"] != "n/a" else "")
+        for p in ports:
+            desc = p.get("description") or ""
+            label = p["device"] + (f" — {desc}" if desc and desc != "n/a" else "")
             self.port.addItem(label, p["device"])
-        if typed:
-            self.port.setEditText(typed)
+        usb = [k for k, p in enumerate(ports) if p.get("vid") is not None]
+        if typed and typed not in listed:
+            self.port.setEditText(typed)             # a path typed in stays
+        elif usb:
+            self.port.setCurrentIndex(usb[0])        # the device plugged in
+        else:
+            self.port.setEditText("")
+        self.port.blockSignals(False)
+        self.port.lineEdit().setPlaceholderText(
+            "plug the rig in (its USB serial adapter), or type a port" if not usb
+            else "")
+
+    def _capture_shown(self, text: str) -> None:
+        """The capture's file name in sight (a long path shows its end), the whole path in
+        the tooltip."""
+        self.capture.setToolTip(f"{text}\nEvery byte received is kept here, unmodified; an "
+                                f"existing file is never overwritten")
+        if not self.capture.hasFocus():
+            self.capture.setCursorPosition(len(text))
 
     def _browse(self) -> None:
         path, _ = QFileDialog.getSaveFileName(self, "Capture file", self.capture.text(),
@@ -145,6 +186,14 @@ class LivePanel(QWidget):
         self._connect_now(port, baud, capture)
 
     def _connect_now(self, port: str, baud: int, capture: str) -> None:
+        folder = os.path.dirname(os.path.abspath(capture))
+        if os.path.basename(folder) == CAPTURES and not os.path.isdir(folder):
+            try:
+                os.makedirs(folder, exist_ok=True)      # the default captures folder
+            except OSError as e:
+                self.window.show_error(f"{folder}: cannot make the captures folder: "
+                                       f"{e.strerror or e}")
+                return
         try:
             session = self.doc.start_live(port, capture, baud)
         except SimsError as e:
@@ -188,6 +237,10 @@ class LivePanel(QWidget):
             self.stats.setText(f"Not connected. Nothing came from {port}.")
         if path:
             self.capture.setText(default_capture(os.path.dirname(path)))
+            if st["records"]:                       # a walk now: File ▸ Open recent
+                from .. import prefs
+                prefs.add_recent(path)
+                self.window._recent()
         return path
 
     # --- what the stream says ---------------------------------------------------------------
@@ -196,6 +249,16 @@ class LivePanel(QWidget):
             return
         state = "connected" if st["connected"] else "disconnected — waiting for the device"
         since = st.get("since_last_record_s")
+        waited = float(st.get("seconds") or 0.0)
+        if st["connected"] and not st["records"]:
+            # nothing yet: say how long, and after a few seconds what that may mean
+            state = f"connected · waiting for data ({waited:.0f} s)"
+            if waited >= SILENT_S and not st["bytes"]:
+                state += (f"\nnothing has come from {st.get('port', 'the port')}: is the rig "
+                          f"on and logging, and is this its port?")
+            elif waited >= SILENT_S:
+                state += (f"\n{st['bytes']:,} bytes but no record: the wrong baud rate "
+                          f"(the rig sends 115200)?")
         # one fact a line: the panel is narrow, and a wrapped line broke mid-phrase
         self.stats.setText(
             state + (f" · last record {since:.1f} s ago" if since is not None else "")

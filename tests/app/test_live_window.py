@@ -342,6 +342,8 @@ def test_a_typed_port_is_the_one_connected_and_the_panel_says_when_it_stops(win,
     win.wait()
     assert panel.stats.text().startswith("Not connected. Last capture:")
     assert win.doc.log_path == str(tmp_path / "typed.dat")
+    # the capture is a walk now: in File ▸ Open recent
+    assert str(tmp_path / "typed.dat") in [a.text() for a in win.window.recent_menu.actions()]
 
 
 @pytest.mark.parametrize("sent", [b"", b"\x00\x13 not a record \xff" * 50])
@@ -429,3 +431,55 @@ def test_opening_a_walk_mid_stream_asks_first(qtbot, rig, tmp_path):
         assert win.doc.name == "sample_walk"
     finally:
         win.close()
+
+
+
+def test_the_port_list_puts_the_rig_first_and_picks_it(win):
+    panel = win.window.live_panel
+    panel.port.setEditText("")
+    ports = [{"device": "/dev/ttyS0", "description": "n/a", "vid": None},
+             {"device": "/dev/ttyUSB0", "description": "CP2102 USB to UART Bridge",
+              "vid": 0x10C4}]
+    panel.refresh_ports(ports)
+    assert panel.port.itemText(0) == "/dev/ttyUSB0 — CP2102 USB to UART Bridge"
+    assert panel.chosen_port() == "/dev/ttyUSB0"
+    # nothing plugged in: no port chosen for the user (not a built-in one), and why
+    panel.refresh_ports(ports[:1])
+    assert panel.chosen_port() == "" and "plug the rig in" in \
+        panel.port.lineEdit().placeholderText()
+    # a path typed in stays
+    panel.port.setEditText("/tmp/pty-of-the-emulator")
+    panel.refresh_ports(ports)
+    assert panel.chosen_port() == "/tmp/pty-of-the-emulator"
+
+
+def test_a_silent_port_says_it_is_waiting_and_why(win, qtbot, tmp_path):
+    """A port that sends nothing: "waiting for data (N s)", and after a few seconds what
+    that may mean, while connected (not only after Disconnect)."""
+    import os
+    import pty
+    master, slave = pty.openpty()
+    try:
+        port = os.ttyname(slave)
+        panel = win.window.live_panel
+        panel.connect_to(port, 115200, str(tmp_path / "silent.dat"))
+        qtbot.waitUntil(lambda: win.doc.live is not None, timeout=20_000)
+        qtbot.waitUntil(lambda: "waiting for data" in panel.stats.text(), timeout=10_000)
+        qtbot.waitUntil(lambda: "nothing has come from" in panel.stats.text(), timeout=15_000)
+        assert "is the rig on" in panel.stats.text()
+        os.write(master, bytes(range(256)) * 4)          # bytes, but never a record
+        qtbot.waitUntil(lambda: "but no record: the wrong baud rate" in panel.stats.text(),
+                        timeout=15_000)
+        panel.disconnect()
+        win.wait()
+    finally:
+        os.close(master)
+        os.close(slave)
+
+
+def test_captures_go_among_the_documents_by_default():
+    from app.panels.live import CAPTURES, captures_folder, default_capture
+    path = default_capture()
+    assert os.path.basename(os.path.dirname(path)) == CAPTURES or \
+        captures_folder() == os.path.expanduser("~")
+    assert os.path.basename(path).startswith("walk-live-") and path.endswith(".dat")
