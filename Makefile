@@ -25,7 +25,7 @@ run: setup
 
 # real screenshots of the window (offscreen) for the README: resources/screenshots/*.png
 screenshots: setup
-	QT_QPA_PLATFORM=offscreen $(BIN)/python scripts/screenshots.py
+	$(BIN)/python scripts/screenshots.py
 
 test: setup system-deps
 	$(BIN)/python -m pytest

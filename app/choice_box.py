@@ -33,6 +33,11 @@ class ChoiceBox(QComboBox):
         d = self.currentData()
         return d if isinstance(d, str) else super().currentText()
 
+    def findText(self, text: str, *args) -> int:    # noqa: N802
+        """The index of the choice `text` (or of an item so labelled)."""
+        k = self.findData(text)
+        return k if k >= 0 else super().findText(text, *args)
+
     def setCurrentText(self, text: str) -> None:    # noqa: N802
         k = self.findData(text)
         if k >= 0:

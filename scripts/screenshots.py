@@ -14,7 +14,9 @@ import tempfile
 
 from PySide6.QtCore import Qt
 
-os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+os.environ.setdefault("QT_QPA_PLATFORM", "offscreen:configfile=" + os.path.join(
+    os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "tests", "data",
+    "offscreen-1920x1080.json"))                  # a desktop's screen (Qt's is 800 x 800)
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 

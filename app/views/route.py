@@ -174,7 +174,9 @@ class RouteView(QWidget):
         vps = doc.processed.route.viewpoints
         # the whole route was in view: a change that takes it (or a marker) out refits,
         # where a view zoomed in on a part stays as the user left it
-        whole = doc.live is None and self._in_view(self._bounds())
+        # (not while a marker is dragged: the view must stay put under the mouse)
+        whole = doc.live is None and getattr(doc, "_drag_from", None) is None and \
+            self._in_view(self._bounds())
         self._mx = np.array([vp.x for vp in vps], float)
         self._my = np.array([vp.y for vp in vps], float)
         unit = doc.processed.units

@@ -24,6 +24,8 @@ MARKER_RADIUS = 9          # px
 ARROW_LENGTH = 70          # px
 DOT_SIZE = 4               # px
 LONG_DOTS = 2000           # step dots above which a paint draws them square and de-duplicated
+CLUSTER_FRACTION = 0.8     # markers whose centres are closer than this × radius are a heap
+NUMBERED_IN_VIEW = 40      # at most this many markers in sight: each carries its number
 WALKER = "#0072B2"         # the replay's walker and trail (Okabe & Ito blue)
 CURSOR = "#CC79A7"         # the signal plots' time cursor on the route
 
@@ -215,6 +217,7 @@ class Markers(_PixelSized):
         # each marker's viewpoint number beside it (the report: "Viewpoint 7" is found on
         # the map); a number that would overlap one drawn already is left out
         self.numbered = False
+        self.last_clusters: list = []     # the heaps the last paint counted
         self.text_colour = QColor(LIGHT["text"])
         self.halo_colour = QColor(LIGHT["background"])
 
@@ -336,7 +339,65 @@ class Markers(_PixelSized):
                 draw(QPointF(xs[i], ys[i]), sprites[i])
         if self.numbered:
             self._draw_numbers(p, X, Y, order, r, k)
+        elif not exporting and order:
+            alone = self._draw_clusters(p, X, Y, order, r)
+            # zoomed in far enough that few markers are in sight: each says its number
+            if len(order) <= NUMBERED_IN_VIEW and alone:
+                self._draw_numbers(p, X, Y, alone, r, 1.0)
         p.restore()
+
+    def clusters(self, X, Y, order, r) -> list:
+        """Markers drawn on top of one another (centres closer than CLUSTER_FRACTION of a
+        marker's radius): lists of their indices, the one drawn on top last."""
+        cell = max(r * CLUSTER_FRACTION, 1.0)
+        grid: dict = {}
+        groups: list = []
+        for i in order:
+            cx, cy = int(X[i] // cell), int(Y[i] // cell)
+            hit = None
+            for dx in (-1, 0, 1):
+                for dy in (-1, 0, 1):
+                    for g in grid.get((cx + dx, cy + dy), ()):
+                        j = groups[g][0]
+                        if (X[i] - X[j]) ** 2 + (Y[i] - Y[j]) ** 2 < cell * cell:
+                            hit = g
+                            break
+                    if hit is not None:
+                        break
+                if hit is not None:
+                    break
+            if hit is None:
+                grid.setdefault((cx, cy), []).append(len(groups))
+                groups.append([i])
+            else:
+                groups[hit].append(i)
+        return groups
+
+    def _draw_clusters(self, p, X, Y, order, r) -> list:
+        """A count on each heap of markers (how many viewpoints lie there, as digiKam's map
+        says it); the markers alone are returned (they may carry their numbers)."""
+        from PySide6.QtGui import QFont
+        groups = self.clusters(X, Y, order, r)
+        self.last_clusters = [g for g in groups if len(g) > 1]
+        if not self.last_clusters:
+            return [g[0] for g in groups]
+        font = QFont()
+        font.setPointSizeF(7.0)
+        font.setBold(True)
+        p.setFont(font)
+        fm = p.fontMetrics()
+        for g in self.last_clusters:
+            top = g[-1]
+            label = str(len(g))
+            w = max(fm.horizontalAdvance(label) + 6, fm.height())
+            box = QRectF(X[top] + 0.35 * r, Y[top] - r - fm.height() * 0.5, w, fm.height())
+            p.setPen(QPen(self.halo_colour, 1.2))
+            p.setBrush(QBrush(self.text_colour))
+            p.drawRoundedRect(box, box.height() / 2, box.height() / 2)
+            p.setPen(QPen(self.halo_colour))
+            p.drawText(box, int(Qt.AlignmentFlag.AlignCenter), label)
+        p.setBrush(Qt.BrushStyle.NoBrush)
+        return [g[0] for g in groups if len(g) == 1]
 
     def _draw_numbers(self, p, X, Y, order, r, k):
         """Viewpoint numbers (1-based) to the upper right of the markers in `order`, on a
@@ -481,6 +542,8 @@ class RouteFigure:
         self.plot.showGrid(x=True, y=True, alpha=0.15)
         self.plot.setLabel("bottom", "east (steps)")
         self.plot.setLabel("left", "north (steps)")
+        for ax in ("bottom", "left"):           # metres stay metres zoomed in ("x0.001")
+            self.plot.getAxis(ax).enableAutoSIPrefix(False)
         self.unit = "steps"
         # the left axis keeps one width: sized to its tick labels, it grew and shrank with
         # the range, and every change laid the plot out again and moved the locked aspect's

@@ -2,7 +2,12 @@
 import os
 import shutil
 
-os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+# Qt's offscreen platform with a desktop's screen (its own is 800 x 800, where the window,
+# which fits its screen, leaves the route a sliver); small screens are tested on a real X
+# screen of that size (tests/e2e/test_small_screens.py)
+OFFSCREEN = os.path.join(os.path.dirname(os.path.dirname(__file__)), "data",
+                         "offscreen-1920x1080.json")
+os.environ.setdefault("QT_QPA_PLATFORM", f"offscreen:configfile={OFFSCREEN}")
 
 import pytest  # noqa: E402
 

@@ -334,8 +334,9 @@ img = w.window.route.plot.viewport().grab().toImage()
 dpr = img.devicePixelRatio()
 sprites = w.window.route.markers._per_marker
 out = {"dpr": dpr, "sprite_dpr": [p.devicePixelRatio() for p in sprites[1][:3]], "markers": []}
+heaped = {i for g in w.window.route.markers.last_clusters for i in g}
 for m in w.markers():
-    if len(m["colours"]) != 1:
+    if len(m["colours"]) != 1 or m["viewpoint"] in heaped:   # a heap: a count over it
         continue
     p = w.window.route.data_to_widget(m["x"], m["y"])
     at = lambda dx: QColor(img.pixel(int(round((p.x() + dx) * dpr)),
@@ -483,3 +484,41 @@ def test_a_change_that_takes_the_route_out_of_view_refits_it(win):
     zoomed = view.vb.viewRange()
     win.set_setting("stride_m", 1.0)
     assert view.vb.viewRange() == zoomed
+
+
+def test_markers_on_one_spot_show_a_count_and_markers_apart_their_numbers(win, qtbot):
+    """Viewpoints taken on one spot heap up: the heap carries how many it holds. Zoomed in
+    until few markers are in sight, each marker carries its viewpoint's number."""
+    view = win.window.route
+    view.fit()
+    win.wait()
+    view.plot.viewport().repaint()
+    heaps = view.markers.last_clusters
+    assert heaps and all(len(g) > 1 for g in heaps)
+    # the count is drawn: the heap's top marker's corner differs with and without it
+    before = view.plot.viewport().grab().toImage()
+    orig = type(view.markers)._draw_clusters
+    try:
+        type(view.markers)._draw_clusters = lambda self, p, X, Y, order, r: [
+            g[0] for g in self.clusters(X, Y, order, r) if len(g) == 1]
+        view.plot.viewport().repaint()
+        bare = view.plot.viewport().grab().toImage()
+    finally:
+        type(view.markers)._draw_clusters = orig
+    assert before != bare
+    # zoomed in on one marker far from the others: its number is drawn beside it
+    m = win.markers()[16]
+    view.vb.setRange(xRange=(m["x"] - 0.15, m["x"] + 0.15),
+                     yRange=(m["y"] - 0.15, m["y"] + 0.15), padding=0)
+    win.wait()
+    view.plot.viewport().repaint()
+    with_numbers = view.plot.viewport().grab().toImage()
+    from app.views import route_figure
+    saved = route_figure.NUMBERED_IN_VIEW
+    route_figure.NUMBERED_IN_VIEW = 0
+    try:
+        view.plot.viewport().repaint()
+        without = view.plot.viewport().grab().toImage()
+    finally:
+        route_figure.NUMBERED_IN_VIEW = saved
+    assert with_numbers != without
