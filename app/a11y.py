@@ -172,3 +172,18 @@ def unnamed(root: QWidget, visible_only: bool = True) -> list:
 def describe(w: QWidget) -> str:
     return f"{type(w).__name__} {w.objectName()!r} in {type(w.parentWidget()).__name__}"
 
+
+
+#: a focused view (the route, the composite, a plot) says so with a frame in the palette's
+#: highlight colour (Fusion draws its own focus on buttons, boxes and fields)
+FOCUS_FRAME = ("QGraphicsView { border: 2px solid transparent; }"
+               "QGraphicsView:focus { border: 2px solid palette(highlight); }")
+
+
+def focus_frames(root: QWidget) -> None:
+    """The focus frame on every graphics view under `root` that takes the keyboard."""
+    from PySide6.QtCore import Qt
+    from PySide6.QtWidgets import QGraphicsView
+    for v in root.findChildren(QGraphicsView):
+        if v.focusPolicy() != Qt.FocusPolicy.NoFocus and not v.styleSheet():
+            v.setStyleSheet(FOCUS_FRAME)

@@ -179,6 +179,7 @@ class MainWindow(QMainWindow):
         self._initial_layout = self.saveState(self._layout_version())  # View ▸ Reset layout
         from . import a11y
         a11y.fill(self)                 # every control named for a screen reader
+        a11y.focus_frames(self)         # and the focused view framed
         d.loaded.connect(lambda: QTimer.singleShot(0, lambda: a11y.fill(self)))
         d.loaded.connect(lambda: QTimer.singleShot(0, self._whole_tab_names))
         self._restore_layout()

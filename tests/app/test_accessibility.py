@@ -64,3 +64,20 @@ def test_the_dock_tabs_say_their_whole_names(win):
     bars = [b for b in w.findChildren(QTabBar) if b.isVisible()]
     assert bars and all(b.elideMode() == Qt.TextElideMode.ElideNone for b in bars)
     assert all(b.usesScrollButtons() for b in bars)
+
+
+def test_the_focused_view_is_framed(win, qtbot):
+    """The route with the keyboard's focus shows a frame in the highlight colour."""
+    w = win.window
+    plot = w.route.plot
+    w.composite.view.setFocus()
+    qtbot.waitUntil(w.composite.view.hasFocus, timeout=3000)
+    off = plot.grab().toImage()
+    plot.setFocus()
+    qtbot.waitUntil(plot.hasFocus, timeout=3000)
+    plot.repaint()
+    on = plot.grab().toImage()
+    hl = plot.palette().highlight().color()
+    edge = on.pixelColor(0, on.height() // 2)
+    assert off != on and abs(edge.red() - hl.red()) + abs(edge.green() - hl.green()) \
+        + abs(edge.blue() - hl.blue()) < 60
