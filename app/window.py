@@ -191,8 +191,9 @@ class MainWindow(QMainWindow):
 
     # --- actions and menus ----------------------------------------------------------------
     #: docks whose panels scroll when the window is small: they shrink before the route does
+    #: (the settings panels scroll of their own)
     SCROLLED = ("categories", "live", "constraints", "record", "reference", "sweeps",
-                "headings", "composite", "signals")      # (the settings panels scroll of their own)
+                "headings", "composite", "signals", "problems")
 
     def _add_dock(self, key, title, widget, area):
         from PySide6.QtWidgets import QFrame, QScrollArea
@@ -205,7 +206,7 @@ class MainWindow(QMainWindow):
             sc.setWidgetResizable(True)
             sc.setFrameShape(QFrame.Shape.NoFrame)
             sc.setWidget(widget)
-            sc.setMinimumSize(120, 80)
+            sc.setMinimumSize(120, 60)
             sc.setFocusPolicy(Qt.FocusPolicy.NoFocus)   # Tab goes to what it holds
             d.setWidget(sc)
         else:
@@ -401,13 +402,19 @@ class MainWindow(QMainWindow):
         h.addAction(self.a_keys)
         h.addAction(self.a_about)
 
+        # the toolbar's words short (the menus' stay whole): on a small screen or at scale 2
+        # every button stays on the bar, none in its overflow
+        for a, short in ((self.a_save, "Save"), (self.a_fit, "Fit"),
+                         (self.a_prev, "◀ Viewpoint"), (self.a_next, "Viewpoint ▶"),
+                         (self.a_plan, "Plan…"), (self.a_align, "Align")):
+            a.setIconText(short)
         tb = QToolBar("Main", self)
         tb.setObjectName("mainToolbar")
         self.addToolBar(tb)
         for a in (self.a_open, self.a_save, self.a_fit, self.a_prev, self.a_next):
             tb.addAction(a)
         tb.addSeparator()
-        tb.addWidget(QLabel(" Heading method: "))
+        tb.addWidget(QLabel(" Heading: "))
         from sims_core.settings import METHOD_WORDS
         from .choice_box import ChoiceBox
         self.method = ChoiceBox()
@@ -441,9 +448,13 @@ class MainWindow(QMainWindow):
         follow()
         tb.addAction(self.tb_undo)
         tb.addAction(self.tb_redo)
-        tb.addSeparator()
-        tb.addAction(self.a_plan)
-        tb.addAction(self.a_align)
+        # the floor plan's buttons on a bar of their own: beside the main one on a wide
+        # window, on a row of their own below it where both do not fit (`fit_screen`)
+        self.plan_bar = QToolBar("Floor plan", self)
+        self.plan_bar.setObjectName("planToolbar")
+        self.addToolBar(self.plan_bar)
+        self.plan_bar.addAction(self.a_plan)
+        self.plan_bar.addAction(self.a_align)
         self._recent()
 
     def _follow_undo(self, stack):
@@ -1215,6 +1226,7 @@ class MainWindow(QMainWindow):
         if (w, h) != (self.width(), self.height()):
             self.resize(w, h)
         self._share_with_route()
+        self._toolbar_rows()
         fr = self.frameGeometry()
         x = min(max(fr.x(), g.x()), g.right() - fr.width() + 1)
         y = min(max(fr.y(), g.y()), g.bottom() - fr.height() + 1)
@@ -1239,6 +1251,17 @@ class MainWindow(QMainWindow):
                 return x.visibleRegion().isEmpty()
             x = x.parentWidget()
         return False
+
+    def _toolbar_rows(self):
+        """The floor plan's bar below the main one when the two do not fit side by side
+        (nothing in a bar's overflow)."""
+        from PySide6.QtWidgets import QToolBar
+        main = self.findChild(QToolBar, "mainToolbar")
+        need = main.sizeHint().width() + self.plan_bar.sizeHint().width()
+        if need > self.width() and not self.toolBarBreak(self.plan_bar):
+            self.insertToolBarBreak(self.plan_bar)
+        elif need <= self.width() and self.toolBarBreak(self.plan_bar):
+            self.removeToolBarBreak(self.plan_bar)
 
     #: the route's least share of the window: docks narrower than they would like first
     ROUTE_SHARE = (0.45, 0.5)

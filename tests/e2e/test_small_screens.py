@@ -24,7 +24,12 @@ for _ in range(30):
 mw = w.window
 g = QApplication.primaryScreen().availableGeometry()
 f = mw.frameGeometry()
-print(json.dumps({"avail": [g.x(), g.y(), g.width(), g.height()],
+from PySide6.QtWidgets import QToolBar
+tb = mw.findChild(QToolBar, "mainToolbar")
+hidden = [a.objectName() for a in tb.actions()
+          if not a.isSeparator() and tb.widgetForAction(a) is not None
+          and not tb.widgetForAction(a).isVisible()]
+print(json.dumps({"overflow": hidden, "avail": [g.x(), g.y(), g.width(), g.height()],
                   "frame": [f.x(), f.y(), f.width(), f.height()],
                   "route": [mw.route.width(), mw.route.height()],
                   "status": mw.statusBar().isVisible()}))
@@ -64,3 +69,4 @@ def test_the_first_window_fits_a_small_screen(small_x, tmp_path, scale):
     rw, rh = got["route"]
     assert rw >= 0.4 * fw and rh >= 0.3 * fh, got
     assert got["status"]
+    assert got["overflow"] == [], got                  # every toolbar button on the bar
