@@ -152,6 +152,7 @@ def main(argv=None) -> int:
     os.environ["SIMS_PREFS"] = prefs.name          # the user's own preferences stay untouched
     from app.automation import open_window
     from app.main import quiet_platform_noise
+    from sims_core.output import Outputs
     from sims_core.resources import resource
     quiet_platform_noise()
     sample = resource("sample_walk")
@@ -230,7 +231,49 @@ def main(argv=None) -> int:
     mw.set_dark(True)
     win.select_viewpoint(10)
     shot("dark.png")
+    # 6b: the dark palette over the heading plots
+    mw.docks["headings"].raise_()
+    mw.resizeDocks([mw.docks["headings"]], [420], Qt.Orientation.Vertical)
+    win.wait()
+    shot("dark-headings.png")
+    mw.docks["problems"].raise_()
     mw.set_dark(False)
+    # 8: on a 1366 x 768 screen, the inspection record in front
+    mw.resize(1366, 740)
+    win.wait()
+    mw._share_with_route()
+    mw._toolbar_rows()
+    win.set_record("site", "Block C, 2nd floor")
+    win.set_record("inspector", "A. Inspector")
+    win.set_record("notes", "Water damage near the stairwell.")
+    win.select_viewpoint(6)
+    win.set_viewpoint_note(6, "Ceiling stain above the door")
+    mw.docks["record"].raise_()
+    mw.route.fit()
+    shot("small-screen.png")
+    mw.docks["categories"].raise_()
+    mw.resize(1500, 900)
+    win.wait()
+    # 9: the library, after importing the sample as the rig's drive (a library of its own)
+    import shutil
+    with tempfile.TemporaryDirectory() as tmp:
+        drive = os.path.join(tmp, "RIGDRIVE")
+        os.makedirs(os.path.join(drive, "DCIM"))
+        shutil.copy(os.path.join(sample, "walk.dat"), drive)
+        shutil.copytree(os.path.join(sample, "photos"), os.path.join(drive, "DCIM", "100SAMSG"))
+        os.environ["SIMS_LIBRARY"] = os.path.join(tmp, "library")
+        (walk,) = win.import_drive(drive)
+        from sims_core import library
+        library.set_site(walk, "Block C, 2nd floor")
+        dlg = mw.show_library()
+        dlg.resize(900, 360)
+        win.wait()
+        path = os.path.join(args.out, "library.png")
+        from app.exports import _save_qimage
+        _save_qimage(dlg.grab().toImage(), Outputs(), path)
+        shots.append(path)
+        dlg.close()
+        os.environ.pop("SIMS_LIBRARY")
     lab_shots(win, shot)
     win.close()
     shots += first_run_shots(args.out)

@@ -56,6 +56,21 @@ def wrapped_with_breaks(h: np.ndarray, before: float = np.nan) -> np.ndarray:
     return w
 
 
+def widened_breaks(w: np.ndarray, ds: int) -> np.ndarray:
+    """`w` (wrapped, NaN at its breaks) with each break widened to `ds` samples either
+    side (ds ≤ 1: `w` itself)."""
+    if ds <= 1:
+        return w
+    nan = np.isnan(w)
+    if not nan.any():
+        return w
+    # a run of ds NaN before and after each NaN: a sliding maximum of the NaN mask
+    k = np.convolve(nan.astype(np.int8), np.ones(2 * ds - 1, np.int8), mode="same") > 0
+    out = w.copy()
+    out[k] = np.nan
+    return out
+
+
 def _series_job(job, walk, settings, methods, given=None):
     """The heading series of `methods` (and those `given` already), each with its drawn
     form: wrapping a long walk's series takes longer than the window may stall."""
@@ -236,6 +251,9 @@ class HeadingView(QWidget):
             p.setYRange(0, 360, padding=0.02)
             p.getAxis("left").setTicks([HEADING_TICKS, []])
             p.getAxis("left").setStyle(hideOverlappingLabels=False)
+            # one width for both: the plots are linked in time across the screen, and
+            # axes of different widths would shift one's range against the other's
+            p.getAxis("left").setWidth(64)
         self.lower.setLabel("bottom", "time", units="s")
         self.curves = {}
         for m in METHODS:
@@ -262,6 +280,10 @@ class HeadingView(QWidget):
                                           "subsample"),
                          ZoomDownsampling(self.lower.vb, lambda: self.raw.values(), doc,
                                           "subsample")]
+        # a zoom that changes the subsampling widens the wraps' breaks to match
+        for vb in (self.upper.vb, self.lower.vb):
+            vb.sigXRangeChanged.connect(lambda *_: self._rebreak())
+        self._broken: dict = {}             # curve id → (series, step) its breaks are for
         self.cursor_lines, self.replay_lines = [], []
         for p in (self.upper, self.lower):
             cl = pg.InfiniteLine(angle=90, movable=False, pen=CURSOR_PEN)
@@ -409,6 +431,7 @@ class HeadingView(QWidget):
                     self._drawn[(id(curves), m)] = h
         for z in self._zoom_ds:             # to what the view shows now
             z.apply()
+        self._rebreak()
         self._legend()
         msg = "; ".join(f"{m}: {e}" for m, e in errors.items())
         self.info.setText(msg or f"{len(t):,} records · {self.doc.walk.duration_s:.0f} s")
@@ -462,6 +485,24 @@ class HeadingView(QWidget):
                 p.setYRange(0, 360, padding=0.02)
         if self.doc.walk is not None and self._series:
             self._draw({})
+
+    def _rebreak(self) -> None:
+        """Wrapped curves drawn every `ds`-th sample (pyqtgraph's subsampling) keep their
+        breaks at 0/360°: each break is widened to `ds` samples either side, so a sample
+        drawn falls in it and no line crosses the plot (a wall) at a wrap."""
+        if self.unwrap.isChecked() or self.doc.walk is None:
+            return
+        t = self.doc.walk.t_s
+        for curves in (self.curves, self.raw):
+            for m, c in curves.items():
+                if not c.isVisible() or m not in self._wrapped:
+                    continue
+                ds = int(c.opts["downsample"] or 1)
+                key = (id(self._wrapped[m]), ds)
+                if self._broken.get(id(c)) == key:
+                    continue
+                self._broken[id(c)] = key
+                c.setData(t, widened_breaks(self._wrapped[m], ds))
 
     def drawn_series(self, m: str):
         """What a curve of method `m` is given: wrapped with breaks, or unwrapped."""

@@ -220,11 +220,16 @@ def test_the_heading_plots_show_the_chosen_methods_and_the_raw_sensors(win, qtbo
     assert v.shown_methods() == ["compass", "kalman"]
     for m in ("compass", "kalman", "compass2d", "gyro"):
         np.testing.assert_allclose(v.series(m), core_heading.heading_series(walk, s, m))
-    _, y = v.curves["kalman"].getOriginalDataset()      # given to it; drawn downsampled
+    y = v._wrapped["kalman"]                             # the wrapped form, broken at wraps
     h = np.mod(core_heading.heading_series(walk, s, "kalman"), 360)
     ok = np.isfinite(y)
     np.testing.assert_allclose(y[ok], h[ok])
     assert np.count_nonzero(~ok) == np.count_nonzero(np.abs(np.diff(h)) > 180)
+    # given to the curve with each break as wide as its subsampling (no wall at a wrap)
+    from app.views.headings import widened_breaks
+    c = v.curves["kalman"]
+    given = c.getOriginalDataset()[1]
+    np.testing.assert_array_equal(given, widened_breaks(y, int(c.opts["downsample"])))
     qtbot.mouseClick(v.boxes["toggle"], Qt.MouseButton.LeftButton)
     win.wait()
     assert v.curves["toggle"].isVisible()

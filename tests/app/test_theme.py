@@ -110,3 +110,21 @@ def test_the_heading_plots_read(win, qtbot):
     v.unwrap.setChecked(False)
     win.wait()
     np.testing.assert_array_equal(c.getOriginalDataset()[1], v._wrapped[m])
+
+
+def test_no_wall_at_a_wrap_however_far_out_the_view_is(win, qtbot):
+    """Drawn every ds-th sample, a wrapped heading still breaks at 0/360°: no segment of
+    what is drawn jumps more than 180°."""
+    v = win.window.headings
+    win.window.docks["headings"].show()
+    win.window.docks["headings"].raise_()
+    win.wait()
+    qtbot.waitUntil(lambda: bool(v._series), timeout=20000)
+    m = win.settings()["method"]
+    c = v.curves[m]
+    for c in (v.curves[m], v.raw["compass"]):
+        x, y = c.getData()               # what is drawn (subsampled)
+        ok = np.isfinite(y)
+        jumps = np.abs(np.diff(y))[ok[1:] & ok[:-1]]
+        assert c.opts["downsample"] >= 1 and len(y) > 10
+        assert (jumps <= 180).all(), c.opts["downsample"]
