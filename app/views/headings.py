@@ -495,8 +495,9 @@ class HeadingView(QWidget):
         t = self.doc.walk.t_s
         for curves in (self.curves, self.raw):
             for m, c in curves.items():
-                if not c.isVisible() or m not in self._wrapped:
-                    continue
+                if not c.isVisible() or m not in self._wrapped or \
+                        len(self._wrapped[m]) != len(t):
+                    continue            # (a stream's series catching up with its times)
                 ds = int(c.opts["downsample"] or 1)
                 key = (id(self._wrapped[m]), ds)
                 if self._broken.get(id(c)) == key:

@@ -412,11 +412,12 @@ def test_play_moves_the_walker_at_the_chosen_speed_and_the_slider_follows(win, q
     win.replay_to(10.0)
     qtbot.mouseClick(panel.play_btn, Qt.MouseButton.LeftButton)
     t0 = time.monotonic()
-    qtbot.wait(600)
+    # it moves on (a loaded machine only delays it), never faster than 50x
+    qtbot.waitUntil(lambda: win.doc.replay_t > 10.0 + 50 * 0.3, timeout=20000)
     panel.pause()
     took = time.monotonic() - t0
     t = win.doc.replay_t
-    assert 10.0 + 50 * 0.3 < t <= 10.0 + 50 * took + 1
+    assert t <= 10.0 + 50 * took + 1
     lo = win.doc.walk.t_s[0]
     assert panel.slider.value() == round((t - lo) * 10)
     # dragging the slider moves the walker

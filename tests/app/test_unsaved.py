@@ -130,3 +130,34 @@ def test_a_default_of_ones_own(qtbot, sample_copy):
         assert w.settings()["leg_threshold"] == 110.0
     finally:
         w.close()
+
+
+@pytest.mark.parametrize("cat", [None, 1, 3, 4])
+def test_a_sessions_highlight_is_restored_whichever_it_is(qtbot, tmp_path, cat):
+    """The highlighted category (1-4, the pad's buttons, or none) comes back with the
+    session; category 4 through a walk that has it."""
+    import numpy as np
+    import shutil
+    from app.automation import open_window
+    from sims_core.formats.walklog import decode_bytes, encode_records
+    walk = tmp_path / "walk"
+    shutil.copytree(SAMPLE, walk)
+    rec = decode_bytes(open(walk / "walk.dat", "rb").read()).records.copy()
+    from sims_core.formats.csvexport import snapshot_flags
+    snaps = np.flatnonzero(snapshot_flags(rec))
+    rec["category"][snaps[:4]] = 4                  # the first viewpoint's: category 4
+    (walk / "walk.dat").write_bytes(encode_records(rec))
+    w = open_window(walk)
+    try:
+        assert 4 in w.doc.categories
+        w.doc.set_highlight(cat)
+        s = w.save_session(tmp_path / "h.sims.json")
+    finally:
+        w.close()
+    w = open_window(s)
+    try:
+        assert w.doc.highlight == cat
+        combo = w.window.composite.highlight
+        assert combo.currentData() == cat or (cat is None and combo.currentIndex() == 0)
+    finally:
+        w.close()

@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import time
 
 import numpy as np
 import pytest
@@ -143,13 +142,10 @@ def test_sample_walk_matches_and_fills_the_process_json(tmp_path):
 
     walk = Walk.load(os.path.join(SAMPLE, "walk.dat"))
     folder = os.path.join(SAMPLE, "photos")
-    t0 = time.perf_counter()
-    m = match_folder(walk, folder)
-    elapsed = time.perf_counter() - t0
+    m = match_folder(walk, folder)       # (how fast it is: benchmarks/, not a test)
     with open(os.path.join(SAMPLE, "truth.json"), encoding="utf-8") as f:
         truth = json.load(f)
     check_against_truth(m, truth)
-    assert elapsed < 5.0
 
     out = process_json(process(walk, Settings()))
     apply_to_process_json(out, m, folder)

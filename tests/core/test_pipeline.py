@@ -80,7 +80,10 @@ def test_the_sample_walk_closes_its_loop_like_the_thesis(walk):
 def test_degenerate_walks_give_defined_results():
     one = Walk(make_records(1))
     p = process(one)
-    assert len(p.route.steps) in (0, 1) and np.isfinite(p.heading).all()
+    from sims_core.processing.steps import detect_steps
+    # the pipeline's steps are the detector's (at the settings in force), and finite
+    assert len(p.route.steps) == len(detect_steps(one, p.settings)) <= 2    # one a leg
+    assert np.isfinite(p.heading).all()
     still = make_records(200)
     still["left_leg_gyro"] = still["right_leg_gyro"] = 765
     still["acc_x"] = still["acc_y"] = 0.0

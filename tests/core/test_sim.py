@@ -5,7 +5,6 @@ import argparse
 import datetime as dt
 import json
 import os
-import time
 
 import numpy as np
 import piexif
@@ -591,9 +590,6 @@ def test_corridor_route(tmp_path):
     assert sum(p["zoomed"] for p in walk) == 1
 
 
-def test_ten_laps_are_fast_and_complete(tmp_path):
-    t0 = time.perf_counter()
+def test_ten_laps_are_complete(tmp_path):
     s = simulate(tmp_path, SimOptions(seed=1, laps=10, photos=False))
-    took = time.perf_counter() - t0
     assert s["snapshots"] == 30 and 120 < s["steps"] < 220 and 120 < s["duration_s"] < 300
-    assert took < 10.0

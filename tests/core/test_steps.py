@@ -108,7 +108,15 @@ def test_live_detection_equals_batch(sample, cuts, kw):
 def test_no_steps_and_tiny_walks():
     from tests.conftest import make_records
     r = make_records(1)
-    assert len(detect_steps(Walk(r), THESIS)) in (0, 1)
+    # one record: a step for each leg above the threshold (each leg is detected on its
+    # own, armed at the start)
+    above = sum(float(r[f][0]) - THESIS.leg_rest > THESIS.leg_threshold
+                for f in ("left_leg_gyro", "right_leg_gyro"))
+    assert len(detect_steps(Walk(r), THESIS)) == above
+    for v, want in ((THESIS.leg_rest + THESIS.leg_threshold + 1, 2),
+                    (THESIS.leg_rest + THESIS.leg_threshold, 0), (THESIS.leg_rest, 0)):
+        r["left_leg_gyro"] = r["right_leg_gyro"] = int(v)
+        assert len(detect_steps(Walk(r), THESIS)) == want, v
     r = make_records(50)
     r["left_leg_gyro"] = r["right_leg_gyro"] = 765
     r["acc_x"] = r["acc_y"] = 0

@@ -149,25 +149,43 @@ def test_reconnection_finds_the_same_device_by_identity_not_by_name():
 
 def test_capture_list_prints_the_ports_as_json():
     p = subprocess.run([SIMS, "capture", "--list"], capture_output=True, text=True)
-    assert p.returncode == 0 and isinstance(json.loads(p.stdout), list)
+    assert p.returncode == 0
+    from sims_core.live.ports import list_ports
+    got = json.loads(p.stdout)
+    # the same ports as the library lists, each with the keys a script reads
+    assert [q["device"] for q in got] == [q["device"] for q in list_ports()]
+    assert all({"device", "description", "vid", "pid"} <= set(q) for q in got)
 
 
 def test_the_rig_streams_at_its_recorded_pace(rigs, tmp_path):
-    """199 s of walk at 40x: about 5 s, not as fast as the line allows."""
+    """199 s of walk at 40x takes about 5 s: a second after the capture began, the rig has
+    not sent the whole log (as fast as the line allows, it would have); and in the end
+    every byte arrives. (A loaded machine only slows it: nothing here times an upper
+    bound; the pace itself is measured in benchmarks/live.py.)"""
     rig = rigs("--speed", "40")
     out = tmp_path / "cap.dat"
-    t0 = time.monotonic()
     p = subprocess.Popen([SIMS, "capture", rig.port, "-o", str(out)],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     src = os.path.getsize(LOG)
-    while time.monotonic() - t0 < 30 and (not out.exists() or out.stat().st_size < src):
-        time.sleep(0.05)
-    took = time.monotonic() - t0
+    _until(lambda: out.exists() and out.stat().st_size > 0, 30)
+    t0 = time.monotonic()
+    _until(lambda: time.monotonic() - t0 >= 1.0, 5)
+    early = out.stat().st_size
+    assert early < src / 2, (early, src)
+    _until(lambda: out.stat().st_size >= src, 60)
     p.send_signal(signal.SIGINT)
     stdout, _ = p.communicate(timeout=20)
     assert json.loads(stdout)["interrupted"] is True
     assert out.stat().st_size == src
-    assert 3.5 < took < 12, took
+
+
+def _until(cond, timeout_s: float) -> None:
+    """Wait for `cond()` (polling), failing after `timeout_s`."""
+    end = time.monotonic() + timeout_s
+    while not cond():
+        if time.monotonic() > end:
+            raise AssertionError(f"timed out after {timeout_s} s")
+        time.sleep(0.02)
 
 
 def test_the_reader_decodes_in_batches_not_a_record_at_a_time(rigs, tmp_path):

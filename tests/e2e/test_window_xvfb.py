@@ -81,23 +81,32 @@ def test_sims_demo_shows_the_sample_walk_on_a_real_x_server(xvfb, tmp_path):
     env = dict(os.environ, DISPLAY=xvfb, QT_QPA_PLATFORM="xcb",
                SIMS_PREFS=str(tmp_path / "prefs.ini"))
     env.pop("WAYLAND_DISPLAY", None)
+    for tool in ("xdotool", "import"):        # make test installs both (system-deps.sh)
+        if shutil.which(tool) is None:
+            pytest.fail(f"{tool} is not installed: run make test (scripts/system-deps.sh "
+                        f"installs xdotool and imagemagick)")
     app = subprocess.Popen([sys.executable, "-c", RUN_DEMO], cwd=ROOT, env=env,
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+
+    def grabbed_with_markers():
+        """A grab of the screen once the walk has drawn (its markers' vermillion shows)."""
+        if app.poll() is not None:
+            return "exit"
+        subprocess.run(["import", "-display", xvfb, "-window", "root", shot], env=env,
+                       check=True, timeout=30)
+        with Image.open(shot) as im:
+            px = np.asarray(im.convert("RGB")).reshape(-1, 3)[::3]
+        return bool(((np.abs(px[:, 0].astype(int) - 0xD5) < 10)
+                     & (np.abs(px[:, 1].astype(int) - 0x5E) < 10) & (px[:, 2] < 12)).any())
     try:
-        if shutil.which("xdotool"):
-            wid = _wait(lambda: _window_id(xvfb, env) or (app.poll() is not None and "exit"),
-                        60, "the SIMS window")
-            assert wid != "exit", app.stderr.read().decode()[-2000:]
-            name = subprocess.run(["xdotool", "getwindowname", wid], env=env,
-                                  capture_output=True, text=True).stdout.strip()
-            assert name == "SIMS — sample_walk"
-        time.sleep(3)                 # the walk loads in the background, then draws
-        assert app.poll() is None, app.stderr.read().decode()[-2000:]
-        if shutil.which("import"):
-            subprocess.run(["import", "-display", xvfb, "-window", "root", shot], env=env,
-                           check=True, timeout=30)
-        else:
-            pytest.skip("imagemagick's import is not installed")
+        wid = _wait(lambda: _window_id(xvfb, env) or (app.poll() is not None and "exit"),
+                    60, "the SIMS window")
+        assert wid != "exit", app.stderr.read().decode()[-2000:]
+        name = subprocess.run(["xdotool", "getwindowname", wid], env=env,
+                              capture_output=True, text=True).stdout.strip()
+        assert name == "SIMS — sample_walk"
+        got = _wait(grabbed_with_markers, 60, "the walk drawn in the window")
+        assert got != "exit", app.stderr.read().decode()[-2000:]
     finally:
         app.terminate()
         try:
