@@ -54,7 +54,7 @@ class WelcomePage(QFrame):
         self.setFrameShape(QFrame.Shape.NoFrame)
         outer = QVBoxLayout(self)
         outer.addStretch(2)
-        card = QWidget(self)
+        card = self.card = QWidget(self)
         card.setObjectName("welcomeCard")
         card.setMaximumWidth(620)
         card.setSizePolicy(QSizePolicy.Policy.Preferred, QSizePolicy.Policy.Maximum)
@@ -129,6 +129,12 @@ class WelcomePage(QFrame):
     def _recheck(self):
         if self.wanted():
             self.show_page()
+
+    def resizeEvent(self, ev):
+        """The card as wide as the route view allows, up to 560 px: its sentences wrap
+        instead of piling onto one another in a narrow column."""
+        super().resizeEvent(ev)
+        self.card.setFixedWidth(max(240, min(560, self.width() - 40)))
 
     def show_page(self) -> None:
         self.setGeometry(self.parentWidget().rect())

@@ -243,6 +243,8 @@ def record_name(doc) -> str:
     import re
     from sims_core.photos import clock
     site = (doc.record.get("site") or "").strip() or doc.name or "walk"
+    if site.startswith("walk of "):         # a library walk's name is its date already
+        site = "walk"
     day = clock.walk_day(doc.walk, doc.match) if doc.walk is not None else None
     stem = re.sub(r"[^\w.-]+", "-", site, flags=re.UNICODE).strip("-._") or "walk"
     return f"{stem[:80]}{'-' + day if day else ''}.pdf"

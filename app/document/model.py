@@ -111,7 +111,12 @@ class Document(TaskHost):
             return ""
         base = os.path.basename(self.log_path)
         if base.lower() == "walk.dat":   # the rig's name for every log: the folder says more
-            return os.path.basename(os.path.dirname(os.path.abspath(self.log_path))) or base
+            folder = os.path.dirname(os.path.abspath(self.log_path))
+            from sims_core import library
+            m = library.read_manifest(folder)      # a library walk: its date says most
+            if m is not None and m.get("date"):
+                return f"walk of {m['date']}"
+            return os.path.basename(folder) or base
         return base
 
     # --- opening --------------------------------------------------------------------------

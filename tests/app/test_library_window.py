@@ -49,6 +49,9 @@ def test_import_then_open_from_the_library_with_the_drive_gone(qtbot, drive, tmp
         w.wait()
         assert w.doc.log_path == os.path.join(paths[0], "walk.dat")
         assert w.doc.photos_dir == os.path.join(paths[0], "photos") and w.doc.match.matched == 30
+        assert w.window.windowTitle() == "SIMS — walk of 2011-08-14 22:43"   # not the folder
+        from app import report
+        assert report.record_name(w.doc) == "walk-2011-08-14.pdf"
         w.set_record("site", "Depot 4")
         assert w.library()[0]["site"] == "Depot 4"
         s = w.save_session(tmp_path / "depot.sims.json")

@@ -131,8 +131,12 @@ def test_settings_changed_and_every_setting_on_request(win, tmp_path):
         and "adaptive_tau_s" in full
 
 
-def test_the_selected_arrow_is_printed_only_when_asked(win):
+def test_the_selected_arrow_is_printed_only_when_asked(win, monkeypatch):
+    """(The numbers aside: their glyphs' antialiasing shifts with what the font engine drew
+    before, the composite's text among it.)"""
     from app import report
+    from app.views import route_figure
+    monkeypatch.setattr(route_figure.Markers, "_draw_numbers", lambda *a: None)
     plain = report.route_image(win.doc)
     win.select_viewpoint(2)
     assert report.route_image(win.doc, options=report.Options(arrow=False)) == plain

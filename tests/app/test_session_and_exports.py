@@ -280,11 +280,14 @@ def test_the_walk_report(win, tmp_path):
     assert len(colours) > 30
 
 
-def test_the_reports_route_is_the_documents_not_what_the_view_shows(win):
+def test_the_reports_route_is_the_documents_not_what_the_view_shows(win, monkeypatch):
     """The report draws the route from the document with a figure of its own: a selected
     viewpoint's arrow, the dark theme, a zoom or a replay on screen never reach the
-    record, and the user's view is left as it was."""
+    record, and the user's view is left as it was. (The markers' numbers aside: their
+    glyphs' antialiasing shifts with what the font engine drew before.)"""
     from app import report
+    from app.views import route_figure
+    monkeypatch.setattr(route_figure.Markers, "_draw_numbers", lambda *a: None)
     doc, view = win.doc, win.window.route
     plain = report.route_image(doc)
     win.select_viewpoint(2)
