@@ -839,15 +839,10 @@ class MainWindow(QMainWindow):
             return locate(e.what, e.path)
         if self.quiet:
             return None
-        box = QMessageBox(QMessageBox.Icon.Question, "SIMS — a file has moved",
-                          f"{e}\n\nLocate the {e.what} to open the session with it (a walk "
-                          f"log must be the very file saved: its checksum is checked).",
-                          QMessageBox.StandardButton.Cancel, self)
-        box.setObjectName("locateBox")
-        find = box.addButton("Locate…", QMessageBox.ButtonRole.AcceptRole)
-        box.setDefaultButton(find)
-        box.exec()
-        if box.clickedButton() is not find:
+        if not self._ask("SIMS — a file has moved",
+                         f"{e}\n\nLocate the {e.what} to open the session with it (a walk "
+                         f"log must be the very file saved: its checksum is checked).",
+                         "Locate…", "locateBox"):
             return None
         start = os.path.dirname(e.path)
         start = start if os.path.isdir(start) else self._last_dir()
@@ -1038,17 +1033,23 @@ class MainWindow(QMainWindow):
         if k <= report.CONFIRM_VIEWPOINTS:
             return True
         each = " with its composite" if self.doc.match is not None else ""
-        box = QMessageBox(QMessageBox.Icon.Question, "SIMS — a long report",
-                          f"The report will hold {k:,} viewpoints, a page or more each{each}. "
-                          f"It is made in the background, with progress and Cancel.\n\n"
-                          f"To narrow it, untick categories in the Categories panel: the "
-                          f"report covers the viewpoints of the categories shown.",
+        return self._ask("SIMS — a long report",
+                         f"The report will hold {k:,} viewpoints, a page or more each{each}. "
+                         f"It is made in the background, with progress and Cancel.\n\n"
+                         f"To narrow it, untick categories in the Categories panel: the "
+                         f"report covers the viewpoints of the categories shown.",
+                         "Make the report", "longReportBox")
+
+    def _ask(self, title: str, text: str, action: str, name: str) -> bool:
+        """A question with one action and Cancel (the action the default); whether the
+        action was chosen."""
+        box = QMessageBox(QMessageBox.Icon.Question, title, text,
                           QMessageBox.StandardButton.Cancel, self)
-        box.setObjectName("longReportBox")
-        make = box.addButton("Make the report", QMessageBox.ButtonRole.AcceptRole)
-        box.setDefaultButton(make)
+        box.setObjectName(name)
+        go = box.addButton(action, QMessageBox.ButtonRole.AcceptRole)
+        box.setDefaultButton(go)
         box.exec()
-        return box.clickedButton() is make
+        return box.clickedButton() is go
 
     def export(self, kind: str, path: str, done=None):
         """Export one kind (exports.KINDS) to path; messages go to the user."""

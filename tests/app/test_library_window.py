@@ -9,16 +9,9 @@ from PySide6.QtCore import QMimeData, QPointF, Qt, QUrl
 from PySide6.QtGui import QDropEvent
 
 from sims_core.errors import SimsError
-from tests.conftest import SAMPLE
 
 
-@pytest.fixture
-def drive(tmp_path):
-    d = tmp_path / "drive"
-    d.mkdir()
-    shutil.copy(os.path.join(SAMPLE, "walk.dat"), d / "walk.dat")
-    shutil.copytree(os.path.join(SAMPLE, "photos"), d / "DCIM" / "100SAMSG")
-    return d
+from tests.core.test_library import drive  # noqa: E402,F401  (the rig's drive, as it comes)
 
 
 def _blank(qtbot):

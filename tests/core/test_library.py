@@ -181,38 +181,38 @@ def _mount(folder, options) -> bool:
                           capture_output=True).returncode == 0
 
 
-def test_a_full_disk_is_a_message_and_nothing_is_written(drive, tmp_path):
+@pytest.fixture
+def small_disk(tmp_path):
+    """A folder on a 1 MB filesystem of its own (skipped where nothing can be mounted)."""
     small = tmp_path / "small"
     small.mkdir()
     if not _mount(small, "size=1m"):
         pytest.skip("cannot mount a small filesystem here (not root)")
     try:
-        root = str(small / "lib")
-        cands = library.survey(str(drive), root)
-        with pytest.raises(SimsError, match=r"MB to import and .* MB free: free some space"):
-            library.import_walks(cands, root)
-        assert os.listdir(root) == []
+        yield small
     finally:
         subprocess.run(["umount", str(small)])
 
 
-def test_a_disk_that_fills_during_the_copy_leaves_no_half_file(drive, tmp_path, monkeypatch):
-    small = tmp_path / "small"
-    small.mkdir()
-    if not _mount(small, "size=1m"):
-        pytest.skip("cannot mount a small filesystem here (not root)")
-    try:
-        root = str(small / "lib")
-        cands = library.survey(str(drive), root)
-        # the free space looked enough (another program filled the disk meanwhile)
-        monkeypatch.setattr(library.shutil, "disk_usage",
-                            lambda p: shutil._ntuple_diskusage(1 << 40, 0, 1 << 40))
-        with pytest.raises(SimsError, match="the disk is full"):
-            library.import_walks(cands, root)
-        assert library.walks(root) == []
-        assert not [p for r, _d, ns in os.walk(root) for p in ns if p.endswith(".part")]
-    finally:
-        subprocess.run(["umount", str(small)])
+def test_a_full_disk_is_a_message_and_nothing_is_written(drive, small_disk):
+    root = str(small_disk / "lib")
+    cands = library.survey(str(drive), root)
+    with pytest.raises(SimsError, match=r"MB to import and .* MB free: free some space"):
+        library.import_walks(cands, root)
+    assert os.listdir(root) == []
+
+
+def test_a_disk_that_fills_during_the_copy_leaves_no_half_file(drive, small_disk,
+                                                              monkeypatch):
+    root = str(small_disk / "lib")
+    cands = library.survey(str(drive), root)
+    # the free space looked enough (another program filled the disk meanwhile)
+    monkeypatch.setattr(library.shutil, "disk_usage",
+                        lambda p: shutil._ntuple_diskusage(1 << 40, 0, 1 << 40))
+    with pytest.raises(SimsError, match="the disk is full"):
+        library.import_walks(cands, root)
+    assert library.walks(root) == []
+    assert not [p for r, _d, ns in os.walk(root) for p in ns if p.endswith(".part")]
 
 
 def test_a_read_only_library_folder_is_named(drive, tmp_path):

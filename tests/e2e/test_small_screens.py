@@ -9,7 +9,7 @@ import sys
 import pytest
 
 from tests.conftest import ROOT, SAMPLE
-from tests.e2e.test_window_xvfb import _free_display, _wait
+from tests.e2e.test_window_xvfb import running_xvfb
 
 pytestmark = pytest.mark.e2e
 
@@ -38,20 +38,9 @@ w.close()
 
 
 @pytest.fixture
-def small_x(tmp_path):
-    import shutil
-    if shutil.which("Xvfb") is None:
-        pytest.skip("Xvfb is not installed (make test installs it)")
-    n = _free_display()
-    proc = subprocess.Popen(["Xvfb", f":{n}", "-screen", "0", "1366x768x24", "-nolisten", "tcp"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    try:
-        _wait(lambda: os.path.exists(f"/tmp/.X11-unix/X{n}") or proc.poll() is not None, 15,
-              "Xvfb to start")
-        yield f":{n}"
-    finally:
-        proc.terminate()
-        proc.wait(5)
+def small_x():
+    with running_xvfb("1366x768") as display:
+        yield display
 
 
 @pytest.mark.parametrize("scale", ["1", "2"])

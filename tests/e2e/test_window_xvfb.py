@@ -1,5 +1,6 @@
 """The real window on a real X server: `sims demo` under Xvfb with Qt's xcb platform, a
 screenshot kept in test-artifacts/ and checked not blank."""
+import contextlib
 import os
 import shutil
 import subprocess
@@ -38,12 +39,13 @@ def _wait(cond, timeout, what):
     raise AssertionError(f"timed out waiting for {what}")
 
 
-@pytest.fixture
-def xvfb():
+@contextlib.contextmanager
+def running_xvfb(size: str = "1600x1000"):
+    """A real X server of one screen of `size` on a free display; its name (":N")."""
     if shutil.which("Xvfb") is None:
         pytest.skip("Xvfb is not installed (make test installs it)")
     n = _free_display()
-    proc = subprocess.Popen(["Xvfb", f":{n}", "-screen", "0", "1600x1000x24", "-nolisten", "tcp"],
+    proc = subprocess.Popen(["Xvfb", f":{n}", "-screen", "0", f"{size}x24", "-nolisten", "tcp"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
         _wait(lambda: os.path.exists(f"/tmp/.X11-unix/X{n}") or proc.poll() is not None, 15,
@@ -57,6 +59,12 @@ def xvfb():
             proc.wait(5)
         except subprocess.TimeoutExpired:
             proc.kill()
+
+
+@pytest.fixture
+def xvfb():
+    with running_xvfb() as display:
+        yield display
 
 
 def _window_id(display, env):
