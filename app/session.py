@@ -34,21 +34,10 @@ def _paths(path: str, session_dir: str) -> dict:
 def log_identity(path: str) -> dict:
     """{"size", "sha256"} of a walk log (a folder: its walk.dat), what a session checks the
     log it finds against."""
-    import hashlib
+    from sims_core.library import file_sha256
     p = os.path.join(path, "walk.dat") if os.path.isdir(path) else path
-    h = hashlib.sha256()
-    size = 0
-    try:
-        with open(p, "rb") as f:
-            while True:
-                b = f.read(1 << 20)
-                if not b:
-                    break
-                size += len(b)
-                h.update(b)
-    except OSError as e:
-        raise SimsError(f"{p}: cannot read: {e.strerror or e}") from None
-    return {"size": size, "sha256": h.hexdigest()}
+    size, digest = file_sha256(p, hint="")
+    return {"size": size, "sha256": digest}
 
 
 def check_log(s: "Session", log: str) -> None:

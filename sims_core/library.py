@@ -102,8 +102,12 @@ def _duration(s: float) -> str:
     return f"{int(s // 3600)} h {int(s % 3600 // 60):02d} min"
 
 
-def file_sha256(path: str, check=None) -> tuple:
-    """(size, hex SHA-256) of a file, read in chunks; SimsError naming it when unreadable."""
+DRIVE_HINT = " (was the drive removed?)"
+
+
+def file_sha256(path: str, check=None, hint: str = DRIVE_HINT) -> tuple:
+    """(size, hex SHA-256) of a file, read in chunks; SimsError naming it (and `hint`)
+    when unreadable."""
     h = hashlib.sha256()
     size = 0
     try:
@@ -117,8 +121,7 @@ def file_sha256(path: str, check=None) -> tuple:
                 size += len(b)
                 h.update(b)
     except OSError as e:
-        raise SimsError(f"{path}: cannot read: {e.strerror or e} (was the drive "
-                        f"removed?)") from None
+        raise SimsError(f"{path}: cannot read: {e.strerror or e}{hint}") from None
     return size, h.hexdigest()
 
 

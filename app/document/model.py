@@ -60,6 +60,7 @@ class Document(TaskHost):
         self.settings = Settings()
         self.undo_stack = QUndoStack(self)
         self.log_path: str | None = None
+        self._library_date: str | None = None
         self.photos_dir: str | None = None
         self.walk = None
         self.processed = None
@@ -111,12 +112,9 @@ class Document(TaskHost):
             return ""
         base = os.path.basename(self.log_path)
         if base.lower() == "walk.dat":   # the rig's name for every log: the folder says more
-            folder = os.path.dirname(os.path.abspath(self.log_path))
-            from sims_core import library
-            m = library.read_manifest(folder)      # a library walk: its date says most
-            if m is not None and m.get("date"):
-                return f"walk of {m['date']}"
-            return os.path.basename(folder) or base
+            if self._library_date:              # a library walk: its date says most
+                return f"walk of {self._library_date}"
+            return os.path.basename(os.path.dirname(os.path.abspath(self.log_path))) or base
         return base
 
     # --- opening --------------------------------------------------------------------------
@@ -178,6 +176,11 @@ class Document(TaskHost):
     def _loaded(self, log, photos, settings, walk, processed, match):
         self.log_path, self.photos_dir = log, photos
         self.walk, self.processed, self.match = walk, processed, match
+        # the library walk's date, read once (the name is asked for at every title change)
+        from sims_core import library
+        folder = library.walk_folder_of(log)
+        m = library.read_manifest(folder) if folder else None
+        self._library_date = (m or {}).get("date")
         self.settings = settings
         self.undo_stack.clear()
         self._route_gen += 1

@@ -31,11 +31,9 @@ CAPTURES = "SIMS captures"
 
 def captures_folder() -> str:
     """The documents folder's `SIMS captures` (made when first used), else home."""
-    from PySide6.QtCore import QStandardPaths
-    docs = QStandardPaths.writableLocation(QStandardPaths.StandardLocation.DocumentsLocation)
-    if not docs:
-        return os.path.expanduser("~")
-    return os.path.join(docs, CAPTURES)
+    from ..report import documents_dir
+    docs = documents_dir()
+    return docs if docs == os.path.expanduser("~") else os.path.join(docs, CAPTURES)
 
 
 def default_capture(folder: str | None = None) -> str:
