@@ -96,16 +96,23 @@ def test_sims_demo_shows_the_sample_walk_on_a_real_x_server(xvfb, tmp_path):
     app = subprocess.Popen([sys.executable, "-c", RUN_DEMO], cwd=ROOT, env=env,
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
 
+    def marker_colours(path):
+        """Which of the markers' category colours (Okabe-Ito vermillion, blue) a grab shows."""
+        with Image.open(path) as im:
+            px = np.asarray(im.convert("RGB")).reshape(-1, 3).astype(int)
+        r, g, b = px[:, 0], px[:, 1], px[:, 2]
+        vermillion = (np.abs(r - 0xD5) < 10) & (np.abs(g - 0x5E) < 10) & (b < 12)
+        blue = (r < 10) & (np.abs(g - 0x72) < 10) & (np.abs(b - 0xB2) < 10)
+        return bool(vermillion.any()), bool(blue.any())
+
     def grabbed_with_markers():
-        """A grab of the screen once the walk has drawn (its markers' vermillion shows)."""
+        """A grab of the screen once the walk has drawn: both categories' markers show (a grab
+        can catch the window half painted, so one colour alone is not enough)."""
         if app.poll() is not None:
             return "exit"
         subprocess.run(["import", "-display", xvfb, "-window", "root", shot], env=env,
                        check=True, timeout=30)
-        with Image.open(shot) as im:
-            px = np.asarray(im.convert("RGB")).reshape(-1, 3)[::3]
-        return bool(((np.abs(px[:, 0].astype(int) - 0xD5) < 10)
-                     & (np.abs(px[:, 1].astype(int) - 0x5E) < 10) & (px[:, 2] < 12)).any())
+        return all(marker_colours(shot))
     try:
         wid = _wait(lambda: _window_id(xvfb, env) or (app.poll() is not None and "exit"),
                     60, "the SIMS window")
@@ -127,7 +134,5 @@ def test_sims_demo_shows_the_sample_walk_on_a_real_x_server(xvfb, tmp_path):
         assert max(stat.stddev) > 20, f"blank screenshot: {stat.stddev}"
         colours = rgb.resize((400, 250)).getcolors(100000)
         assert colours is not None and len(colours) > 200
-        # the category colours of the markers are on screen (Okabe-Ito vermillion and blue)
-        px = {tuple(p) for p in np.asarray(rgb).reshape(-1, 3)[::3].tolist()}
-        assert any(abs(r - 0xD5) < 10 and abs(g - 0x5E) < 10 and b < 12 for r, g, b in px)
-        assert any(r < 10 and abs(g - 0x72) < 10 and abs(b - 0xB2) < 10 for r, g, b in px)
+    # the category colours of the markers are on screen (Okabe-Ito vermillion and blue)
+    assert marker_colours(shot) == (True, True)
