@@ -96,7 +96,7 @@ def loop_table(seeds, laps, tmp, extra=None, thresholds=False):
 
 sys.path.insert(0, os.path.join(ROOT, "benchmarks"))
 import heading_peers as peers  # noqa: E402
-from step_calibration import SENSORS, errors as step_errors  # noqa: E402
+from step_calibration import SENSORS, errors as step_errors, population as step_population  # noqa: E402,E501
 
 
 def real_recordings(folder):
@@ -155,6 +155,9 @@ def main():
                    for seed in seeds]
         found = {sensor: (step_errors(folders, sensor, "fixed"),
                           step_errors(folders, sensor, "auto")) for sensor in SENSORS}
+        crowd = step_population(tmp, range(200, 200 + a.walks), 4)
+        found_pop = {sensor: (step_errors(crowd, sensor, "fixed"),
+                              step_errors(crowd, sensor, "auto")) for sensor in SENSORS}
         stress = peers.simulated(list(range(200, 200 + a.stress_seeds)), 4, tmp)
     real = real_recordings(a.real)
     took = time.perf_counter() - t0
@@ -336,7 +339,7 @@ def main():
         "",
     ]
     lines += criterion_lines(loop, a.walks)
-    lines += found_lines(found, real, a.walks)
+    lines += found_lines(found, found_pop, real, a.walks)
     lines += stress_lines(stress, a.stress_seeds)
     lines += real_lines(real)
     os.makedirs(os.path.dirname(a.out), exist_ok=True)
@@ -370,7 +373,7 @@ def criterion_lines(loop, n):
     ]
 
 
-def found_lines(found, real, n):
+def found_lines(found, found_pop, real, n):
     lines = [
         "## Steps with levels found from the walk (`step_calibration`)",
         "",
@@ -381,7 +384,8 @@ def found_lines(found, real, n):
         "| walks | sensor | fixed: median, max | auto: median, max |",
         "|---|---|---|---|",
     ]
-    sets = [(f"simulated ({n})", found)]
+    sets = [(f"simulated ({n})", found),
+            (f"simulated population ({n} walkers, 4 laps)", found_pop)]
     if real is not None:
         sets.append((f"real gait trials ({len(real['gait'])})", real["steps"]))
     for name, per in sets:

@@ -23,19 +23,33 @@ from sims_core import sim  # noqa: E402
 from sims_core.analysis.evaluation import load_reference  # noqa: E402
 from sims_core.processing.steps import detect_steps  # noqa: E402
 from sims_core.processing.walk import Walk  # noqa: E402
-from sims_core.settings import Settings  # noqa: E402
+from sims_core.settings import Settings, preset  # noqa: E402
 
 SENSORS = ("legs", "accnorm", "accz")
 
 
 def errors(folders, sensor, calibration):
-    s = Settings(step_sensor=sensor, step_calibration=calibration)
+    """|step error| % per folder: "fixed", the thesis's levels (its preset); "auto", SIMS's
+    defaults, which find the levels from each walk."""
+    s = (preset("thesis") if calibration == "fixed" else Settings()).replace(
+        step_sensor=sensor)
     out = []
     for d in folders:
         walk = Walk.load(os.path.join(d, "walk.dat"))
         truth = len(load_reference(os.path.join(d, "reference.txt")).tier("Steps"))
         out.append(100.0 * (len(detect_steps(walk, s)) - truth) / truth)
     return np.abs(np.array(out))
+
+
+def population(tmp, seeds, laps):
+    """Walk folders of the simulator's population of walkers (`--population`: swing peaks
+    of 90-250 counts, cadences of 1.4-2.2 Hz), one walker a seed."""
+    out = []
+    for seed in seeds:
+        d = os.path.join(tmp, f"population{seed}")
+        sim.simulate(d, sim.SimOptions(seed=seed, laps=laps, photos=False, population=True))
+        out.append(d)
+    return out
 
 
 def main():
@@ -54,6 +68,8 @@ def main():
             sim.simulate(d, sim.SimOptions(seed=seed, laps=args.laps, photos=False))
             simulated.append(d)
         sets.append((f"simulated (seeds 100-{99 + args.walks}, {args.laps} laps)", simulated))
+        sets.append((f"simulated population (seeds 200-{199 + args.walks}, {args.laps} laps)",
+                     population(tmp, range(200, 200 + args.walks), args.laps)))
         print("| walks | sensor | fixed: median, max |error| % | auto: median, max |error| % |")
         print("|---|---|---|---|")
         for name, folders in sets:

@@ -22,6 +22,8 @@ METHODS = ("compass", "gyro", "compass2d", "complementary", "kalman", "toggle", 
 #: degrees (Eq. 6.32-6.33 read literally)
 TOGGLE_READINGS = ("rate", "change")
 STEP_SENSORS = ("legs", "accnorm", "accz")
+#: which way acc_z passes its threshold at a step (accz_edge)
+ACCZ_EDGES = ("fall", "rise")
 STEP_METHODS = ("threshold", "zero_crossing")
 STEP_CALIBRATIONS = ("fixed", "auto")
 STRIDE_MODES = ("unit", "metres", "swing")
@@ -68,9 +70,14 @@ class Settings:
     accnorm_threshold: float = _f(1.06, "a step when |a| rises above this", "g", 0, 16,
                                   lo_open=True, ref="§4.8.1.3")
     accnorm_rearm: float | str = _r("|a| re-arm level", "g", 0, 16)
-    accz_threshold: float = _f(-0.88, "a step when acc_z rises above this", "g", -16, 16,
-                               ref="§4.8.1.2")
-    accz_rearm: float | str = _r("acc_z re-arm level", "g", -16, 16)
+    accz_edge: str = _c("fall", ACCZ_EDGES,
+                        "acc_z: a step where it falls below the threshold (the heel strike, "
+                        "once a step) or rises above it (the body's lift, the thesis's; a "
+                        "walker coming to a stop lifts once more)", "§4.8.1.2")
+    accz_threshold: float = _f(-1.12, "a step when acc_z passes this (accz_edge: falls below "
+                               "or rises above)", "g", -16, 16, ref="§4.8.1.2")
+    accz_rearm: float | str = _r("acc_z re-arm level (passed back the other way)", "g",
+                                 -16, 16)
     zc_window_s: float = _f(4.0, "zero crossing: length of the trailing moving mean", "s",
                             0, 600, lo_open=True)
     min_step_interval_s: float = _f(0.0, "ignore a step this soon after the previous one "
@@ -236,7 +243,13 @@ class Settings:
                 raise SimsError(f"setting {f.name}={v:g}{unit} is out of range {rng}")
         for sensor in ("leg", "accnorm", "accz"):
             a, b = f"{sensor}_rearm", f"{sensor}_threshold"
-            if getattr(self, a) != "threshold" and getattr(self, a) > getattr(self, b):
+            if getattr(self, a) == "threshold":
+                continue
+            if sensor == "accz" and self.accz_edge == "fall":
+                if getattr(self, a) < getattr(self, b):
+                    raise SimsError(f"setting {a}={getattr(self, a):g} must not be below "
+                                    f"{b}={getattr(self, b):g} (accz_edge=fall)")
+            elif getattr(self, a) > getattr(self, b):
                 raise SimsError(f"setting {a}={getattr(self, a):g} must not exceed "
                                 f"{b}={getattr(self, b):g}")
 
@@ -289,7 +302,7 @@ class Settings:
 #: the thesis's own values where SIMS's defaults differ (the defaults are what measured best:
 #: docs/accuracy.md); the "thesis" preset puts them back
 THESIS = {"method": "kalman", "stride_mode": "unit", "gyro_bias": -5.2,
-          "step_calibration": "fixed"}
+          "step_calibration": "fixed", "accz_edge": "rise", "accz_threshold": -0.88}
 PRESETS = ("default", "thesis")
 
 
@@ -366,6 +379,8 @@ def used(name: str, s: "Settings") -> bool:
         return det == "threshold"
     if name == "leg_rest":
         return sensor == "legs"
+    if name == "accz_edge":
+        return sensor == "accz"
     for sens in ("leg", "accnorm", "accz"):
         if name in (f"{sens}_threshold", f"{sens}_rearm"):
             return det == "threshold" and sensor == ("legs" if sens == "leg" else sens)

@@ -241,8 +241,10 @@ class SignalsView(QWidget):
             finally:
                 self._showing = False
         self.line.setToolTip(f"Drag to set {self.setting} (the route recomputes)")
+        falls = s.step_sensor == "accz" and s.accz_edge == "fall"
         self.rearm_line.setToolTip(f"Drag to set {self.rearm_setting}: the detector re-arms "
-                                   f"when the signal falls below it")
+                                   f"when the signal {'rises above' if falls else 'falls below'}"
+                                   f" it")
         self._info()
 
     def found_levels(self):
@@ -252,9 +254,9 @@ class SignalsView(QWidget):
         cal = None if p is None else p.steps.calibration
         if cal is None or self.doc.settings.step_calibration != "auto" or not cal.signals:
             return None
-        sig = cal.signals
-        return (float(np.mean([c.rest + c.threshold for c in sig])),
-                float(np.mean([c.rest + c.rearm for c in sig])),
+        sig = cal.signals          # levels in the signal as logged (acc_z's fall: sign -1)
+        return (float(np.mean([c.sign * (c.rest + c.threshold) for c in sig])),
+                float(np.mean([c.sign * (c.rest + c.rearm) for c in sig])),
                 float(np.mean([c.hold_off_s for c in sig])))
 
     def _curves(self) -> None:
@@ -402,6 +404,8 @@ class SignalsView(QWidget):
         elif s.step_method == "threshold":
             unit = self._meta().get("unit", "")
             how = f"{self.setting} = {getattr(s, self.setting):g} {unit}"
+            if s.step_sensor == "accz":
+                how += f" ({s.accz_edge})"
             rearm = getattr(s, self.rearm_setting)
             if rearm != "threshold":
                 how += f", re-arm {rearm:g} {unit}"

@@ -427,8 +427,10 @@ def threshold_counts(walk, per_value: list) -> np.ndarray:
         signals = [walk.records[f].astype(np.float64) for f in ("left_leg_gyro",
                                                                 "right_leg_gyro")]
     else:
-        from ..processing.steps import _signals
+        from ..processing.steps import _signals, edge_sign
         offset = np.zeros(len(per_value))
+        k = edge_sign(s0)        # acc_z's falls are rises of the signal as read
+        thr, rearm = k * thr, k * rearm
         signals = [np.ascontiguousarray(x) for _, x, _, _ in _signals(walk.records, s0)]
     for x in signals:
         _threshold_counts(x, t, offset, thr, rearm, gap, counts)

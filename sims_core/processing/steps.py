@@ -1,7 +1,9 @@
 """Step detection and stride (SPEC §2.1, thesis §4.6.1, §4.8.1, §6.4.1 Eq. 6.38).
 
 Signals: both leg gyroscopes (counts above `leg_rest`, each leg detected on its own and the
-events merged), the normalised torso accelerometer |a| (Eq. 4.1), or its Z axis.
+events merged), the normalised torso accelerometer |a| (Eq. 4.1), or its Z axis (its fall
+at the heel strike by default, or its rise as the thesis's: `accz_edge`; a fall is read as a
+rise of -acc_z, so every detector below looks for rises).
 
 - Threshold peak detection: a step where the signal rises above the threshold while the
   detector is armed; it disarms, and re-arms once the signal falls below the re-arm level.
@@ -58,7 +60,7 @@ class Steps:
 #: step_calibration=auto, per sensor: the threshold and the re-arm level as fractions of the
 #: typical step peak above rest, the hold-off as a fraction of the period between steps
 #: (measured on real gait trials and simulated walkers: docs/accuracy.md)
-AUTO = {"legs": (0.45, 0.05, 0.50), "accnorm": (0.30, 0.0, 0.60), "accz": (0.30, 0.0, 0.70)}
+AUTO = {"legs": (0.45, 0.05, 0.50), "accnorm": (0.30, 0.0, 0.60), "accz": (0.30, 0.0, 0.60)}
 #: the leg gyroscopes: a lobe from this fraction of P up to the threshold is a step when the
 #: trunk moves (module docstring)
 AUTO_WEAK = 0.22
@@ -92,6 +94,7 @@ class SignalCalibration:
     period_s: float         # between its step lobes
     lobes: int              # lobes taken as steps' in finding them
     weak: float = float("nan")   # above rest: smaller lobes from here need the trunk to move
+    sign: float = 1.0       # `edge_sign`: the levels as logged are sign × (rest + level)
 
     def to_json(self) -> dict:
         return {k: (round(v, 4) if isinstance(v, float) else v)
@@ -118,9 +121,11 @@ class StepCalibration:
         names = {0: "left leg", 1: "right leg", -1: self.sensor}
         parts = []
         for c in self.signals:
+            way = "below" if c.sign < 0 else "above"
             level = (f"{c.threshold:.0f} {unit} above rest (re-arm {c.rearm:.0f})"
                      if self.sensor == "legs" else
-                     f"{c.rest + c.threshold:.3f} {unit} (re-arm {c.rest + c.rearm:.3f})")
+                     f"{way} {c.sign * (c.rest + c.threshold):.3f} {unit} "
+                     f"(re-arm {c.sign * (c.rest + c.rearm):.3f})")
             parts.append(f"{names[c.leg]} {level}, hold-off {c.hold_off_s:.2f} s")
         line = "steps calibrated from the walk (step_calibration=auto): " + "; ".join(parts)
         if self.confirms:
@@ -208,9 +213,10 @@ def _lobes(x, dt, det, start_area, start_open, start_pending, out_area):
 # --- signals ------------------------------------------------------------------------------
 
 def step_signals(records, settings: Settings) -> list:
-    """[(leg id, signal)] the detector reads for the chosen sensor (leg id -1: the torso):
-    what a signal plot shows, exactly what `detect_steps` thresholds."""
-    return [(leg, x) for leg, x, _thr, _rearm in _signals(records, settings)]
+    """[(leg id, signal)] the detector reads for the chosen sensor (leg id -1: the torso),
+    as logged: what a signal plot shows, `edge_sign` times what `detect_steps` thresholds."""
+    k = edge_sign(settings)
+    return [(leg, k * x) for leg, x, _thr, _rearm in _signals(records, settings)]
 
 
 def _signals(records, settings: Settings, calibration: "StepCalibration | None" = None):
@@ -225,13 +231,22 @@ def _signals(records, settings: Settings, calibration: "StepCalibration | None" 
         if s.step_sensor == "accnorm":
             out = [(-1, np.sqrt(ax * ax + ay * ay + az * az), s.accnorm_threshold,
                     s.rearm("accnorm"))]
-        else:
-            out = [(-1, az, s.accz_threshold, s.rearm("accz"))]
+        else:   # the detector looks for a rise: a falling edge is a rise of -acc_z
+            k = edge_sign(s)
+            out = [(-1, k * az, k * s.accz_threshold, k * s.rearm("accz"))]
     if calibration is not None:
         weak = calibration.confirms
         out = [(leg, x, c.rest + (c.weak if weak else c.threshold), c.rest + c.rearm)
                for (leg, x, _t, _r), c in zip(out, calibration.signals)]
     return out
+
+
+def edge_sign(settings: Settings) -> float:
+    """-1 where the detector reads the step sensor's signal negated (acc_z with
+    accz_edge=fall: its falls are the rises it looks for), else 1. The signal's levels a
+    `SignalCalibration` holds are in the signal as read; times this sign gives them as
+    logged."""
+    return -1.0 if settings.step_sensor == "accz" and settings.accz_edge == "fall" else 1.0
 
 
 def _acc_norm(records):
@@ -270,6 +285,7 @@ def calibrate_steps(records, t_s, settings: Settings) -> StepCalibration:
     s = settings
     sensor = s.step_sensor
     frac_thr, frac_rearm, frac_hold = AUTO[sensor]
+    sign = edge_sign(s)
     out, notes = [], []
     for leg, x, thr, rearm in _signals(records, s):
         x = _clean(x)
@@ -282,7 +298,8 @@ def calibrate_steps(records, t_s, settings: Settings) -> StepCalibration:
                          f"({int(big.sum())}); the settings' levels are used")
             hold = s.min_step_interval_s
             out.append(SignalCalibration(leg, 0.0, float(thr), float(rearm), float(hold),
-                                         float("nan"), float("nan"), int(big.sum())))
+                                         float("nan"), float("nan"), int(big.sum()),
+                                         sign=sign))
             continue
         peak = float(np.median(peaks[big]))
         period = float(np.median(np.diff(starts[big])))
@@ -291,7 +308,8 @@ def calibrate_steps(records, t_s, settings: Settings) -> StepCalibration:
         hold = float(min(max(frac_hold * period, AUTO_HOLD_S[0]), AUTO_HOLD_S[1]))
         out.append(SignalCalibration(leg, rest, frac_thr * peak, frac_rearm * peak, hold, peak,
                                      period, int(big.sum()),
-                                     AUTO_WEAK * peak if sensor == "legs" else float("nan")))
+                                     AUTO_WEAK * peak if sensor == "legs" else float("nan"),
+                                     sign))
     cal = StepCalibration(sensor, out, notes)
     if sensor == "legs" and all(np.isfinite(c.weak) for c in out):
         cal.acc_rest, cal.moving_g = _moving_level(records, t_s)

@@ -122,9 +122,10 @@ def test_a_setting_not_in_use_changes_nothing():
                 continue            # a file name: nothing to move it to
             if f.metadata.get("choices"):
                 other = [c for c in f.metadata["choices"] if c != v][0]
-            elif f.name.endswith("_rearm"):      # below its threshold, as it must be
+            elif f.name.endswith("_rearm"):      # on its side of the threshold, as it must be
                 thr = getattr(base, f.name.replace("_rearm", "_threshold"))
-                other = thr - 0.2 * abs(thr) - 0.05
+                side = 1.0 if f.name == "accz_rearm" and base.accz_edge == "fall" else -1.0
+                other = thr + side * (0.2 * abs(thr) + 0.05)
             elif isinstance(v, str):
                 other = 1.0                      # 'auto' → a number
             else:                                # inside its range, away from its value

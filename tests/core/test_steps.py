@@ -323,3 +323,57 @@ def test_trunk_period_is_the_steps_not_its_two_bumps():
     (c,) = got.calibration.signals
     assert c.period_s == pytest.approx(period, abs=0.02)
     assert len(got) == len(starts)
+
+
+def _bouts_with_a_stop_lift(hz=100.0, period=0.55, bouts=4, steps=12):
+    """acc_z of bouts of steps: each step lifts the body (acc_z above -1 g) and lands (a
+    heel strike, acc_z below); at each bout's end the body lifts once more as it comes to a
+    stop, with no strike after. (records, true step count)"""
+    from tests.conftest import make_records
+    n_s = bouts * (steps * period + 4.0) + 2.0
+    n = int(n_s * hz)
+    r = make_records(n, period_s=1 / hz)
+    t = Walk(r).t_s
+    az = -1.0 + np.random.default_rng(5).normal(0.0, 0.004, n)
+    t0 = 1.0
+    for _ in range(bouts):
+        for k in range(steps):
+            s0 = t0 + k * period
+            az[(t >= s0) & (t < s0 + 0.15)] += 0.18           # the lift
+            az[(t >= s0 + 0.2) & (t < s0 + 0.28)] -= 0.35     # the heel strike
+        s0 = t0 + steps * period
+        az[(t >= s0) & (t < s0 + 0.1)] += 0.12                # the stop's lift
+        t0 = s0 + 4.0
+    r["acc_x"], r["acc_y"], r["acc_z"] = 0.0, 0.0, az
+    return r, bouts * steps
+
+
+def test_acc_z_falls_once_a_step_where_its_rises_count_the_stops():
+    """accz_edge=fall (the default) counts heel strikes: every step once. The thesis's rise
+    also counts the lift a walker makes coming to a stop, one extra step a bout."""
+    r, truth = _bouts_with_a_stop_lift()
+    falls = detect_steps(Walk(r), Settings(step_sensor="accz"))
+    rises = detect_steps(Walk(r), Settings(step_sensor="accz", accz_edge="rise"))
+    assert len(falls) == truth
+    assert len(rises) == truth + 4
+    (c,) = falls.calibration.signals
+    assert c.sign == -1.0 and c.rest == pytest.approx(1.0, abs=0.01)   # -acc_z, as read
+    assert "below -1.1" in falls.calibration.describe()
+    # fixed levels: a step where acc_z falls below the threshold, re-armed above the re-arm
+    fixed = Settings(step_sensor="accz", step_calibration="fixed", accz_threshold=-1.2,
+                     accz_rearm=-1.05)
+    assert len(detect_steps(Walk(r), fixed)) == truth
+    assert len(detect_steps(Walk(r), fixed.replace(accz_threshold=-1.4, accz_rearm=-1.3))) == 0
+    # the signal a plot shows is acc_z as logged, whichever way it is read
+    from sims_core.processing.steps import step_signals
+    ((_leg, x),) = step_signals(r, Settings(step_sensor="accz"))
+    np.testing.assert_array_equal(x, r["acc_z"].astype(np.float64))
+
+
+def test_acc_z_rearm_lies_on_the_side_it_is_passed_back():
+    with pytest.raises(SimsError, match="must not be below"):
+        Settings(accz_threshold=-1.12, accz_rearm=-1.2)
+    Settings(accz_threshold=-1.12, accz_rearm=-1.0)
+    with pytest.raises(SimsError, match="must not exceed"):
+        Settings(accz_edge="rise", accz_threshold=-0.88, accz_rearm=-0.8)
+    assert preset("thesis").accz_edge == "rise" and preset("thesis").accz_threshold == -0.88

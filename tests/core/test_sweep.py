@@ -59,7 +59,7 @@ THRESHOLD_SWEEPS = [
     ("accnorm_threshold", np.arange(0.9, 1.4, 0.01)),
     ("accnorm_rearm", np.arange(0.9, 1.06, 0.01)),
     ("accz_threshold", np.arange(-1.3, -0.5, 0.02)),
-    ("accz_rearm", np.arange(-1.3, -0.88, 0.02)),
+    ("accz_rearm", np.arange(-1.12, -0.7, 0.02)),     # accz_edge=fall: above the threshold
     ("min_step_interval_s", np.arange(0.0, 1.2, 0.05)),
 ]
 
@@ -73,6 +73,18 @@ def test_threshold_kernel_counts_equal_detect_steps(cases, setting, values):
         want = [len(detect_steps(walk, s)) for s in plan.per_value]
         assert got.tolist() == want
         assert len(set(want)) > 1, "the sweep should change the count"
+
+
+@pytest.mark.parametrize("setting,values", [("accz_threshold", np.arange(-1.3, -0.5, 0.02)),
+                                            ("accz_rearm", np.arange(-1.3, -0.88, 0.02))])
+def test_threshold_kernel_counts_acc_z_rises_as_the_thesis(cases, setting, values):
+    """accz_edge=rise (the thesis's): the sweep's kernel counts as the detector does."""
+    base = Settings(accz_edge="rise", accz_threshold=-0.88)
+    for walk in (cases[0].walk, random_walk()):
+        plan = sw.plan_sweep(setting, values, "step_error", settings=base)
+        got = sw.threshold_counts(walk, plan.per_value)
+        want = [len(detect_steps(walk, s)) for s in plan.per_value]
+        assert got.tolist() == want and len(set(want)) > 1
 
 
 @pytest.mark.skipif(not _jit.HAVE_JIT, reason="numba not available: nothing to compare")

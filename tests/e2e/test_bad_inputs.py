@@ -182,7 +182,8 @@ def test_documented_setting_ranges_are_the_enforced_ones():
                 try:
                     Settings().replace(**{name: inside})
                 except SimsError as e:  # another rule (re-arm <= threshold) may refuse it
-                    assert "must not exceed" in str(e), (name, inside, e)
+                    assert "must not exceed" in str(e) or "must not be below" in str(e), \
+                        (name, inside, e)
         for outside in (lo - 1e-6 * max(1, abs(lo)) if rng[0] == "[" else lo,
                         hi + 1e-6 * max(1, abs(hi))):
             if np.isfinite(outside):
