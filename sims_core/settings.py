@@ -196,6 +196,11 @@ class Settings:
                                   "heading follows it with this time constant while the "
                                   "walker moves (a bias makes it grow slowly), and stands "
                                   "still at rest", "s", 0, 1e6, lo_open=True, own=True)
+    adaptive_smooth_s: float = _f(60.0, "adaptive: the walk is filtered backwards too, from "
+                                  "where the forward pass ended, and the two averaged; the "
+                                  "forward pass weighs in over this long from the walk's "
+                                  "start, where it is still settling (0: forward only, as "
+                                  "a live filter is)", "s", 0, 1e6, own=True)
     adaptive_turn_dps: float = _f(10.0, "adaptive: the rate above which the walker counts as "
                                   "turning, for the new field's time",
                                   "°/s", 0, 1000, own=True)

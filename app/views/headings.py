@@ -132,11 +132,22 @@ class _Continued:
 
 
 def _live_series_job(job, walk, settings, methods, continued, session, given=None):
-    """`_series_job` for a streamed walk: each method continued from where it stopped."""
+    """`_series_job` for a streamed walk: each method continued from where it stopped (one
+    that cannot be, the adaptive heading filtered both ways, worked out again)."""
     from sims_core.errors import SimsError
+    from sims_core.processing import heading
     out, errors = dict(given or {}), {}
     drawn = {m: wrapped_with_breaks(h) for m, h in out.items()}
+    again = [m for m in methods if not heading.continuable(m, settings)]
+    if again:
+        series, errs = heading.heading_series_of(walk, settings, again, check=job.check)
+        errors.update(errs)
+        for m, h in series.items():
+            out[m], drawn[m] = h, wrapped_with_breaks(h)
+            continued.pop(m, None)
     for m in methods:
+        if m in again:
+            continue
         job.check()
         key = _heading_key(settings, m)
         c = continued.get(m)

@@ -495,9 +495,12 @@ def heading_table(walk, plan: Plan) -> np.ndarray:
                 hf.compensating_kernel(c, w, dt, p.anorm, p.mnorm, float(s.comp_field),
                                        float(s.comp_c), st, out[j])
             elif method == "adaptive":
-                from ..processing.heading.adaptive import adaptive_kernel, adaptive_params
-                adaptive_kernel(c, w, dt, p.anorm, p.mnorm, p.sdip, p.gangle,
-                                adaptive_params(s), st, out[j])
+                from ..processing.heading.adaptive import (adaptive_kernel, adaptive_params,
+                                                           smooth)
+                prm = adaptive_params(s)
+                adaptive_kernel(c, w, dt, p.anorm, p.mnorm, p.sdip, p.gangle, prm, st, out[j])
+                out[j] = smooth(c, w, dt, p.anorm, p.mnorm, p.sdip, p.gangle, prm, st,
+                                out[j], float(s.adaptive_smooth_s), p.t_s)
             else:
                 raise SimsError(f"unknown heading method {method!r}")
     for j in range(len(sv)):

@@ -158,7 +158,10 @@ class LiveProcessor:
         self._last_tick = None
         # levels found from the walk so far change as it grows: found again at each result
         self._steps = None if auto_calibrated(self.settings) else StepDetector(self.settings)
-        self._auto = self.settings.gyro_bias == "auto"
+        # the bias found from the walk so far, or an adaptive heading filtered both ways,
+        # changes as the walk grows: the heading is worked out again at each result
+        self._auto = self.settings.gyro_bias == "auto" or not headings.continuable(
+            self.method, self.settings)
         self._filter = None if self._auto else headings.HeadingFilter(
             self.method, self.settings, bias=float(self.settings.gyro_bias))
         self._heading = Growing(np.float64)

@@ -20,6 +20,9 @@ from sims_core.sim import SimOptions, simulate
 from .test_heading import synthetic_walk
 
 S = preset("thesis")      # the thesis's base: each test names the method it looks at
+#: the adaptive kernel's forward pass alone (what a live filter gives): the tests of its
+#: mechanisms look at it; the walk filtered both ways has tests of its own below
+FWD = S.replace(adaptive_smooth_s=0.0)
 
 
 @pytest.fixture(scope="module")
@@ -72,7 +75,7 @@ def test_toggle_reads_the_rate_by_default_and_the_change_when_asked(walk):
 @pytest.mark.parametrize("chunks", [[1], [7, 300], [1000]])
 def test_adaptive_live_equals_batch(walk, chunks):
     w = walk[0]
-    batch = H.heading_series(w, S, "adaptive")
+    batch = H.heading_series(w, FWD, "adaptive")
     f = H.AdaptiveHeading(S)
     out, i, k = [], 0, 0
     while i < len(w):
@@ -193,7 +196,7 @@ def test_adaptive_bridges_a_logging_gap_with_the_gyros_own_angle():
     full.records["acc_z"] = -1.0 - 0.3 * np.sin(2 * np.pi * 2 * t)     # walking: no rest
     syn = Walk(full.records[keep])
     tt = t[keep]
-    s = S.replace(gyro_bias=0.0)
+    s = FWD.replace(gyro_bias=0.0)
     after = tt > 11.5
     gyro = H.heading_series(syn, s, "gyro")
     assert np.min(np.abs(gyro[after] - 190.0)) > 5.0       # the trapezoid cut the turn short
@@ -213,7 +216,7 @@ def test_adaptive_corrects_more_at_rest_where_the_compass_is_right():
     # walking, the compass reads 10° high (its tilt error and lag); at rest it is right
     syn.records["compass_heading"] = np.where(walking, 50.0, 40.0)
     syn.records["acc_z"] = np.where(walking, -1.0 - 0.3 * np.sin(2 * np.pi * 2 * t), -1.0)
-    a = H.heading_series(syn, S.replace(gyro_bias=0.0), "adaptive")
+    a = H.heading_series(syn, FWD.replace(gyro_bias=0.0), "adaptive")
     assert abs(a[np.searchsorted(t, 19.9)] - 50.0) < 0.5   # the running mean at first
     assert abs(a[np.searchsorted(t, 59.9)] - 40.0) < 0.5   # 40 s at rest: the compass there
     # 20 s walking: the slow correction while moving, gamma' = b + e / tau and
@@ -330,11 +333,75 @@ def test_adaptive_learns_the_bias_while_walking_when_there_is_no_rest():
     syn = synthetic_walk(true, bias=0.0)
     syn.records["gyro_rate"] += 1.0                             # the bias the settings miss
     syn.records["acc_z"] = -1.0 - 0.3 * np.sin(2 * np.pi * 2 * t)   # never at rest
-    a = H.heading_series(syn, S.replace(gyro_bias=0.0), "adaptive")
+    a = H.heading_series(syn, FWD.replace(gyro_bias=0.0), "adaptive")
     late = t > 250
     assert np.max(np.abs(a[late] - true[late])) < 2.5
     err = np.abs(a - true)
     assert err[-1] < 0.5 * err[np.searchsorted(t, 150.0)]       # and still converging
     # a correction that only pulls (no integral) is left 1 °/s × tau behind
-    p = H.heading_series(syn, S.replace(gyro_bias=0.0, adaptive_bias_tau_s=1e6), "adaptive")
+    p = H.heading_series(syn, FWD.replace(gyro_bias=0.0, adaptive_bias_tau_s=1e6), "adaptive")
     assert np.mean(p[late] - true[late]) > 0.5 * S.adaptive_tau_s
+
+
+# --- the walk filtered both ways (adaptive_smooth_s) -----------------------------------------
+
+def test_the_walk_filtered_both_ways_does_not_start_with_the_filters_settling():
+    """Steel at the first photo spot: the walker stands 20 s where the compass reads 30° off,
+    then walks on facing the same way. Forwards, the filter has learnt nothing yet and
+    follows that compass; filtered backwards as well, the start has the rest of the walk
+    behind it."""
+    n = 30 * 200                               # 200 s facing 40°
+    syn = synthetic_walk(np.full(n, 40.0), bias=0.0)
+    r = syn.records
+    r["compass_heading"][:600] = 70.0          # |m| and the dip as they were
+    r["acc_z"][600:] = -1.1                    # walking from 20 s on
+    s = S.replace(gyro_bias=0.0)
+    forward = H.heading_series(syn, s.replace(adaptive_smooth_s=0.0), "adaptive")
+    both = H.heading_series(syn, s, "adaptive")
+    assert np.max(np.abs(forward[:600] - 40.0)) > 20.0     # it took the steel's compass
+    assert np.max(np.abs(both[:600] - 40.0)) < 0.3 * np.max(np.abs(forward[:600] - 40.0))
+    # what the forward pass made of it later (a bias learnt from that error, then unlearnt)
+    # is halved by the average: the error's rms over the walk falls by more than half
+    rms = [float(np.sqrt(np.mean((x - 40.0) ** 2))) for x in (forward, both)]
+    assert rms[1] < 0.5 * rms[0]
+    assert abs(both[-1] - 40.0) < 2.0
+    assert np.max(np.abs(np.diff(both))) < 0.5              # no step where they meet
+
+
+def test_the_backward_pass_is_the_kernel_run_in_reversed_time():
+    """Filtered backwards alone (the forward pass weighing nothing: its start is the whole
+    walk away), a walk the gyro turns through follows the same turns: the rate's sign and
+    each record's interval are reversed right."""
+    from sims_core.processing.heading.adaptive import smooth
+    h = 40.0 + 90.0 * np.clip((np.arange(3000) - 1000) / 300.0, 0.0, 1.0)   # one 90° turn
+    syn = synthetic_walk(h, bias=0.0)
+    syn.records["acc_z"] = -1.1
+    s = S.replace(gyro_bias=0.0)
+    p = H.prepare(syn, s)
+    st = F.new_state("adaptive")
+    fwd = np.empty(len(syn))
+    prm = adaptive_params(s)
+    adaptive_kernel(p.compass, p.rate, p.dt, p.anorm, p.mnorm, p.sdip, p.gangle, prm, st, fwd)
+    both = smooth(p.compass, p.rate, p.dt, p.anorm, p.mnorm, p.sdip, p.gangle, prm, st, fwd,
+                  1e9, p.t_s)
+    back = 2.0 * both - fwd        # the forward pass weighs ~0 everywhere: both = back / 1
+    np.testing.assert_allclose(both, fwd + (back - fwd) / 2.0, atol=1e-9)
+    assert np.max(np.abs(H.wrap180(both - h))) < 1.0
+    # with smoothing off the forward pass is all
+    assert np.array_equal(smooth(p.compass, p.rate, p.dt, p.anorm, p.mnorm, p.sdip, p.gangle,
+                                 prm, st, fwd, 0.0, p.t_s), fwd)
+
+
+def test_live_processing_of_the_walk_filtered_both_ways_equals_process(walk):
+    """With a fixed gyro offset the live processor would carry the forward filter along;
+    filtered both ways the heading depends on the walk's end, so each result works it out
+    again and equals `process` on the records so far."""
+    w = walk[0]
+    s = S.replace(method="adaptive")
+    live = LiveProcessor(s, "adaptive")
+    for j in range(0, len(w), 700):
+        live.feed(w.records[j:j + 700])
+        part = Walk(w.records[:j + 700], w.source)
+        np.testing.assert_array_equal(live.result().heading, process(part, s, "adaptive").heading)
+    assert not np.array_equal(process(w, s, "adaptive").heading,
+                              process(w, s.replace(adaptive_smooth_s=0.0), "adaptive").heading)

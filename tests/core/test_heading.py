@@ -26,6 +26,8 @@ from sims_core.processing.walk import Walk
 from ..conftest import T0
 
 DEFAULT = preset("thesis")     # the thesis's constants: its −5.2 °/s offset, unit strides
+#: ... with the adaptive heading filtered forwards only, as a live filter is
+FORWARD = DEFAULT.replace(adaptive_smooth_s=0.0)
 
 
 # --- fixtures -----------------------------------------------------------------------------
@@ -423,7 +425,8 @@ def test_leading_nan_and_all_nan(method):
     h = H.heading_series(walk, DEFAULT, method)
     assert np.all(np.isfinite(h)) and np.all(h[:5] == h[5])
     live = H.HeadingFilter(method, DEFAULT).run_records(walk.records, walk.dt_s)
-    assert np.all(np.isnan(live[:5])) and np.array_equal(live[5:], h[5:])
+    forward = H.heading_series(walk, FORWARD, method)       # what a live filter can give
+    assert np.all(np.isnan(live[:5])) and np.array_equal(live[5:], forward[5:])
     walk.records[field][:] = np.nan
     with pytest.raises(SimsError, match="no record has a usable"):
         H.heading_series(walk, DEFAULT, method)
@@ -459,7 +462,7 @@ def test_chunked_live_filters_equal_the_batch_series(damaged, sim1, cuts):
     edges = sorted({0, n, *[c * n // 1000 for c in cuts]})
     s = sim1["settings"]
     for method in METHODS:
-        batch = H.heading_series(walk, s, method)
+        batch = H.heading_series(walk, s.replace(adaptive_smooth_s=0.0), method)
         f = H.HeadingFilter(method, s, bias=H.effective_gyro_bias(walk, s))
         parts = [f.run_records(walk.records[a:b], walk.dt_s[a:b])
                  for a, b in zip(edges[:-1], edges[1:])]

@@ -44,7 +44,7 @@ def prepare(walk, settings, bias=None) -> Prepared:
     if bias is None:
         bias = effective_gyro_bias(walk, settings)
     return Prepared(arrays, walk.dt_s, float(bias), load_calibration(settings),
-                    settings.declination)
+                    settings.declination, walk.t_s)
 
 
 #: a compass that never moves while the gyro turns this far in all (degrees) is dead
@@ -72,12 +72,23 @@ def compass_problem(walk) -> str | None:
 
 
 def _series(method, p, settings, source) -> np.ndarray:
-    out = run_method(method, p, settings, new_state(method))
+    state = new_state(method)
+    out = run_method(method, p, settings, state)
     if len(out) and not np.isfinite(out[-1]):
         what = "magnetometer reading" if method == "compass2d" else "compass heading"
         raise SimsError(f"{source}: no record has a usable {what}; cannot give a "
                         f"{method} heading")
+    if method == "adaptive":        # the walk is whole: filtered both ways
+        from .adaptive import smoothed_series
+        out = smoothed_series(p, settings, state, out)
     return fill_leading(out)
+
+
+def continuable(method: str, settings) -> bool:
+    """Whether a live filter over the records as they come gives `heading_series` of the
+    walk so far (every method but the adaptive one filtered both ways, whose heading also
+    depends on where the walk so far ends)."""
+    return not (method == "adaptive" and settings.adaptive_smooth_s > 0)
 
 
 def heading_series(walk, settings, method: str | None = None, *, bias=None) -> np.ndarray:

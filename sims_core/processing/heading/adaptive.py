@@ -55,10 +55,25 @@ FIELD-NOTES are Fusion/imufusion and VQF):
   and the dip alone, which the gate cannot see; Fusion rejects a compass that disagrees
   with its prediction likewise) is not followed, and the gyro holds the heading.
 
+Both ways (`smooth`, after the walk): a causal filter settles at the walk's start, where
+it has nothing learnt yet (the compass's usual disagreement, the bias, the field), and there
+it follows whatever the compass says: steel at the first photo spot turned the start of
+every such walk by up to 20°. A walk reviewed afterwards has its end too, so the same
+kernel runs again backwards in time (rates negated, each record's interval the one after
+it), starting from the state the forward pass ended in, and the two are averaged, each
+equally once the forward pass has run for `adaptive_smooth_s` (before that the forward pass
+weighs in linearly from nothing, as it settles; the backward pass starts settled). A causal
+filter's lag behind a slow error (a bias learnt late, a gyro scale error on laps that turn
+one way) has one sign forward and the other backward, so the average also halves it: a
+two-filter smoother of the simplest kind. On the simulator's stress kinds this took the heading error at the
+steps from 4.7° to 1.8° with steel at a photo spot and from 5.4° to 2.0° for a rest in a
+steel zone (docs/accuracy.md). A live filter cannot see the end: it is the forward pass
+(`adaptive_smooth_s` = 0 gives that in the batch too).
+
 Every constant is a setting (`settings.Settings.adaptive_*`). The kernel follows the
 conventions of `filters` (start at the first usable record, skipped non-finite records,
 no integration across a rig pause) and carries all of its state in `state`, so the live
-filter over any chunking equals the batch series.
+filter over any chunking equals the batch forward pass.
 """
 from __future__ import annotations
 
@@ -68,7 +83,7 @@ import numpy as np
 
 from ..._jit import kernel
 from .compass import nearest_branch, wrap180_scalar
-from .state import EST, INIT, NAN, PREV_RATE, _begin, _interval, _ok, _skip
+from .state import CARRY, EST, INIT, NAN, PREV_RATE, _begin, _interval, _ok, _skip
 
 # state layout (INIT, CARRY, EST, PREV_RATE as in `state`)
 A_BIAS = 4        # online bias correction added to the rate, °/s
@@ -258,3 +273,75 @@ def adaptive_kernel(c, w, dt, anorm, mnorm, sdip, g, prm, state, out):
                 if moving:
                     state[A_BIAS] += h * k_bias * e
         out[k] = state[EST]
+
+
+def _backward_state(end: np.ndarray, g_last: float, tau: float) -> np.ndarray:
+    """The state a backward pass starts in: the forward pass's `end`, in reversed time
+    (the rate and its bias change sign), with the rest run and the chip-angle sums begun
+    again and the correction taken as settled."""
+    s = end.copy()
+    s[A_BIAS] = -end[A_BIAS]
+    s[PREV_RATE] = -end[PREV_RATE]
+    s[CARRY] = 0.0
+    s[A_RUN_T] = 0.0
+    s[A_RUN_INT] = 0.0
+    s[A_RUN_G0] = end[EST]
+    s[A_RUN_C0] = end[A_CUNW]
+    s[A_REST] = 0.0
+    s[A_DIST_T] = 0.0
+    s[A_TRAP_SUM] = 0.0
+    s[A_CHIP_SUM] = 0.0
+    s[A_PREV_G] = g_last
+    s[A_CORR_T] = tau
+    return s
+
+
+def smooth(c, w, dt, anorm, mnorm, sdip, g, prm, end, forward, smooth_s, t_s=None
+           ) -> np.ndarray:
+    """The forward pass `forward` (whose kernel ended in state `end`) averaged with a
+    backward pass over the same records (module docstring): a new array, NaN where the
+    forward pass had not started, and a record the kernel skipped holding the value before
+    it, as the forward pass holds it. t_s: the records' times (default: the intervals
+    summed). `smooth_s` <= 0 or a walk too short: `forward` as it is."""
+    n = len(forward)
+    ok = np.flatnonzero(np.isfinite(forward))
+    if smooth_s <= 0.0 or n < 3 or len(ok) == 0 or end[INIT] == 0.0:
+        return forward
+    k0 = int(ok[0])
+    idx = np.arange(n - 2, k0 - 1, -1)          # the records before the last, backwards
+
+    def rev(a):
+        return np.ascontiguousarray(a[idx], dtype=np.float64)
+    back = np.empty(len(idx))
+    adaptive_kernel(rev(c), -rev(w), np.ascontiguousarray(dt[idx + 1], dtype=np.float64),
+                    rev(anorm), rev(mnorm), rev(sdip), rev(g), prm,
+                    _backward_state(end, float(g[n - 1]), float(prm[P_TAU])), back)
+    if t_s is None:
+        t = np.cumsum(np.where(np.isfinite(dt) & (dt > 0.0), dt, 0.0))
+    else:
+        t = np.asarray(t_s, dtype=np.float64)
+    t = t - t[k0]
+    # the forward pass weighs in over smooth_s from the walk's start, where it settles; the
+    # backward pass starts settled (from the forward pass's end) and weighs fully throughout
+    w_f = np.clip(t / smooth_s, 0.0, 1.0)
+    out = forward.copy()
+    b = np.empty(n)
+    b[idx] = back
+    b[n - 1] = forward[n - 1]
+    seg = slice(k0, n)
+    d = np.mod(b[seg] - forward[seg] + 180.0, 360.0) - 180.0
+    d = np.where(np.isfinite(d), d, 0.0)        # a record the backward pass skipped
+    out[seg] = forward[seg] + d / (1.0 + w_f[seg])
+    usable = (np.isfinite(c) & np.isfinite(w) & np.isfinite(dt) & np.isfinite(anorm)
+              & np.isfinite(mnorm) & np.isfinite(sdip))
+    skipped = np.flatnonzero(~usable[k0 + 1:]) + k0 + 1
+    for k in skipped.tolist():              # held, as the forward pass holds it
+        out[k] = out[k - 1]
+    return out
+
+
+def smoothed_series(p, settings, end, forward) -> np.ndarray:
+    """`smooth` on a prepared walk (`filters.Prepared`) with the settings' constants."""
+    return smooth(p.compass, p.rate, p.dt, p.anorm, p.mnorm, p.sdip, p.gangle,
+                  adaptive_params(settings), end, forward, float(settings.adaptive_smooth_s),
+                  p.t_s)

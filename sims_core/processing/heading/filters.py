@@ -217,9 +217,11 @@ class Prepared:
     float64 arrays, the bias-corrected rate, the calibrated magnetometer, |a|, |m| and the
     Eq. 4.2 heading, each computed on first use."""
 
-    def __init__(self, arrays: dict, dt, bias: float, calibration, declination: float):
+    def __init__(self, arrays: dict, dt, bias: float, calibration, declination: float,
+                 t_s=None):
         self.a = arrays
         self.dt = np.ascontiguousarray(dt, dtype=np.float64)
+        self.t_s = t_s          # the records' times, where known (a whole walk's)
         self.bias = bias
         self.cal = calibration
         self.decl = declination
