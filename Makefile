@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup run test system-deps bench sample clean screenshots bundle bundle-check
+.PHONY: setup run test test-random system-deps bench sample clean screenshots bundle bundle-check
 
 setup: $(STAMP)
 
@@ -27,8 +27,14 @@ run: setup
 screenshots: setup
 	$(BIN)/python scripts/screenshots.py
 
+# the suite on both cores (pytest-xdist), in file order; make test-random runs it once in a
+# random order (pytest-randomly; the seed it prints reruns that order: add --randomly-seed=N
+# to the pytest line), to show that no test leans on another having run first
 test: setup system-deps
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -p no:randomly -n 2
+
+test-random: setup system-deps
+	$(BIN)/python -m pytest -n 2
 
 bench: setup
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[test,bench]'

@@ -17,6 +17,17 @@ def make_records(n, seed=0, t0=T0, period_s=1 / 30):
     return random_records(n, seed, t0=t0, period_s=period_s)
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _compiled_kernels():
+    """Every test runs the compiled kernels, as a long walk does. `_jit.activate` is one-way
+    and process-wide (a large input, a sweep or the window's warm-up calls it), so without
+    this, which code a test ran, compiled or plain Python, would depend on the tests before
+    it. Plain Python is compared with the compiled form through `.py_func`, and the tests of
+    the switch itself run in processes of their own (SIMS_NO_JIT, SIMS_JIT_MIN_ITEMS)."""
+    from sims_core import _jit
+    _jit.activate()
+
+
 @pytest.fixture(autouse=True)
 def _private_library(tmp_path, monkeypatch):
     """Never import into the user's own library."""

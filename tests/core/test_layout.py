@@ -36,8 +36,26 @@ def _modules() -> list:
 _FORK_EACH = r"""
 import json, os, sys, traceback
 mods = json.loads(sys.argv[1])
+# the libraries SIMS builds on load once, before the forks: each child then imports one of
+# SIMS's modules with none of SIMS's others loaded, which is what the test is about (a
+# library's name is still bound only in a module that imports it)
+import numpy, scipy, scipy.signal, scipy.stats, PIL.Image, piexif, serial
+if os.environ.get("QT_QPA_PLATFORM"):
+    import PySide6.QtCore, PySide6.QtGui, PySide6.QtWidgets, pyqtgraph
 failed = {}
+running = {}
+
+def reap():
+    pid, _ = os.wait()
+    m, r = running.pop(pid)
+    with os.fdopen(r, "rb") as f:
+        msg = f.read().decode()
+    if msg:
+        failed[m] = msg
+
 for m in mods:
+    if len(running) >= 2:           # the machine's two cores
+        reap()
     r, w = os.pipe()
     pid = os.fork()
     if pid == 0:
@@ -50,11 +68,9 @@ for m in mods:
         os.write(w, msg)
         os._exit(0)
     os.close(w)
-    with os.fdopen(r, "rb") as f:
-        msg = f.read().decode()
-    os.waitpid(pid, 0)
-    if msg:
-        failed[m] = msg
+    running[pid] = (m, r)
+while running:
+    reap()
 print(json.dumps(failed))
 """
 

@@ -23,7 +23,10 @@ sys.exit(m.main(["demo"]))
 
 
 def _free_display():
-    for n in range(91, 140):
+    # each pytest-xdist worker looks in a range of its own, so two never take the same number
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "gw0")
+    first = 91 + 50 * (int(worker[2:]) if worker[2:].isdigit() else 0)
+    for n in range(first, first + 49):
         if not os.path.exists(f"/tmp/.X11-unix/X{n}") and not os.path.exists(f"/tmp/.X{n}-lock"):
             return n
     pytest.skip("no free X display number")
