@@ -377,9 +377,35 @@ class RouteView(QWidget):
                 self.status.emit(f"Viewpoints {sel + 1} and {i + 1}: Same place as (Route "
                                  f"constraints) says they are one spot")
                 return True
+            heap = next((g for g in self.markers.last_clusters if i in g), None)
+            if heap is not None and self.zoom_to_heap(heap):
+                self.status.emit(f"{len(heap)} viewpoints lie on that spot: zoomed in so that "
+                                 f"each can be clicked")
+                return True
             self.doc.select_viewpoint(i)
             return True
         return False
+
+    def zoom_to_heap(self, heap) -> bool:
+        """Zoom in on a heap of markers (viewpoint indices) until its markers stand apart
+        (digiKam's map does so with a cluster clicked); False when they cannot, being on one
+        spot to the centimetre (the click then selects the top one)."""
+        x, y = self._mx[list(heap)], self._my[list(heap)]
+        px = self.vb.viewPixelSize()
+        d = np.hypot((x[:, None] - x[None, :]) / px[0], (y[:, None] - y[None, :]) / px[1])
+        # pairs within a centimetre stay one spot however close one looks
+        d[np.hypot(x[:, None] - x[None, :], y[:, None] - y[None, :]) < 0.01] = np.inf
+        apart = float(d.min())                      # the nearest two apart, in pixels
+        if not np.isfinite(apart):
+            return False
+        k = (2.5 * MARKER_RADIUS) / max(apart, 1e-9)   # how much closer to look
+        if k <= 1.0:
+            return False
+        (x0, x1), (y0, y1) = self.vb.viewRange()
+        cx, cy = float(np.mean(x)), float(np.mean(y))
+        hw, hh = (x1 - x0) / (2 * k), (y1 - y0) / (2 * k)
+        self.vb.setRange(xRange=(cx - hw, cx + hw), yRange=(cy - hh, cy + hh), padding=0)
+        return True
 
     # --- floor plan alignment -------------------------------------------------------------
     def begin_alignment(self):
