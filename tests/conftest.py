@@ -25,7 +25,9 @@ def _compiled_kernels():
     it. Plain Python is compared with the compiled form through `.py_func`, and the tests of
     the switch itself run in processes of their own (SIMS_NO_JIT, SIMS_JIT_MIN_ITEMS)."""
     from sims_core import _jit
+    from sims_core.processing.pipeline import warm_up
     _jit.activate()
+    warm_up()       # compiled now (an empty cache: once), not inside some test's wait
 
 
 @pytest.fixture(autouse=True)

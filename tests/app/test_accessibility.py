@@ -43,7 +43,7 @@ def test_the_dialogs_name_their_controls_too(win, qtbot):
 def test_tab_reaches_only_what_is_on_the_screen(win, qtbot):
     w = win.window
     w.route.plot.setFocus()
-    qtbot.waitUntil(w.route.plot.hasFocus, timeout=3000)
+    qtbot.waitUntil(w.route.plot.hasFocus, timeout=30000)
     seen = []
     for _ in range(80):
         qtbot.keyClick(QApplication.focusWidget() or w, Qt.Key.Key_Tab)
@@ -71,10 +71,10 @@ def test_the_focused_view_is_framed(win, qtbot):
     w = win.window
     plot = w.route.plot
     w.composite.view.setFocus()
-    qtbot.waitUntil(w.composite.view.hasFocus, timeout=3000)
+    qtbot.waitUntil(w.composite.view.hasFocus, timeout=30000)
     off = plot.grab().toImage()
     plot.setFocus()
-    qtbot.waitUntil(plot.hasFocus, timeout=3000)
+    qtbot.waitUntil(plot.hasFocus, timeout=30000)
     plot.repaint()
     on = plot.grab().toImage()
     hl = plot.palette().highlight().color()

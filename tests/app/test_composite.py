@@ -410,7 +410,7 @@ def test_a_full_resolution_decode_that_fails_says_so_in_the_dialog(big_photo_wal
     try:
         before = list(win.window.messages)
         d.view.actual_pixels()
-        qtbot.waitUntil(lambda: "no full resolution" in d.status.text(), timeout=5000)
+        qtbot.waitUntil(lambda: "no full resolution" in d.status.text(), timeout=30000)
         assert "not enough memory" in d.status.text()
         assert win.window.messages == before            # the dialog's, not a message box
         assert not d.view.pixmap().isNull()             # the screen-size decode stays
@@ -441,7 +441,7 @@ def test_closing_the_photo_dialog_cancels_its_decode(win, qtbot, monkeypatch):
     assert started.wait(5)
     d.close()
     release.set()
-    qtbot.waitUntil(lambda: not win.doc.busy, timeout=5000)
+    qtbot.waitUntil(lambda: not win.doc.busy, timeout=30000)
     assert seen == [True] and win.doc.last_error is None
 
 

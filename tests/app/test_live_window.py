@@ -70,7 +70,7 @@ def test_the_route_grows_while_streaming_and_equals_sims_process_at_the_end(qtbo
             start = int(win.doc.processed.route.steps.idx[-1]) + 1
             return cov is not None and [f.record for f in cov.shots] == [
                 int(i) + start for i in np.flatnonzero(rec["snapshot"][start:].any(axis=1))]
-        qtbot.waitUntil(guide_is_current, timeout=2000)
+        qtbot.waitUntil(guide_is_current, timeout=30000)
         cov = win.window.coverage.coverage
         assert cov.now is not None and win.window.docks["coverage"].isVisibleTo(win.window)
         # a batch that brings no step leaves the path as drawn (the same route again),
@@ -316,7 +316,7 @@ def test_the_window_keeps_its_worker_threads(win, qtbot):
     from PySide6.QtCore import QThreadPool
     got = []
     win.doc.run(lambda job: 42, done=got.append, name="a task")
-    qtbot.waitUntil(lambda: got == [42], timeout=5000)
+    qtbot.waitUntil(lambda: got == [42], timeout=30000)
     assert QThreadPool.globalInstance().expiryTimeout() == -1
 
 

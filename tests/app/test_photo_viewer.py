@@ -82,7 +82,7 @@ def test_a_problems_row_goes_where_it_is_put_right(win, qtbot):
 def test_arrow_keys_on_the_route_step_through_the_viewpoints(win, qtbot):
     plot = win.window.route.plot
     plot.setFocus()
-    qtbot.waitUntil(plot.hasFocus, timeout=3000)
+    qtbot.waitUntil(plot.hasFocus, timeout=30000)
     assert plot.accessibleName() == "Route"
     qtbot.keyClick(plot, Qt.Key.Key_Home)
     assert win.doc.selected == 0

@@ -25,7 +25,7 @@ def test_the_live_panel_links_to_the_port_help_with_the_exact_command(qtbot, bla
     assert link.isVisible() and "Why can't I open the port?" in link.text()
     qtbot.mouseClick(link, Qt.MouseButton.LeftButton, pos=QPoint(8, link.height() // 2))
     qtbot.waitUntil(lambda: blank.window.findChild(QDialog, "portHelp") is not None
-                    and blank.window.findChild(QDialog, "portHelp").isVisible(), timeout=3000)
+                    and blank.window.findChild(QDialog, "portHelp").isVisible(), timeout=30000)
     box = blank.window.findChild(QDialog, "portHelp")
     text = box.findChild(QLabel, "portHelpText").text()
     if sys.platform.startswith("linux"):

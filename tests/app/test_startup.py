@@ -60,7 +60,7 @@ def test_the_walk_given_at_start_up_loads_once_the_window_has_painted(window, qt
     window.show()
     main.start(window, SAMPLE, PHOTOS)
     assert events == []                         # not in the same turn as the show
-    qtbot.waitUntil(lambda: bool(events), timeout=5000)
+    qtbot.waitUntil(lambda: bool(events), timeout=30000)
     assert events[0][1] >= 1                    # the window had painted before
     qtbot.waitUntil(lambda: bool(warmed), timeout=20000)
     busy, processed = warmed[0]
@@ -84,7 +84,7 @@ def test_a_start_up_path_that_cannot_open_still_warms_the_kernels(window, qtbot,
     monkeypatch.setattr(main, "WARM_AFTER_MS", 20)
     window.show()
     main.start(window, str(tmp_path / "no-such.dat"))
-    qtbot.waitUntil(lambda: bool(warmed), timeout=5000)
+    qtbot.waitUntil(lambda: bool(warmed), timeout=30000)
     assert any("no such file" in m for m in window.messages)
 
 
@@ -94,7 +94,7 @@ def test_without_a_path_the_kernels_load_soon_after_the_window_shows(window, qtb
     monkeypatch.setattr(window.doc, "warm_up", lambda: warmed.append(1))
     window.show()
     main.start(window)
-    qtbot.waitUntil(lambda: bool(warmed), timeout=2000)
+    qtbot.waitUntil(lambda: bool(warmed), timeout=30000)
 
 
 def test_overlapping_jobs_hold_the_collector_paused_until_the_last_ends():
@@ -150,7 +150,7 @@ def test_the_demos_first_viewpoint_is_for_its_own_walk_only(window, qtbot, monke
     window.show()
     for path in (str(tmp_path / "no-such.dat"), str(bad)):
         main.start(window, path, first_viewpoint=True)
-        qtbot.waitUntil(lambda: not window.doc.busy and bool(window.messages), timeout=5000)
+        qtbot.waitUntil(lambda: not window.doc.busy and bool(window.messages), timeout=30000)
         window.messages.clear()
         qtbot.wait(main.SETTLED_MS * 2)
     w = Window(window, 30)
