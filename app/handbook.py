@@ -14,8 +14,8 @@ import re
 
 from PySide6.QtCore import QUrl, Qt
 from PySide6.QtGui import QTextDocument
-from PySide6.QtWidgets import (QDialog, QHBoxLayout, QLineEdit, QListWidget, QSplitter,
-                               QTextBrowser, QVBoxLayout, QWidget)
+from PySide6.QtWidgets import (QDialog, QHBoxLayout, QLineEdit, QListWidget, QPushButton,
+                               QSplitter, QTextBrowser, QVBoxLayout, QWidget)
 
 #: the README's sections from this heading on are the user's (up to DEVELOPER)
 FIRST = "## First run"
@@ -49,7 +49,23 @@ def guide_markdown() -> str:
     body = re.sub(r"\]\((?:\./)?resources/screenshots/([^)]+)\)",
                   lambda m: "](" + QUrl.fromLocalFile(os.path.join(shots, m.group(1)))
                   .toString() + ")", body)
-    return title + body
+    return title + re.sub(r"\[([^\]]*)\]\((?:\./)?docs/([^)#]+\.md)\)", _doc_link, body)
+
+
+#: the project's documents beside the README in a checkout (docs/*.md)
+DOCS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "docs")
+
+
+def _doc_link(m) -> str:
+    """A link to one of docs/*.md: the file itself where it is there (a checkout; it opens
+    in the handbook, Back returns), else its name as text (an installed SIMS ships the guide
+    without the project's documents)."""
+    text, name = m.group(1), m.group(2)
+    path = os.path.join(DOCS, name)
+    if os.path.isfile(path):
+        return f"[{text}]({QUrl.fromLocalFile(path).toString()})"
+    return f"{text} (docs/{name} in SIMS's source)" if text.strip("`") != f"docs/{name}" \
+        else f"{text} (in SIMS's source)"
 
 
 def headings(md: str) -> list:
@@ -76,8 +92,14 @@ class Handbook(QDialog):
         self.view = QTextBrowser()
         self.view.setObjectName("handbookText")
         self.view.setAccessibleName("Handbook")
-        self.view.setOpenExternalLinks(True)
+        self.view.setOpenExternalLinks(True)      # web links; a document opens here
         self.view.setMarkdown(self.md)
+        self.back = QPushButton("◀ Back")
+        self.back.setObjectName("handbookBack")
+        self.back.setAccessibleName("Back to the handbook")
+        self.back.setEnabled(False)
+        self.back.clicked.connect(self.go_back)
+        self.view.sourceChanged.connect(self._opened)
         self._fit_images(820)
         self.contents = QListWidget()
         self.contents.setObjectName("handbookContents")
@@ -96,6 +118,7 @@ class Handbook(QDialog):
         ll.setContentsMargins(0, 0, 0, 0)
         ll.addWidget(self.search)
         ll.addWidget(self.contents)
+        ll.addWidget(self.back)
         split = QSplitter()
         split.addWidget(left)
         split.addWidget(self.view)
@@ -129,6 +152,28 @@ class Handbook(QDialog):
                         cur.setCharFormat(img)
                 it += 1
             block = block.next()
+
+    def _image_width(self) -> int:
+        """The widest a picture may be: the text's width once shown, else 720 px."""
+        w = self.view.viewport().width() - 24
+        return w if self.isVisible() and w > 200 else 720
+
+    def _opened(self, url) -> None:
+        """A document opened from its link: its pictures fit as the guide's do."""
+        self.back.setEnabled(not url.isEmpty())
+        if not url.isEmpty():
+            self._fit_images(self._image_width())
+
+    def go_back(self) -> None:
+        """From a document opened by its link back to where the handbook was."""
+        if self.view.isBackwardAvailable():           # one document to another before
+            self.view.backward()
+            return
+        self.view.clearHistory()                      # the handbook itself again
+        self.view.setSource(QUrl())
+        self.view.setMarkdown(self.md)
+        self._fit_images(self._image_width())
+        self.back.setEnabled(False)
 
     def go(self, row: int) -> None:
         """Scroll to section `row` of the contents."""

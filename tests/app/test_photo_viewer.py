@@ -152,4 +152,23 @@ def test_the_handbook_opens_inside_the_app_with_its_pictures(win, qtbot):
     assert hb.view.textCursor().selectedText() == "Save the session"
     hb.search.setText("Locate")
     assert hb.find_next() and hb.view.textCursor().selectedText() == "Locate"
+    # a link to one of the project's documents opens it in the handbook; Back returns
+    docs = re.findall(r"\]\((file://[^)]+/docs/[^)]+\.md)\)", hb.md)
+    assert docs and all(os.path.isfile(QUrl(u).toLocalFile()) for u in docs)
+    assert "](docs/" not in hb.md                      # no link left that leads nowhere
+    hb.view.setSource(QUrl(docs[0]))
+    assert "Correcting the route" in hb.view.document().toPlainText()
+    assert hb.back.isEnabled()
+    hb.back.click()
+    assert "A tour of the window" in hb.view.document().toPlainText()
     hb.close()
+
+
+def test_the_handbook_of_an_installed_sims_names_the_documents_it_does_not_ship(
+        monkeypatch, tmp_path):
+    from app import handbook
+    monkeypatch.setattr(handbook, "DOCS", str(tmp_path))      # no docs/ beside the package
+    md = handbook.guide_markdown()
+    assert "](docs/" not in md and "/docs/" not in md
+    assert "docs/route-correction.md in SIMS's source" in md or \
+        "(in SIMS's source)" in md
