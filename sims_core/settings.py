@@ -196,6 +196,12 @@ class Settings:
                                   "heading follows it with this time constant while the "
                                   "walker moves (a bias makes it grow slowly), and stands "
                                   "still at rest", "s", 0, 1e6, lo_open=True, own=True)
+    adaptive_compass_lag_s: float | str = field(default="auto", metadata=dict(
+        doc="adaptive: how far the compass trails the heading in a turn (its own "
+            "averaging): it is compared with the heading that long ago (compass + lag × "
+            "rate), or 'auto' to find the lag from the walk, from how the compass's "
+            "disagreement with the gyro follows the rate", unit="s", lo=0, hi=5, auto=True,
+        own=True))
     adaptive_smooth_s: float = _f(60.0, "adaptive: the walk is filtered backwards too, from "
                                   "where the forward pass ended, and the two averaged; the "
                                   "forward pass weighs in over this long from the walk's "

@@ -22,7 +22,7 @@ from .test_heading import synthetic_walk
 S = preset("thesis")      # the thesis's base: each test names the method it looks at
 #: the adaptive kernel's forward pass alone (what a live filter gives): the tests of its
 #: mechanisms look at it; the walk filtered both ways has tests of its own below
-FWD = S.replace(adaptive_smooth_s=0.0)
+FWD = S.replace(adaptive_smooth_s=0.0, adaptive_compass_lag_s=0.0)
 
 
 @pytest.fixture(scope="module")
@@ -76,7 +76,7 @@ def test_toggle_reads_the_rate_by_default_and_the_change_when_asked(walk):
 def test_adaptive_live_equals_batch(walk, chunks):
     w = walk[0]
     batch = H.heading_series(w, FWD, "adaptive")
-    f = H.AdaptiveHeading(S)
+    f = H.AdaptiveHeading(FWD)
     out, i, k = [], 0, 0
     while i < len(w):
         n = chunks[k % len(chunks)]
@@ -405,3 +405,35 @@ def test_live_processing_of_the_walk_filtered_both_ways_equals_process(walk):
         np.testing.assert_array_equal(live.result().heading, process(part, s, "adaptive").heading)
     assert not np.array_equal(process(w, s, "adaptive").heading,
                               process(w, s.replace(adaptive_smooth_s=0.0), "adaptive").heading)
+
+
+def test_the_compass_lag_is_found_from_the_walk_and_taken_out():
+    """A compass that trails the heading by 0.25 s (its own averaging) on a walk turning
+    one way: the lag is found from how the compass's disagreement with the gyro follows the
+    rate, and the heading does not trail by lag × rate in every turn."""
+    from sims_core.processing.heading.adaptive import compass_lag
+    n, hz, L = 30 * 240, 30.0, 0.25
+    t = np.arange(n) / hz
+    turning = (np.floor(t / 6.0) % 2) == 1                 # 6 s straight, 6 s turning
+    rate = np.where(turning, 15.0, 0.0)                     # °/s, clockwise: laps one way
+    h = 40.0 + np.cumsum(rate) / hz
+    lagged = np.empty(n)                                    # a first-order lag of L
+    lagged[0] = h[0]
+    a = (1 / hz) / (L + 1 / hz)
+    for k in range(1, n):
+        lagged[k] = lagged[k - 1] + a * (h[k] - lagged[k - 1])
+    syn = synthetic_walk(h, bias=0.0)
+    syn.records["compass_heading"] = np.mod(lagged, 360.0)
+    syn.records["acc_z"] = -1.1                             # walking
+    p = H.prepare(syn, S.replace(gyro_bias=0.0))
+    found = compass_lag(p.compass, p.rate, p.dt)
+    assert found == pytest.approx(L, abs=0.03)
+    s = S.replace(gyro_bias=0.0, adaptive_smooth_s=0.0)
+    err = {lag: float(np.sqrt(np.mean(H.wrap180(H.heading_series(
+        syn, s.replace(adaptive_compass_lag_s=lag), "adaptive") - h)[n // 2:] ** 2)))
+        for lag in (0.0, "auto")}
+    assert err["auto"] < 0.3 * err[0.0]
+    # a compass that does not trail: nothing is found, nothing moved
+    syn.records["compass_heading"] = np.mod(h, 360.0)
+    p = H.prepare(syn, S.replace(gyro_bias=0.0))
+    assert compass_lag(p.compass, p.rate, p.dt) < 0.02

@@ -27,7 +27,7 @@ from ..conftest import T0
 
 DEFAULT = preset("thesis")     # the thesis's constants: its −5.2 °/s offset, unit strides
 #: ... with the adaptive heading filtered forwards only, as a live filter is
-FORWARD = DEFAULT.replace(adaptive_smooth_s=0.0)
+FORWARD = DEFAULT.replace(adaptive_smooth_s=0.0, adaptive_compass_lag_s=0.2)   # its lag
 
 
 # --- fixtures -----------------------------------------------------------------------------
@@ -462,7 +462,8 @@ def test_chunked_live_filters_equal_the_batch_series(damaged, sim1, cuts):
     edges = sorted({0, n, *[c * n // 1000 for c in cuts]})
     s = sim1["settings"]
     for method in METHODS:
-        batch = H.heading_series(walk, s.replace(adaptive_smooth_s=0.0), method)
+        batch = H.heading_series(walk, s.replace(adaptive_smooth_s=0.0,
+                                                 adaptive_compass_lag_s=0.2), method)
         f = H.HeadingFilter(method, s, bias=H.effective_gyro_bias(walk, s))
         parts = [f.run_records(walk.records[a:b], walk.dt_s[a:b])
                  for a, b in zip(edges[:-1], edges[1:])]

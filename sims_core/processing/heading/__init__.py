@@ -86,9 +86,10 @@ def _series(method, p, settings, source) -> np.ndarray:
 
 def continuable(method: str, settings) -> bool:
     """Whether a live filter over the records as they come gives `heading_series` of the
-    walk so far (every method but the adaptive one filtered both ways, whose heading also
-    depends on where the walk so far ends)."""
-    return not (method == "adaptive" and settings.adaptive_smooth_s > 0)
+    walk so far (every method but the adaptive one filtered both ways or with its compass
+    lag found from the walk, whose heading also depends on where the walk so far ends)."""
+    return not (method == "adaptive" and (settings.adaptive_smooth_s > 0
+                                          or settings.adaptive_compass_lag_s == "auto"))
 
 
 def heading_series(walk, settings, method: str | None = None, *, bias=None) -> np.ndarray:

@@ -55,6 +55,17 @@ FIELD-NOTES are Fusion/imufusion and VQF):
   and the dip alone, which the gate cannot see; Fusion rejects a compass that disagrees
   with its prediction likewise) is not followed, and the gyro holds the heading.
 
+The compass's lag (`compass_for`): the HMC6343 averages before each output, so through a
+turn it trails the heading by its averaging time L, and on laps that turn one way the
+correction then pulls the heading back by L × the turn rate every corner. The compass is
+compared with the heading L ago, which is the same as moving the compass forward by
+L × rate (rate: the gyro's); L is `adaptive_compass_lag_s`, or found from the walk
+(`compass_lag`): the compass's disagreement with the integrated gyro and the rate, both
+with their 20-second means taken out (the bias's drift and the iron's slow errors), the one
+regressed on the other. On the accuracy set (a lag of 0.15-0.3 s simulated) this took the
+heading error from 3.1° to 2.2° rms (docs/accuracy.md); on the real gait trials, whose
+compass is no averaging chip's, it finds 0-0.16 s.
+
 Both ways (`smooth`, after the walk): a causal filter settles at the walk's start, where
 it has nothing learnt yet (the compass's usual disagreement, the bias, the field), and there
 it follows whatever the compass says: steel at the first photo spot turned the start of
@@ -342,6 +353,71 @@ def smooth(c, w, dt, anorm, mnorm, sdip, g, prm, end, forward, smooth_s, t_s=Non
 
 def smoothed_series(p, settings, end, forward) -> np.ndarray:
     """`smooth` on a prepared walk (`filters.Prepared`) with the settings' constants."""
-    return smooth(p.compass, p.rate, p.dt, p.anorm, p.mnorm, p.sdip, p.gangle,
-                  adaptive_params(settings), end, forward, float(settings.adaptive_smooth_s),
-                  p.t_s)
+    return smooth(compass_for(p.compass, p.rate, p.dt, settings, usable(p)), p.rate, p.dt,
+                  p.anorm,
+                  p.mnorm, p.sdip, p.gangle, adaptive_params(settings), end, forward,
+                  float(settings.adaptive_smooth_s), p.t_s)
+
+
+#: `compass_lag`: the means taken out over this long (s) before the regression
+LAG_WINDOW_S = 20.0
+#: ... and the lag found is kept within these bounds (s)
+LAG_RANGE_S = (0.0, 1.0)
+#: a live filter, which cannot look at the whole walk, takes this for adaptive_compass_lag_s
+#: = auto (about what the accuracy set's walks give)
+DEFAULT_COMPASS_LAG_S = 0.2
+
+
+def _moving_mean(x: np.ndarray, n: int) -> np.ndarray:
+    """The centred mean of x over n samples (fewer at the ends)."""
+    c = np.concatenate(([0.0], np.cumsum(x)))
+    k = np.arange(len(x))
+    lo, hi = np.maximum(k - n // 2, 0), np.minimum(k + n // 2 + 1, len(x))
+    return (c[hi] - c[lo]) / (hi - lo)
+
+
+def compass_lag(compass, rate, dt, usable=None) -> float:
+    """How far the compass trails the gyro in turns (s), from the walk (module docstring);
+    0 where the walk does not turn enough to tell. usable: the records the kernel uses
+    (default: those with a compass, a rate and an interval)."""
+    compass, rate, dt = (np.asarray(a, dtype=np.float64) for a in (compass, rate, dt))
+    ok = np.isfinite(compass) & np.isfinite(rate) & np.isfinite(dt)
+    if usable is not None:
+        ok &= usable
+    valid = np.isfinite(dt) & (dt > 0.0)
+    step = np.where(valid, dt, 0.0)
+    if ok.sum() < 16 or not np.any(step > 0):
+        return 0.0
+    c, w = compass[ok], rate[ok]
+    # each used record's interval since the one used before it, as the kernel takes it: a
+    # skipped record's carried over, none across a pause
+    t = np.cumsum(step)[ok]
+    pauses = np.cumsum(~valid)[ok]
+    h = np.diff(t, prepend=t[0])
+    h[np.diff(pauses, prepend=pauses[0]) > 0] = 0.0
+    g = np.cumsum(w * h)                              # the gyro's own heading change
+    d = np.degrees(np.unwrap(np.radians(c - g)))      # compass − gyro, continuous
+    if not np.any(h > 0.0):
+        return 0.0
+    n = max(3, int(round(LAG_WINDOW_S / float(np.median(h[h > 0.0])))))
+    dh, wh = d - _moving_mean(d, n), w - _moving_mean(w, n)
+    den = float(np.sum(wh * wh))
+    if den <= 0.0:
+        return 0.0
+    return float(np.clip(-float(np.sum(dh * wh)) / den, *LAG_RANGE_S))
+
+
+def usable(p) -> np.ndarray:
+    """The records of a prepared walk the kernel uses (every input finite)."""
+    return (np.isfinite(p.compass) & np.isfinite(p.rate) & np.isfinite(p.dt)
+            & np.isfinite(p.anorm) & np.isfinite(p.mnorm) & np.isfinite(p.sdip))
+
+
+def compass_for(compass, rate, dt, settings, usable=None) -> np.ndarray:
+    """The compass the adaptive kernel compares with: moved forward by its lag × the rate
+    (`adaptive_compass_lag_s`, or found from these records for 'auto')."""
+    lag = settings.adaptive_compass_lag_s
+    lag = compass_lag(compass, rate, dt, usable) if lag == "auto" else float(lag)
+    if lag == 0.0:
+        return compass
+    return np.ascontiguousarray(np.mod(compass + lag * rate, 360.0))

@@ -322,9 +322,9 @@ def run_method(method: str, p: Prepared, settings, state: np.ndarray) -> np.ndar
         compensating_kernel(p.compass, p.rate, p.dt, p.anorm, p.mnorm, float(s.comp_field),
                             float(s.comp_c), state, out)
     elif method == "adaptive":
-        from .adaptive import adaptive_kernel, adaptive_params
-        adaptive_kernel(p.compass, p.rate, p.dt, p.anorm, p.mnorm, p.sdip, p.gangle,
-                        adaptive_params(s), state, out)
+        from .adaptive import adaptive_kernel, adaptive_params, compass_for, usable
+        adaptive_kernel(compass_for(p.compass, p.rate, p.dt, s, usable(p)), p.rate, p.dt,
+                        p.anorm, p.mnorm, p.sdip, p.gangle, adaptive_params(s), state, out)
     else:
         raise SimsError(f"unknown heading method {method!r}: choose one of "
                         + ", ".join(METHODS))
@@ -368,6 +368,12 @@ class HeadingFilter:
                 self.note = ("gyro_bias=auto needs the whole walk; the live filter uses the "
                              f"default offset {DEFAULT_GYRO_BIAS:g} °/s")
         self.gyro_bias = float(bias)
+        if self.method == "adaptive" and self.settings.adaptive_compass_lag_s == "auto":
+            from .adaptive import DEFAULT_COMPASS_LAG_S
+            self.settings = self.settings.replace(adaptive_compass_lag_s=DEFAULT_COMPASS_LAG_S)
+            lag = (f"adaptive_compass_lag_s=auto needs the whole walk; the live filter takes "
+                   f"{DEFAULT_COMPASS_LAG_S:g} s")
+            self.note = f"{self.note}; {lag}" if self.note else lag
         self.calibration = (calibration if calibration is not None
                             else load_calibration(self.settings))
         self.state = new_state(self.method)
