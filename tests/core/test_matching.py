@@ -3,6 +3,7 @@ one-to-one pairs, everything unmatched reported, and the `sims process` JSON fie
 from __future__ import annotations
 
 import json
+import math
 import os
 import shutil
 
@@ -434,3 +435,81 @@ def test_thousands_of_other_photos_a_minute_apart_leave_the_true_matches(tmp_pat
     m = match_photos(walk, photos)
     assert m.matched == 30 and m.chance < 1e-6
     assert sorted(p.name for _r, p in m.pairs) == [f"W{k:02d}.JPG" for k in range(30)]
+
+
+def test_the_tolerance_is_in_seconds_on_either_side_of_the_photos_time():
+    """A snapshot 0.3 s from where a photo's time puts it (shutter lag, a clock that
+    drifted): matched within a 0.5 s tolerance, not within 0.2 s; the photos' times to the
+    hundredth (SubSecTime), so only the tolerance decides."""
+    offset = 1_000_000.0
+    snaps = [3.0, 10.0, 17.0, 24.0, 31.0]
+    walk, idx = walk_with_snapshots(snaps)
+    photos = [photo_at(f"SAM_{k:04d}.JPG", t + 0.3, offset, subsec=True)
+              for k, t in enumerate(snaps, 1)]
+    wide = match_photos(walk, photos, PhotoOptions(offset_s=offset, tolerance_s=0.5))
+    narrow = match_photos(walk, photos, PhotoOptions(offset_s=offset, tolerance_s=0.2))
+    assert [r for r, _p in wide.pairs] == idx
+    assert narrow.pairs == []
+    # and the photos are kept in the match, in time order, whether paired or not
+    assert [p.name for p in narrow.photos] == [p.name for p in photos]
+
+
+@pytest.mark.parametrize("seconds,want", [
+    (0.0, "+0 d 00:00:00.000"),
+    (3723.25, "+0 d 01:02:03.250"),
+    (-3723.25, "-0 d 01:02:03.250"),
+    (86_400 * 400 + 59.25, "+400 d 00:00:59.250 (≈1.1 years)"),
+    (86_400 * 364, "+364 d 00:00:00.000"),                           # under a year: no years
+])
+def test_a_clock_offset_reads_as_days_and_time(seconds, want):
+    from sims_core.photos.matching import _span
+    assert _span(seconds) == want
+
+
+@pytest.mark.parametrize("expected,want", [(0.0, "never"), (1e-6, "1 time in 1000001"),   # 1 / (1 - e^-x)
+                                           (math.log(2.0), "1 time in 2"),
+                                           (math.log(4.0 / 3.0), "1 time in 4"),
+                                           (50.0, "1 time in 2")])
+def test_the_chance_is_said_as_one_time_in_n(expected, want):
+    from sims_core.photos.matching import _one_in
+    assert _one_in(expected) == want
+
+
+def test_one_photo_lines_up_with_any_snapshot_by_chance():
+    """k = 1: any photo with any snapshot is an alignment (n_photos x n_snapshots of them);
+    k = 0 or more photos than there are: none."""
+    assert chance_alignments(3, 12, 1, 0.5, 300.0) == pytest.approx(36.0)
+    assert chance_alignments(3, 12, 1, 0.0, 300.0) == 36.0
+    assert chance_alignments(3, 12, 0, 0.5, 300.0) == 0.0
+    assert chance_alignments(3, 12, 4, 0.5, 300.0) == 0.0
+    assert chance_alignments(12, 3, 4, 0.5, 300.0) == 0.0
+    # two of three photos with a dozen snapshots: q = 1/600, C(3,2) C(12,2) (2q - q^2)
+    q = 0.5 / 300.0
+    assert chance_alignments(3, 12, 2, 0.5, 300.0) == pytest.approx(3 * 66 * (2 * q - q * q))
+    # a window as wide as the walk: every alignment
+    assert chance_alignments(3, 12, 2, 300.0, 300.0) == pytest.approx(3 * 66)
+
+
+def test_the_match_as_json_has_the_keys_of_spec_4_and_its_figures_to_a_tenth_of_a_ms():
+    offset = 1_000_000.0
+    snaps = [3.0123456, 10.0123456, 17.0123456, 24.0123456]
+    walk, idx = walk_with_snapshots(snaps)
+    photos = [photo_at(f"SAM_{k:04d}.JPG", t + 0.3, offset, subsec=True)
+              for k, t in enumerate(snaps, 1)]
+    m = match_photos(walk, photos, PhotoOptions(offset_s=offset, tolerance_s=0.5))
+    js = m.to_json()
+    assert set(js) == {"offset_s", "matched", "unmatched_photos", "unmatched_snapshots",
+                       "method", "residual_s", "problems", "notes", "tolerance_s", "chance",
+                       "confidence", "offset_range_s", "pairs"}
+    assert js["tolerance_s"] == 0.5 and js["matched"] == 4
+    assert [set(p) for p in js["pairs"]] == [{"record", "file", "residual_s"}] * 4
+    assert [p["record"] for p in js["pairs"]] == idx
+    assert [p["file"] for p in js["pairs"]] == [p.name for p in photos]
+    for p, e in zip(js["pairs"], m.residuals):
+        assert p["residual_s"] == round(e, 4) and p["residual_s"] != round(e, 5)
+    assert js["residual_s"] == round(m.residual_s, 4) != round(m.residual_s, 5)
+    assert js["offset_range_s"] is None                 # a given offset has no range
+    est = match_photos(walk, photos, PhotoOptions(tolerance_s=0.5)).to_json()
+    lo, hi = est["offset_range_s"]
+    assert lo < offset + 0.3 < hi and lo == round(lo, 4) and hi == round(hi, 4)
+    assert est["method"] == "estimated" and js["method"] == "manual"
