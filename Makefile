@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: setup run test test-random system-deps bench sample clean screenshots bundle bundle-check
+.PHONY: setup run test test-random mutation system-deps bench sample clean screenshots bundle bundle-check
 
 setup: $(STAMP)
 
@@ -35,6 +35,16 @@ test: setup system-deps
 
 test-random: setup system-deps
 	$(BIN)/python -m pytest -n 2
+
+# mutation testing of the core's critical modules ([tool.mutmut] in pyproject.toml), with
+# the kernels in plain Python so that each mutant runs; not part of make test (hours for
+# all of them: MODULES=sims_core.photos.matching runs one). Scores: docs/testing.md
+MODULES ?=
+mutation: setup
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check 'mutmut>=3.3,<4'
+	rm -rf mutants
+	SIMS_NO_JIT=1 $(BIN)/mutmut run --max-children 2 $(if $(MODULES),"$(MODULES)*")
+	$(BIN)/mutmut results
 
 bench: setup
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[test,bench]'
