@@ -377,12 +377,11 @@ class RouteView(QWidget):
                 self.status.emit(f"Viewpoints {sel + 1} and {i + 1}: Same place as (Route "
                                  f"constraints) says they are one spot")
                 return True
+            self.doc.select_viewpoint(i)
             heap = next((g for g in self.markers.last_clusters if i in g), None)
             if heap is not None and self.zoom_to_heap(heap):
                 self.status.emit(f"{len(heap)} viewpoints lie on that spot: zoomed in so that "
                                  f"each can be clicked")
-                return True
-            self.doc.select_viewpoint(i)
             return True
         return False
 

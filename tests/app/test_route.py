@@ -525,8 +525,9 @@ def test_markers_on_one_spot_show_a_count_and_markers_apart_their_numbers(win, q
 
 
 def test_a_click_on_a_heap_zooms_in_until_its_markers_stand_apart(win, qtbot):
-    """A heap of markers cannot be clicked one by one: a click on it zooms in (digiKam's
-    map does so with a cluster), and then each marker is its own and a click selects it."""
+    """A heap of markers cannot be clicked one by one: a click on it selects the marker
+    under it and zooms in (digiKam's map does so with a cluster), and then each marker is
+    its own."""
     from PySide6.QtCore import QPointF
     view = win.window.route
     view.fit()
@@ -535,12 +536,11 @@ def test_a_click_on_a_heap_zooms_in_until_its_markers_stand_apart(win, qtbot):
     heap = max(view.markers.last_clusters, key=len)
     top = heap[-1]
     before = view.vb.viewRange()
-    selected = win.doc.selected
     pt = QPointF(float(view._mx[top]), float(view._my[top]))
     assert view._clicked(pt)
     after = view.vb.viewRange()
     assert after[0][1] - after[0][0] < 0.9 * (before[0][1] - before[0][0])
-    assert win.doc.selected == selected                 # a zoom, not a selection
+    assert win.doc.selected == view.marker_at(pt) == top   # selected, and zoomed
     view.plot.viewport().repaint()
     still = [g for g in view.markers.last_clusters if set(g) & set(heap)]
     assert sum(len(g) for g in still) < len(heap)       # some stand apart now
