@@ -495,15 +495,8 @@ def heading_table(walk, plan: Plan) -> np.ndarray:
                 hf.compensating_kernel(c, w, dt, p.anorm, p.mnorm, float(s.comp_field),
                                        float(s.comp_c), st, out[j])
             elif method == "adaptive":
-                from ..processing.heading.adaptive import (adaptive_kernel, adaptive_params,
-                                                           compass_for, smooth)
-                prm = adaptive_params(s)
-                ok = (np.isfinite(c) & np.isfinite(w) & np.isfinite(dt) & np.isfinite(p.anorm)
-                      & np.isfinite(p.mnorm) & np.isfinite(p.sdip))
-                ca = compass_for(c, w, dt, s, ok)
-                adaptive_kernel(ca, w, dt, p.anorm, p.mnorm, p.sdip, p.gangle, prm, st, out[j])
-                out[j] = smooth(ca, w, dt, p.anorm, p.mnorm, p.sdip, p.gangle, prm, st,
-                                out[j], float(s.adaptive_smooth_s), p.t_s)
+                from ..processing.heading.adaptive import whole_walk
+                out[j] = whole_walk(c, w, dt, p.anorm, p.mnorm, p.sdip, p.gangle, s, p.t_s)
             else:
                 raise SimsError(f"unknown heading method {method!r}")
     for j in range(len(sv)):

@@ -72,15 +72,16 @@ def compass_problem(walk) -> str | None:
 
 
 def _series(method, p, settings, source) -> np.ndarray:
-    state = new_state(method)
-    out = run_method(method, p, settings, state)
+    if method == "adaptive":        # the walk is whole: filtered both ways
+        from .adaptive import whole_walk
+        out = whole_walk(p.compass, p.rate, p.dt, p.anorm, p.mnorm, p.sdip, p.gangle,
+                         settings, p.t_s)
+    else:
+        out = run_method(method, p, settings, new_state(method))
     if len(out) and not np.isfinite(out[-1]):
         what = "magnetometer reading" if method == "compass2d" else "compass heading"
         raise SimsError(f"{source}: no record has a usable {what}; cannot give a "
                         f"{method} heading")
-    if method == "adaptive":        # the walk is whole: filtered both ways
-        from .adaptive import smoothed_series
-        out = smoothed_series(p, settings, state, out)
     return fill_leading(out)
 
 

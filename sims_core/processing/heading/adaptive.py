@@ -307,13 +307,14 @@ def _backward_state(end: np.ndarray, g_last: float, tau: float) -> np.ndarray:
     return s
 
 
-def smooth(c, w, dt, anorm, mnorm, sdip, g, prm, end, forward, smooth_s, t_s=None
-           ) -> np.ndarray:
+def smooth(c, w, dt, anorm, mnorm, sdip, g, prm, end, forward, smooth_s, t_s=None,
+           used=None) -> np.ndarray:
     """The forward pass `forward` (whose kernel ended in state `end`) averaged with a
     backward pass over the same records (module docstring): a new array, NaN where the
     forward pass had not started, and a record the kernel skipped holding the value before
     it, as the forward pass holds it. t_s: the records' times (default: the intervals
-    summed). `smooth_s` <= 0 or a walk too short: `forward` as it is."""
+    summed); used: the records the kernel uses (`_usable`, when already known). `smooth_s`
+    <= 0 or a walk too short: `forward` as it is."""
     n = len(forward)
     ok = np.flatnonzero(np.isfinite(forward))
     if smooth_s <= 0.0 or n < 3 or len(ok) == 0 or end[INIT] == 0.0:
@@ -343,20 +344,26 @@ def smooth(c, w, dt, anorm, mnorm, sdip, g, prm, end, forward, smooth_s, t_s=Non
     d = np.mod(b[seg] - forward[seg] + 180.0, 360.0) - 180.0
     d = np.where(np.isfinite(d), d, 0.0)        # a record the backward pass skipped
     out[seg] = forward[seg] + d / (1.0 + w_f[seg])
-    usable = (np.isfinite(c) & np.isfinite(w) & np.isfinite(dt) & np.isfinite(anorm)
-              & np.isfinite(mnorm) & np.isfinite(sdip))
-    skipped = np.flatnonzero(~usable[k0 + 1:]) + k0 + 1
+    if used is None:
+        used = _usable(c, w, dt, anorm, mnorm, sdip)
+    skipped = np.flatnonzero(~used[k0 + 1:]) + k0 + 1
     for k in skipped.tolist():              # held, as the forward pass holds it
         out[k] = out[k - 1]
     return out
 
 
-def smoothed_series(p, settings, end, forward) -> np.ndarray:
-    """`smooth` on a prepared walk (`filters.Prepared`) with the settings' constants."""
-    return smooth(compass_for(p.compass, p.rate, p.dt, settings, usable(p)), p.rate, p.dt,
-                  p.anorm,
-                  p.mnorm, p.sdip, p.gangle, adaptive_params(settings), end, forward,
-                  float(settings.adaptive_smooth_s), p.t_s)
+def whole_walk(c, w, dt, anorm, mnorm, sdip, g, settings, t_s=None) -> np.ndarray:
+    """The adaptive heading of a whole walk (the batch series): the compass's lag taken
+    out (found once), the kernel's forward pass, and that averaged with the backward pass
+    (`smooth`). NaN where the forward pass had not started, as the kernel leaves it."""
+    ok = _usable(c, w, dt, anorm, mnorm, sdip)
+    ca = compass_for(c, w, dt, settings, ok)
+    prm = adaptive_params(settings)
+    end = np.zeros(A_STATE_LEN)
+    forward = np.empty(len(c))
+    adaptive_kernel(ca, w, dt, anorm, mnorm, sdip, g, prm, end, forward)
+    return smooth(ca, w, dt, anorm, mnorm, sdip, g, prm, end, forward,
+                  float(settings.adaptive_smooth_s), t_s, ok)
 
 
 #: `compass_lag`: the means taken out over this long (s) before the regression
@@ -407,10 +414,15 @@ def compass_lag(compass, rate, dt, usable=None) -> float:
     return float(np.clip(-float(np.sum(dh * wh)) / den, *LAG_RANGE_S))
 
 
+def _usable(c, w, dt, anorm, mnorm, sdip) -> np.ndarray:
+    """The records the kernel uses (every input finite)."""
+    return (np.isfinite(c) & np.isfinite(w) & np.isfinite(dt) & np.isfinite(anorm)
+            & np.isfinite(mnorm) & np.isfinite(sdip))
+
+
 def usable(p) -> np.ndarray:
-    """The records of a prepared walk the kernel uses (every input finite)."""
-    return (np.isfinite(p.compass) & np.isfinite(p.rate) & np.isfinite(p.dt)
-            & np.isfinite(p.anorm) & np.isfinite(p.mnorm) & np.isfinite(p.sdip))
+    """`_usable` of a prepared walk (`filters.Prepared`)."""
+    return _usable(p.compass, p.rate, p.dt, p.anorm, p.mnorm, p.sdip)
 
 
 def compass_for(compass, rate, dt, settings, usable=None) -> np.ndarray:
