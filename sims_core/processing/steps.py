@@ -341,6 +341,20 @@ def _cadence_period(x, t):
     return float((lo + first) * dt)
 
 
+def _first_at_or_below(x: np.ndarray, level: float) -> int | None:
+    """The first index where x <= level, or None: looked for in growing windows, since a
+    lobe ends within a second or so and x may run to the walk's end (the whole walk at
+    once: comparing all of it for each small lobe took 37 s on an 8.8-hour walk)."""
+    start, n = 0, 256
+    while start < len(x):
+        hit = np.flatnonzero(x[start:start + n] <= level)
+        if len(hit):
+            return start + int(hit[0])
+        start += n
+        n *= 4
+    return None
+
+
 def _clean(x):
     """Non-finite samples (a damaged CSV) count as the signal's resting level."""
     bad = ~np.isfinite(x)
@@ -447,11 +461,12 @@ class StepDetector:
         for j, idx in self._waiting:
             c = cal.signals[j]
             x = self._buf_x[j][idx - self._buf0:]
-            ends = np.flatnonzero(x <= c.rest)
-            if len(ends) == 0 and not final:
+            k = _first_at_or_below(x, c.rest)
+            if k is None and not final:
                 still.append((j, idx))
                 continue
-            k = int(ends[0]) if len(ends) else len(x)
+            if k is None:
+                k = len(x)
             if float(x[:max(k, 1)].max()) >= c.rest + c.threshold:
                 continue                                   # a full swing: a step
             i0 = idx - self._buf0
