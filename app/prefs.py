@@ -62,6 +62,24 @@ def add_recent(path: str) -> list:
     return items[:MAX_RECENT]
 
 
+def _log_key(log: str) -> str:
+    """A log path as a QSettings key (its slashes would nest groups)."""
+    import hashlib
+    return "photos/" + hashlib.sha1(os.path.abspath(log).encode()).hexdigest()
+
+
+def photos_for(log: str) -> str | None:
+    """The photo folder the user chose for this walk log before (Photos ▸ Open photo
+    folder), if it is still there: a capture's photos, or a walk whose photos are not
+    beside it, come back with it from Open recent instead of being added again."""
+    v = get(_log_key(log))
+    return v if isinstance(v, str) and os.path.isdir(v) else None
+
+
+def set_photos_for(log: str, folder: str) -> None:
+    put(_log_key(log), os.path.abspath(folder))
+
+
 def dark() -> bool:
     return str(get("view/dark", "false")).lower() == "true"
 

@@ -500,6 +500,8 @@ class MainWindow(QMainWindow):
         if path:            # written to disk a turn later, out of the walk's first paint
             self.doc.later(lambda: self._remember(path), 50)
         note, self._settings_note = getattr(self, "_settings_note", None), None
+        photos_note, self._photos_note = getattr(self, "_photos_note", None), None
+        note = "; ".join(n for n in (note, photos_note) if n)
         if note:
             self.statusBar().showMessage(note, 20000)
 
@@ -618,6 +620,11 @@ class MainWindow(QMainWindow):
                                        "ones tuned on the last walk are kept in its session "
                                        "(Settings ▸ Keep these settings for the next walk "
                                        "carries them over)")
+        if photos is None:
+            photos = prefs.photos_for(log)
+            if photos:
+                self._photos_note = (f"Photos from {photos}, the folder chosen for this "
+                                     f"walk before (Photos ▸ Open photo folder changes it)")
         return self.doc.open(log, photos, settings)
 
     def apply_preset(self, name: str):
@@ -875,12 +882,19 @@ class MainWindow(QMainWindow):
         path = QFileDialog.getExistingDirectory(self, "The walk's photos", self._last_dir())
         if path:
             self.open_photos(path)
+        return path or None
 
     def open_photos(self, folder: str):
+        """The walk's photos from `folder`; remembered for this walk, so that opening it
+        again (a capture from Open recent) brings them back."""
         try:
-            return self.doc.open(self.doc.log_path, folder)     # its own clock offset
+            task = self.doc.open(self.doc.log_path, folder)     # its own clock offset
         except SimsError as e:
             self.show_error(str(e))
+            return None
+        if self.doc.log_path and not discover.photos_beside(self.doc.log_path):
+            prefs.set_photos_for(self.doc.log_path, folder)
+        return task
 
     def _last_dir(self):
         return str(prefs.get("paths/last", os.path.expanduser("~")))

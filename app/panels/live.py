@@ -95,6 +95,14 @@ class LivePanel(QWidget):
         brow.addWidget(self.connect_btn)
         brow.addWidget(self.disconnect_btn)
         lay.addLayout(brow)
+        # a capture closed: its photos are on the camera's card, which only the user can
+        # point at; chosen once, they come back with the capture (prefs.photos_for)
+        self.photos_btn = QPushButton("Add the capture's photos…")
+        self.photos_btn.setToolTip("Choose the camera's photo folder for the capture just "
+                                   "closed; SIMS remembers it for this capture")
+        self.photos_btn.setVisible(False)
+        self.photos_btn.clicked.connect(self._add_photos)
+        lay.addWidget(self.photos_btn)
         self.stats = SteadyText(NOT_CONNECTED, lines=5)   # 4 facts; a long capture path
         lay.addWidget(self.stats)
         from .port_help import help_link
@@ -207,6 +215,7 @@ class LivePanel(QWidget):
             cov.raise_()
         self.connect_btn.setEnabled(False)
         self.disconnect_btn.setEnabled(True)
+        self.photos_btn.setVisible(False)
         self.window.statusBar().clearMessage()   # the hint to connect; the walk's line shows
 
     def disconnect(self) -> str | None:
@@ -218,9 +227,10 @@ class LivePanel(QWidget):
             return path
         st = live.stats()               # with the records of the stream's end
         port = st.get("port", "the port")
+        self.photos_btn.setVisible(bool(path and st["records"]))
         if path and st["records"]:
-            self._message(f"capture closed: {path}; it opens as a walk (add its photos "
-                          f"with Photos ▸ Open photo folder)")
+            self._message(f"capture closed: {path}; it opens as a walk (Add the capture's "
+                          f"photos… once the camera's card is in)")
             self.stats.setText(f"Not connected. Last capture: {st['records']:,} records "
                                f"from {port}\n{path}")
         elif path:
@@ -240,6 +250,10 @@ class LivePanel(QWidget):
                 prefs.add_recent(path)
                 self.window._recent()
         return path
+
+    def _add_photos(self) -> None:
+        if self.window.ask_photos():
+            self.photos_btn.setVisible(False)
 
     # --- what the stream says ---------------------------------------------------------------
     def _stats(self, st: dict) -> None:

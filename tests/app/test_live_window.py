@@ -346,6 +346,40 @@ def test_a_typed_port_is_the_one_connected_and_the_panel_says_when_it_stops(win,
     assert str(tmp_path / "typed.dat") in [a.text() for a in win.window.recent_menu.actions()]
 
 
+def test_a_captures_photos_are_chosen_once_and_come_back_with_it(win, qtbot, rig, tmp_path,
+                                                                 monkeypatch):
+    """After Disconnect the panel offers the capture's photos (the camera's card); chosen
+    once, they come back when the capture is opened again from Open recent."""
+    from PySide6.QtCore import Qt
+    from PySide6.QtWidgets import QFileDialog
+    panel = win.window.live_panel
+    assert not panel.photos_btn.isVisibleTo(panel)
+    cap = str(tmp_path / "cap.dat")
+    win.start_live(rig, capture=cap)
+    qtbot.waitUntil(lambda: win.live_stats()["records"] > 3000, timeout=30_000)
+    assert not panel.photos_btn.isVisibleTo(panel)          # not while streaming
+    qtbot.mouseClick(panel.disconnect_btn, Qt.MouseButton.LeftButton)
+    win.wait()
+    assert win.doc.log_path == cap and win.doc.photos_dir is None
+    assert panel.photos_btn.isVisibleTo(panel)
+    card = os.path.join(SAMPLE, "photos")
+    monkeypatch.setattr(QFileDialog, "getExistingDirectory", lambda *a, **k: card)
+    qtbot.mouseClick(panel.photos_btn, Qt.MouseButton.LeftButton)
+    win.wait()
+    assert win.doc.photos_dir == card
+    assert len(win.process_json()["viewpoints"]) > 0
+    assert not panel.photos_btn.isVisibleTo(panel)
+    # another walk, then the capture again from File ▸ Open recent: its photos with it
+    win.window.open_path(LOG)
+    win.wait()
+    assert win.doc.log_path == LOG
+    action = next(a for a in win.window.recent_menu.actions() if a.text() == cap)
+    action.trigger()
+    win.wait()
+    assert win.doc.log_path == cap and win.doc.photos_dir == card
+    assert "chosen for this walk before" in win.window.statusBar().currentMessage()
+
+
 @pytest.mark.parametrize("sent", [b"", b"\x00\x13 not a record \xff" * 50])
 def test_a_stream_that_brings_no_record_leaves_the_walk_shown(win, qtbot, tmp_path, sent):
     """The wrong port (nothing comes, or bytes that are no record): Disconnect used to open
