@@ -219,7 +219,24 @@ class _Binding:
 
     # --- the widget → the document --------------------------------------------------------
     def _changed(self, *_):
-        self.panel.request(self.name, self.value_shown())
+        self.panel.request(self.name, self._given(self.value_shown()))
+
+    def _given(self, v):
+        """A number typed or stepped, given to the setting's own step (119 ADC counts,
+        not 118.567), as a dragged one is; a value far below the step (1e-05 where the
+        default is 10 s) keeps its own three significant digits instead of becoming 0."""
+        if not isinstance(v, float) or v == 0.0 or not math.isfinite(v):
+            return v
+        from sims_core.settings import round_to_step
+        r = round_to_step(self.name, v)
+        lo, hi = self.spin.minimum(), self.spin.maximum()
+        if r == 0.0 or not lo <= r <= hi:
+            r = float(f"{v:.3g}")
+        if r != v:                  # the box shows what is used
+            self.spin.blockSignals(True)
+            self.spin.setValue(r)
+            self.spin.blockSignals(False)
+        return r
 
 
 def found_words(cal) -> str:

@@ -84,3 +84,34 @@ def test_the_method_box_describes_each_method(win):
     assert win.settings()["method"] == "kalman" and box.currentText() == "kalman"
     panel = win.window.calibration["heading"].widget("method")
     assert panel.currentText() == "kalman" and panel.itemText(0).startswith("compass — ")
+
+
+def test_numbers_in_the_panels_are_given_to_the_settings_own_step(win, qtbot):
+    """A value typed in a panel is the setting's step's (119 ADC counts, 0.657 m), as a
+    dragged one is; the step follows the default's third significant digit."""
+    from sims_core.settings import step_of
+    steps = _panel(win, "steps")
+    thr = steps.widget("leg_threshold")
+    assert step_of("leg_threshold") == 1
+    thr.lineEdit().selectAll()
+    qtbot.keyClicks(thr.lineEdit(), "118.567")
+    qtbot.keyClick(thr.lineEdit(), Qt.Key.Key_Return)
+    win.wait()
+    assert win.settings()["leg_threshold"] == 119 and thr.text() == "119 ADC counts"
+    leg = steps.widget("leg_length_m")
+    leg.lineEdit().selectAll()
+    qtbot.keyClicks(leg.lineEdit(), "0.65749")
+    qtbot.keyClick(leg.lineEdit(), Qt.Key.Key_Return)
+    win.wait()
+    assert win.settings()["leg_length_m"] == 0.657 and leg.text() == "0.657 m"
+    assert win.doc.undo_stack.count() == 2
+    # a value far below the step keeps three significant digits, not 0
+    tau = _panel(win, "heading").widget("adaptive_rest_tau_s")
+    tau.lineEdit().selectAll()
+    qtbot.keyClicks(tau.lineEdit(), "0.0000123456")
+    qtbot.keyClick(tau.lineEdit(), Qt.Key.Key_Return)
+    win.wait()
+    assert win.settings()["adaptive_rest_tau_s"] == 1.23e-05
+    # a script's value is shown as it is set (the panel rounds what a user gives it)
+    win.set_setting("leg_threshold", 118.567)
+    assert thr.text() == "118.567 ADC counts"
