@@ -38,7 +38,7 @@ class ClockDialog(QDialog):
         paired = {p.name: int(r) for r, p in (m.pairs if m is not None else [])}
 
         lay = QVBoxLayout(self)
-        now = QLabel("Now: " + clock.describe(walk, m))
+        now = QLabel("Now: " + clock.describe(walk, m, doc.offset_origin()))
         now.setWordWrap(True)
         now.setObjectName("clockNow")
         lay.addWidget(now)
@@ -210,9 +210,14 @@ class ClockDialog(QDialog):
         before = self.doc.match.matched if self.doc.match is not None else 0
         un = list(m.unmatched_photos)
         shown = ", ".join(un[:8]) + (f" and {len(un) - 8} more" if len(un) > 8 else "")
+        from sims_core.photos import clock
         self.preview.setText(
-            f"With this offset ({_offset_words(off)}): <b>{m.matched} of {n} photos</b> match "
-            f"a snapshot (now {before})" + (f"; not matched: {shown}" if un else "") + ".")
+            f"With this offset: <b>{m.matched} of {n} photos</b> match a snapshot (now "
+            f"{before})" + (f"; not matched: {shown}" if un else "") + ".<br>"
+            + clock.describe(self.doc.walk, m, "given").split(";")[0].capitalize()
+            + (f": the walk then starts {clock.date_words(self.doc.walk, m)}"
+               if m.offset_s is not None else "")
+            + f".<br><small>Details: {_offset_words(off)}</small>")
 
     def _auto(self):
         self.chosen = "auto"

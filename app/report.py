@@ -284,9 +284,9 @@ def gather(doc, options: Options | None = None) -> dict:
         offset = "not found (no photo matches a snapshot)"
     else:
         from sims_core.photos import clock
-        offset = clock.describe(doc.walk, m)          # the raw value is in the appendix
-        matching = (f"offset {m.method}; {m.matched} photo(s) matched" + (
-            "" if m.residual_s is None else f", median residual {m.residual_s:.3f} s"))
+        offset = clock.describe(doc.walk, m, doc.offset_origin())  # raw: the appendix
+        matching = (f"{clock.plural(m.matched, 'photo')} matched to snapshots" + (
+            "" if m.residual_s is None else f", within {m.residual_s:.1f} s (median)"))
     preset_name, settings = settings_rows(doc.settings, options.full_settings)
     rec = doc.record
     site = rec.get("site") or ""
@@ -310,7 +310,7 @@ def gather(doc, options: Options | None = None) -> dict:
                              f"({walked.loop_closure_percent:.1f} % of the path) as walked"),
             *((("Route corrected", constraint_words(doc)),)
               if doc.processed.correction is not None else ()),
-            ("Clock offset", offset),
+            ("Clock", offset),
             *((("Photo matching", matching),) if matching else ()),
             ("Floor plan", "none" if doc.plan is None else
              f"{os.path.basename(doc.plan.path)} ({doc.plan.scale():.4g} {unit}/px, turned "
@@ -320,7 +320,7 @@ def gather(doc, options: Options | None = None) -> dict:
         "settings": settings, "preset": preset_name, "full_settings": options.full_settings,
         "viewpoints": vps, "all_viewpoints": len(r.viewpoints),
         "categories": [(c.number, c.name, c.colour, c.visible) for c in doc.categories.values()],
-        "problems": [(p.kind, p.subject, p.text) for p in doc.problems],
+        "problems": [(p.kind, p.subject, p.text, p.details) for p in doc.problems],
         "has_photos": doc.match is not None,
     }
 
@@ -445,8 +445,10 @@ def _appendix(pg, info):
     pg.new_page()
     pg.text("Appendix A — problems and the clock", 13, True, 4)
     if info["problems"]:
-        for kind, subject, text in info["problems"]:
+        for kind, subject, text, details in info["problems"]:
             pg.text(f"{kind}{' — ' + subject if subject else ''}: {text}", 8.5, gap=2)
+            if details:
+                pg.text(f"    details: {details}", 7.5, gap=2, colour="#444444")
     else:
         pg.text("None: every photo matched a snapshot and the log is whole.", 9.5)
     pg.y += 6 * pg.pt

@@ -103,6 +103,7 @@ class Session:
         self.constraints = constraints if constraints is not None else Constraints()
         self.log_identity = log_identity       # {"size", "sha256"} saved, or None
         self.notes = list(notes)               # which copy of a file it found, and why
+        self.offset_pinned = False             # its offset an estimate kept (not given)
         # the inspection record: {"site", "inspector", "notes", "viewpoint_notes": {i: text}}
         self.record = record or {"viewpoint_notes": {}}
 
@@ -247,7 +248,8 @@ def read(path: str, located: dict | None = None) -> Session:
             raise SimsError(f"{name}: damaged session file (clock_offset_s {str(offset)[:40]}"
                             f"{'…' if len(str(offset)) > 40 else ''} is no clock offset)")
         offset = float(offset)
-    if offset is not None and settings.photo_offset_s == "auto":
+    pinned = offset is not None and settings.photo_offset_s == "auto"
+    if pinned:
         # reopened as saved: the offset estimated then, not a new estimate (more photos in
         # the folder, or a better estimator, would move photos between snapshots); the
         # clock-offset setting shows it, and "auto" estimates again
@@ -262,6 +264,7 @@ def read(path: str, located: dict | None = None) -> Session:
     record = _record(data.get("record"), name)
     out = Session(name, log, photos, settings, offset, cats, plan, view, constraints,
                   identity, notes, record)
+    out.offset_pinned = pinned      # an estimate kept, not an offset the user gave
     check_log(out, log)
     return out
 
@@ -309,6 +312,8 @@ def restore(doc, s: Session) -> None:
     h = s.view.get("highlight")
     doc.highlight = h if h in (1, 2, 3, 4) else None
     doc.session_path = s.path
+    doc.session_offset = s.clock_offset_s if s.offset_pinned else None
+    doc._problems()                 # the clock's line says where its offset came from
     from .document.model import RECORD_FIELDS
     doc.record = {f: s.record.get(f, "") for f in RECORD_FIELDS}
     n = len(doc.processed.route.viewpoints) if doc.processed is not None else 0

@@ -65,6 +65,7 @@ class Document(TaskHost):
         self.walk = None
         self.processed = None
         self.match = None
+        self.session_offset: float | None = None   # the estimated offset a session pinned
         self.categories: dict[int, Category] = {}
         self.marker_cats: list[tuple] = []
         self.selected = -1
@@ -176,6 +177,7 @@ class Document(TaskHost):
     def _loaded(self, log, photos, settings, walk, processed, match):
         self.log_path, self.photos_dir = log, photos
         self.walk, self.processed, self.match = walk, processed, match
+        self.session_offset = None              # a session restores its own (after)
         # the library walk's date, read once (the name is asked for at every title change)
         from sims_core import library
         folder = library.walk_folder_of(log)
@@ -267,7 +269,8 @@ class Document(TaskHost):
 
     def _problems(self):
         out = problems.find(self.walk, self.processed, self.match, self.log_path,
-                            self.photos_dir, self.reference_error, self.correction_error)
+                            self.photos_dir, self.reference_error, self.correction_error,
+                            self.offset_origin())
         if out != self.problems:         # a route recomputed while dragging: usually the same
             self.problems = out
             self.problemsChanged.emit()
@@ -977,6 +980,17 @@ class Document(TaskHost):
             raise SimsError("no walk is open")
         return process_json(self.processed, None, self.match, self.photos_dir)
 
+    def offset_origin(self) -> str | None:
+        """How the clock offset in use came about (`clock.ORIGINS`): estimated from the
+        photos, given by hand, or the estimate a session was saved with."""
+        m = self.match
+        if m is None or m.offset_s is None:
+            return None
+        if m.method != "manual":
+            return "estimated"
+        kept = self.session_offset
+        return "session" if kept is not None and abs(kept - m.offset_s) < 1e-6 else "given"
+
     def summary(self) -> str:
         if self.processed is None:
             return "No walk open — File ▸ Open (Ctrl+O), or drop a walk folder here"
@@ -993,7 +1007,8 @@ class Document(TaskHost):
             text += " · not corrected (see Problems)"
         if self.match is not None:
             from sims_core.photos import clock
-            text += f" · {self.match.matched} photos matched · {clock.date_words(w, self.match)}"
+            text += (f" · {clock.plural(self.match.matched, 'photo')} matched · "
+                     f"{clock.date_words(w, self.match)}")
         return text
 
 

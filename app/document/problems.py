@@ -11,6 +11,8 @@ class Problem:
     kind: str                   # damaged bytes | photo file | unmatched photo | ...
     subject: str                # the file (or record) it is about
     text: str
+    details: str = ""           # for the curious: a raw value (the tooltip, the appendix)
+    info: bool = False          # information, not something to check (the clock, found)
 
 
 def offset_words(seconds: float) -> str:
@@ -32,8 +34,9 @@ def offset_words(seconds: float) -> str:
 
 
 def find(walk, processed, m, log_path, photos_dir, reference_error,
-         correction_error=None) -> list:
-    """What the Problems panel lists for a walk, its processing and its photo match `m`."""
+         correction_error=None, origin=None) -> list:
+    """What the Problems panel lists for a walk, its processing and its photo match `m`
+    (`origin`: how its offset came about, `clock.ORIGINS`)."""
     out = []
     if correction_error:
         out.append(Problem("route correction", "", correction_error))
@@ -72,10 +75,8 @@ def find(walk, processed, m, log_path, photos_dir, reference_error,
                                    f"no photo at {walk.t_s[int(r)]:.1f} s (deleted from "
                                    f"the camera?)"))
             from sims_core.photos import clock
-            how = "given" if m.method == "manual" else "estimated"
-            resid = "" if m.residual_s is None else f", median residual {m.residual_s:.3f} s"
-            out.append(Problem("clock offset", "", f"{how}: {clock.describe(walk, m)} "
-                               f"(camera − rig = {m.offset_s:.3f} s{resid})"))
+            out.append(Problem("clock", "", clock.describe(walk, m, origin),
+                               details=clock.offset_details(m), info=True))
         elif m.unmatched_snapshots:
             n = len(m.unmatched_snapshots)
             out.append(Problem("unmatched snapshot", f"{n} record(s)",

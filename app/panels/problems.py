@@ -43,14 +43,13 @@ class ProblemsPanel(QWidget):
         self.tree.clear()
         for p in self.doc.problems:
             it = QTreeWidgetItem([p.kind, p.subject, p.text])
-            it.setToolTip(2, p.text)
+            it.setToolTip(2, p.text + (f"\n\nDetails: {p.details}" if p.details else ""))
             self.tree.addTopLevelItem(it)
         for col in (0, 1):
             self.tree.resizeColumnToContents(col)
-        # the clock offset's own line ("estimated: …", "given: …") is information; an
-        # offset not found, ambiguous or weak is something to check
-        files = sum(1 for p in self.doc.problems if p.kind != "clock offset"
-                    or not p.text.startswith(("estimated:", "given:")))
+        # the clock's own line is information; an offset not found, ambiguous or weak is
+        # something to check
+        files = sum(1 for p in self.doc.problems if not p.info)
         self.summary.setText(f"{files} {'item' if files == 1 else 'items'} to check" if files
                              else "No problems with the files")
 

@@ -9,6 +9,15 @@ from .photowalk import rig_datetime
 
 #: a rig clock reading a year before this was never set
 SET_FROM_YEAR = 1990
+#: a rig clock set but further than this from the camera's (s) is not believed: a day is
+#: more than any time zone's difference, so it is a clock set wrong (or reset), and the
+#: camera's, which the inspector sets, gives the times
+FAR_S = 86400.0
+
+
+def plural(n: int, word: str) -> str:
+    """'1 photo', '9 photos'."""
+    return f"{n} {word}" if n == 1 else f"{n} {word}s"
 
 
 def rig_clock_set(walk) -> bool:
@@ -21,11 +30,20 @@ def rig_clock_set(walk) -> bool:
         return False
 
 
+def rig_clock_trusted(walk, match) -> bool:
+    """Whether the walk's times are the rig's own: its clock was set, and the photos (when
+    they settle an offset) put the camera's within FAR_S of it."""
+    if not rig_clock_set(walk):
+        return False
+    return match is None or match.offset_s is None or abs(match.offset_s) <= FAR_S
+
+
 def wall_time(walk, match, record: int) -> tuple:
     """(datetime or None, which clock: "rig" | "camera" | None) of one record: the rig's
-    time when its clock was set, else the camera's through the offset, else None."""
+    time when its clock is trusted (`rig_clock_trusted`), else the camera's through the
+    offset, else None."""
     ticks = int(walk.records["timestamp"][int(record)])
-    if rig_clock_set(walk):
+    if rig_clock_trusted(walk, match):
         return rig_datetime(ticks), "rig"
     if match is not None and match.offset_s is not None:
         try:
@@ -45,8 +63,14 @@ def walk_span(walk, match) -> tuple:
     return a, b, clock
 
 
-def describe(walk, match) -> str:
-    """The clock in words: where the walk's times come from and how well they agree."""
+ORIGINS = {"estimated": "", "given": "; the offset was set by hand (Photos ▸ Clock offset)",
+           "session": "; the offset is the one the session was saved with"}
+
+
+def describe(walk, match, origin: str | None = None) -> str:
+    """The clock in words: where the walk's times come from and how well they agree (the
+    raw offset is for the details, `offset_details`). `origin`: how the offset came about,
+    one of ORIGINS ("given" when the match was given an offset, "estimated" otherwise)."""
     set_ = rig_clock_set(walk)
     if match is None or match.offset_s is None:
         return ("rig clock" if set_ else
@@ -54,15 +78,29 @@ def describe(walk, match) -> str:
     agree = ""
     if match.residuals:
         worst = max(abs(e) for e in match.residuals)
-        agree = f", {match.matched} photo(s) agree within {max(worst, 0.05):.1f} s"
-    given = " (offset given)" if match.method == "manual" else ""
-    if not set_:
-        return f"rig clock not set; times from the camera{agree}{given}"
+        agree = f", {plural(match.matched, 'photo')} agree within {max(worst, 0.05):.1f} s"
+    if origin is None:
+        origin = "given" if match.method == "manual" else "estimated"
+    how = ORIGINS.get(origin, "")
     off = match.offset_s
+    if not set_:
+        return f"rig clock not set; times from the camera{agree}{how}"
+    if abs(off) > FAR_S:
+        return (f"rig clock set wrong (the camera's is {_span(abs(off))} "
+                f"{'ahead' if off > 0 else 'behind'}); times from the camera{agree}{how}")
     if abs(off) < 0.5:
-        return f"rig and camera clocks agree{agree}"
+        return f"rig and camera clocks agree{agree}{how}"
     return f"camera {'ahead of' if off > 0 else 'behind'} the rig by {_span(abs(off))}" \
-        f"{agree}{given}"
+        f"{agree}{how}"
+
+
+def offset_details(match) -> str:
+    """The raw offset, for the details: 'camera − rig = 51583556546.156 s, median residual
+    0.179 s'."""
+    if match is None or match.offset_s is None:
+        return ""
+    resid = "" if match.residual_s is None else f", median residual {match.residual_s:.3f} s"
+    return f"camera − rig = {match.offset_s:.3f} s{resid}"
 
 
 def _span(s: float) -> str:

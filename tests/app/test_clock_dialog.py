@@ -28,6 +28,10 @@ def test_the_preview_says_what_then_matches_and_ok_is_undoable(win, dlg):
     # the snapshot it matched: the offset within the pair's residual of the estimate
     assert off == pytest.approx(m.offset_s, abs=1.0)      # EXIF times are whole seconds
     assert "30 of 31 photos" in dlg.preview.text() and "SAM_0001.JPG" in dlg.preview.text()
+    # what the offset means first (the walk's date), its raw value only in the details
+    main, _, details = dlg.preview.text().partition("Details:")
+    assert "the walk then starts 2011-08-14 22:4" in main and "camera − rig" not in main
+    assert details.strip().startswith("camera − rig = ")
     # a wrong snapshot: the preview says how few then match
     dlg.snapshot.setCurrentIndex((dlg.snaps.index(int(r)) + 7) % len(dlg.snaps))
     wrong = int(dlg.preview.text().split("<b>")[1].split(" of")[0])
@@ -83,3 +87,22 @@ def test_with_the_rig_clock_set_a_photo_is_given_its_time(qtbot, tmp_path):
         assert w.doc.match.matched >= n - 1
     finally:
         w.close()
+
+
+def test_a_sessions_offset_is_said_to_be_the_sessions_not_one_given(win, tmp_path):
+    """An estimated offset a session pinned reads as the session's when it opens again,
+    not as one set by hand; one set by hand reads as such, once."""
+    from app.automation import open_window
+    path = str(tmp_path / "s.sims.json")
+    win.save_session(path)
+    again = open_window(path)
+    try:
+        row = [r for r in again.window.problems.rows() if r[0] == "clock"][0]
+        assert row[2].endswith("the offset is the one the session was saved with")
+        assert "by hand" not in row[2] and row[2].count("offset") == 1
+        assert again.window.problems.summary.text().startswith("1 item")   # SAM_0001 only
+        again.set_setting("photo_offset_s", again.doc.match.offset_s + 0.25)
+        row = [r for r in again.window.problems.rows() if r[0] == "clock"][0]
+        assert row[2].endswith("the offset was set by hand (Photos ▸ Clock offset)")
+    finally:
+        again.close()

@@ -102,7 +102,15 @@ def test_problems_with_single_files_are_listed_while_the_rest_opens(sample_copy)
     try:
         rows = w.window.problems.rows()
         kinds = {r[0] for r in rows}
-        assert {"damaged bytes", "photo file", "unmatched photo", "clock offset"} <= kinds
+        assert {"damaged bytes", "photo file", "unmatched photo", "clock"} <= kinds
+        # the clock in words; its raw offset only in the details (the row's tooltip)
+        row = [r for r in rows if r[0] == "clock"][0]
+        assert row[2].startswith("rig clock not set; times from the camera")
+        assert "camera − rig" not in row[2] and "s (" not in row[2]
+        tree = w.window.problems.tree
+        item = next(tree.topLevelItem(i) for i in range(tree.topLevelItemCount())
+                    if tree.topLevelItem(i).text(0) == "clock")
+        assert "Details: camera − rig = " in item.toolTip(2)
         damaged = [r for r in rows if r[0] == "damaged bytes"][0]
         assert damaged[1] == "walk.dat" and "damaged bytes" in damaged[2]
         files = {r[1] for r in rows if r[0] == "photo file"}

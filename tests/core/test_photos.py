@@ -426,7 +426,40 @@ def test_an_unset_rig_clock_takes_the_walks_times_from_the_camera():
     want = dt.datetime.strptime(first["camera_time"], "%Y:%m:%d %H:%M:%S")
     assert abs((t - want).total_seconds()) < 1.5
     words = clock.describe(walk, m)
-    assert words.startswith("rig clock not set; times from the camera, 30 photo(s) agree")
+    assert words.startswith("rig clock not set; times from the camera, 30 photos agree")
+    assert "camera − rig" not in words and "51583556546" in clock.offset_details(m)
     assert clock.date_words(walk, m).startswith("2011-08-14 ")
     assert clock.wall_time(walk, None, 0) == (None, None)
     assert "time into the walk" in clock.describe(walk, None)
+
+
+def test_a_rig_clock_set_but_far_from_the_cameras_is_not_believed(tmp_path):
+    """A rig clock set (2015) but 3,380 days behind the camera's: the walk's times are the
+    camera's, and the clock is said to be set wrong; within a day (a time zone) the rig's
+    own times stand."""
+    import datetime as dt
+    from sims_core import sim
+    from sims_core.photos import clock, photowalk
+    from sims_core.processing.walk import Walk
+    from sims_core.settings import Settings
+    d = tmp_path / "far"
+    sim.simulate(str(d), sim.SimOptions(seed=5, laps=2, rig_start="2015-03-01T10:00:00",
+                                        camera_offset=292000000.3))
+    walk = Walk.load(str(d))
+    m = photowalk.match_folder(walk, str(d / "photos"), Settings())
+    assert clock.rig_clock_set(walk) and m.offset_s == pytest.approx(292000000.3, abs=1)
+    assert not clock.rig_clock_trusted(walk, m)
+    t, which = clock.wall_time(walk, m, 0)
+    assert which == "camera" and t.year == 2024
+    words = clock.describe(walk, m)
+    assert words.startswith("rig clock set wrong (the camera's is 3380 days ahead); times "
+                            "from the camera")
+    assert clock.date_words(walk, m).endswith("(camera clock)")
+    sim.simulate(str(tmp_path / "near"), sim.SimOptions(
+        seed=5, laps=2, rig_start="2015-03-01T10:00:00", camera_offset=3600.0))
+    walk = Walk.load(str(tmp_path / "near"))
+    m = photowalk.match_folder(walk, str(tmp_path / "near" / "photos"), Settings())
+    assert clock.rig_clock_trusted(walk, m)
+    t, which = clock.wall_time(walk, m, 0)
+    assert which == "rig" and t.date() == dt.date(2015, 3, 1)
+    assert clock.describe(walk, m).startswith("camera ahead of the rig by 60.0 min")
