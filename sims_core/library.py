@@ -78,6 +78,7 @@ class Candidate:
     unassigned: int = 0              # of those, photos that matched no walk of the drive
     extra: list = field(default_factory=list)       # files beside the log (reference…)
     existing: str | None = None      # the library folder it is already in
+    matched: list = field(default_factory=list)     # of `photos`, those its snapshots pair
     start: _dt.datetime | None = None
 
     @property
@@ -185,6 +186,8 @@ def survey(drive: str, root: str | None = None, progress=None, check=None) -> li
         for k, c in enumerate(out):
             if got is None or got[1] == k:
                 c.photos.append(p)
+                if got is not None:
+                    c.matched.append(os.path.abspath(p))
                 if got is None and len(out) > 1:
                     c.unassigned += 1
     return out
@@ -392,7 +395,11 @@ def _import_one(c: Candidate, root: str, drive: str, tick, check) -> Imported:
         _atomic_json(ledger_path, ledger)
         entries.append({"name": rel, "source": src, "size": size, "sha256": sha})
     summary = _summary(os.path.join(part, "walk.dat"), os.path.join(part, "photos"))
-    _thumbnail(part, [e for e in entries if e["name"].startswith("photos" + os.sep)])
+    # the thumbnail is one of the walk's own photos (a photo that matched no walk of the
+    # drive, such as an ID sheet, goes with every walk, and would stand for all of them)
+    mine = set(c.matched)
+    _thumbnail(part, sorted((e for e in entries if e["name"].startswith("photos" + os.sep)),
+                            key=lambda e: os.path.abspath(e["source"]) not in mine))
     manifest = {
         KEY: FORMAT_VERSION,
         "imported": _dt.datetime.now().isoformat(timespec="seconds"),

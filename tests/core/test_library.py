@@ -3,10 +3,12 @@ never writing to the drive; resumed when cut short; recognised when imported twi
 disk and a read-only library folder are messages, and the library keeps no half walk."""
 import hashlib
 import json
+import io
 import os
 import shutil
 import subprocess
 
+import numpy as np
 import pytest
 
 from sims_core import library
@@ -114,6 +116,21 @@ def test_several_logs_import_as_several_walks_each_with_its_photos(two_walks, tm
         names = sorted(os.listdir(os.path.join(g.path, "photos")))
         assert "100CAM_SAM_0001.JPG" in names and "101CAM_SAM_0001.JPG" in names
         assert len(names) == len(c.photos)
+    # each walk's thumbnail is one of its own photos, not the stray both carry
+    from PIL import Image, ImageOps
+    thumbs = []
+    for g, c in zip(got, cands):
+        own = next(p for p in c.photos if os.path.abspath(p) in c.matched)
+        with Image.open(own) as im:
+            im = ImageOps.exif_transpose(im)
+            im.thumbnail((library.THUMB_PX, library.THUMB_PX))
+            buf = io.BytesIO()
+            im.convert("RGB").save(buf, "JPEG", quality=80)
+        want = np.asarray(Image.open(buf), dtype=float)
+        got_px = np.asarray(Image.open(os.path.join(g.path, library.THUMBNAIL)), dtype=float)
+        assert got_px.shape == want.shape and np.abs(got_px - want).max() == 0
+        thumbs.append(got_px)
+    assert np.abs(thumbs[0] - thumbs[1]).mean() > 4
 
 
 def test_a_photo_no_walk_matches_goes_with_every_walk(two_walks, tmp_path):
