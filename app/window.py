@@ -321,13 +321,13 @@ class MainWindow(QMainWindow):
                         "The thesis's own constants (Kalman heading, unit strides, the "
                         "−5.2 °/s gyro offset, fixed step thresholds)", "presetThesis",
                         checkable=True)}
+        # a choice for the next walk alone, said each time: a switch left on carried the
+        # settings into every later walk unannounced (a default of one's own is "Make
+        # these settings the default")
         self.a_keep = A("&Keep these settings for the next walk", None, None,
-                        "A walk opened next starts with the settings in use now (otherwise "
-                        "with the default ones; a session always brings its own)",
-                        "keepSettings", checkable=True)
-        self.a_keep.setChecked(prefs.get("settings/carry", "false") == "true")
-        self.a_keep.toggled.connect(
-            lambda on: prefs.put("settings/carry", "true" if on else "false"))
+                        "The next walk opened starts with the settings in use now (once; "
+                        "otherwise every walk starts with the default ones, and a session "
+                        "always brings its own)", "keepSettings", checkable=True)
         self.a_make_default = A("Make these settings the &default", self.make_default, None,
                                 "Every walk opened anew starts with the settings in use now",
                                 "makeDefaultSettings")
@@ -612,14 +612,21 @@ class MainWindow(QMainWindow):
         when the user keeps them for the next walk (Settings ▸ Keep…); a walk's own
         settings live in its session."""
         settings = None                      # the ones in use, offset estimated afresh
+        differ = self.doc.walk is not None and self.default_settings().replace(
+            photo_offset_s="auto") != self.doc.settings.replace(photo_offset_s="auto")
         if self.doc.walk is not None and not self.a_keep.isChecked():
             settings = self.default_settings()
-            if settings.replace(photo_offset_s="auto") != \
-                    self.doc.settings.replace(photo_offset_s="auto"):
+            if differ:
                 self._settings_note = ("This walk starts with the default settings; the "
                                        "ones tuned on the last walk are kept in its session "
                                        "(Settings ▸ Keep these settings for the next walk "
                                        "carries them over)")
+        elif self.doc.walk is not None:
+            self.a_keep.setChecked(False)    # for this walk only
+            if differ:
+                self._settings_note = ("This walk starts with the settings of the last one "
+                                       "(kept, as asked: the next walk starts with the "
+                                       "default ones again)")
         if photos is None:
             photos = prefs.photos_for(log)
             if photos:

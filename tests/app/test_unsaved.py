@@ -100,12 +100,19 @@ def test_tuned_settings_stay_with_their_walk_unless_kept(qtbot, sample_copy):
         w.open(SAMPLE)
         assert w.settings()["leg_threshold"] == 124
         assert w.doc.undo_stack.count() == 0
+        assert "starts with the settings of the last one" in \
+            w.window.statusBar().currentMessage()
+        # for that walk alone: the one after starts with the defaults again, and says so
+        assert not w.window.a_keep.isChecked()
+        w.open(sample_copy)
+        assert w.settings()["leg_threshold"] == 110.0
+        assert "starts with the default settings" in w.window.statusBar().currentMessage()
     finally:
         w.close()
-    # remembered in the preferences
+    # never a switch left on across windows
     w = open_window(None)
     try:
-        assert w.window.a_keep.isChecked()
+        assert not w.window.a_keep.isChecked()
     finally:
         w.close()
 
