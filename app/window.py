@@ -520,10 +520,11 @@ class MainWindow(QMainWindow):
         (quiet) goes on: its close discards, as SPEC §3.1 says."""
         if not self.doc.modified or self.quiet:
             return True
+        what = self.doc.changes() or ["changes"]
+        words = what[0] if len(what) == 1 else ", ".join(what[:-1]) + " and " + what[-1]
         box = QMessageBox(QMessageBox.Icon.Question, "SIMS — unsaved changes",
-                          f"{self.doc.name} has changes no session keeps yet (settings, "
-                          f"categories, floor plan, route constraints). Save them before "
-                          f"{doing}?", QMessageBox.StandardButton.Save
+                          f"{self.doc.name} has changes no session keeps yet ({words}). "
+                          f"Save them before {doing}?", QMessageBox.StandardButton.Save
                           | QMessageBox.StandardButton.Discard
                           | QMessageBox.StandardButton.Cancel, self)
         box.setObjectName("saveChangesBox")

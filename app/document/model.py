@@ -661,6 +661,24 @@ class Document(TaskHost):
         except RuntimeError:            # the window is being taken down
             return False
 
+    #: what each kind of undoable change is called when the user is asked to save it
+    CHANGE_WORDS = (("SettingsCommand", "settings"), ("CategoryCommand", "categories"),
+                    ("PlanCommand", "the floor plan's alignment"),
+                    ("ConstraintsCommand", "route constraints"),
+                    ("RecordCommand", "the inspection record"))
+
+    def changes(self) -> list:
+        """What the unsaved work is, in words, in CHANGE_WORDS order: the kinds of the
+        changes done (or undone) since the session was saved, and the floor plan."""
+        st = self.undo_stack
+        clean, at = st.cleanIndex(), st.index()
+        span = range(st.count()) if clean < 0 else range(min(clean, at), max(clean, at))
+        kinds = {type(st.command(i)).__name__ for i in span}
+        out = [word for name, word in self.CHANGE_WORDS if name in kinds]
+        if self._unsaved and "the floor plan's alignment" not in out:
+            out.append("the floor plan")
+        return out
+
     def _clean_changed(self, clean: bool) -> None:
         try:
             self.modifiedChanged.emit(not clean or self._unsaved)

@@ -70,6 +70,7 @@ def test_closing_or_opening_with_unsaved_work_asks_first(win, monkeypatch, answe
     mw.open_path(SAMPLE, PHOTOS)
     win.wait()
     assert asked and "Save them before opening" in asked[0]
+    assert "(settings)" in asked[0]                 # what the work is, and nothing else
     assert win.modified() == kept                   # Discard: the walk opened afresh
     assert (win.doc.undo_stack.count() > 0) == kept
     if kept:
@@ -168,3 +169,18 @@ def test_a_sessions_highlight_is_restored_whichever_it_is(qtbot, tmp_path, cat):
         assert combo.currentData() == cat or (cat is None and combo.currentIndex() == 0)
     finally:
         w.close()
+
+
+def test_save_changes_names_what_changed(win, tmp_path):
+    """The question names the kinds of work not kept: the record alone is the record; an
+    undone change is a change too; saved, nothing is left to name."""
+    assert win.doc.changes() == []
+    win.set_record("site", "Block C")
+    assert win.doc.changes() == ["the inspection record"]
+    win.set_category_colour(1, "#123456")
+    win.set_setting("leg_threshold", 121)
+    assert win.doc.changes() == ["settings", "categories", "the inspection record"]
+    win.save_session(str(tmp_path / "s.sims.json"))
+    assert win.doc.changes() == [] and not win.modified()
+    win.undo()                                       # the setting, back to before the save
+    assert win.doc.changes() == ["settings"] and win.modified()
