@@ -270,6 +270,9 @@ class MainWindow(QMainWindow):
                         "Ctrl+Shift+P", "The record as a PDF: site, inspector, the numbered "
                         "route, every composite with its photos, problems", name="exportReport"),
         }
+        self.a_record = A("Inspection &record…", lambda: self.record.edit(), "Ctrl+E",
+                          "The site, inspector and notes of the record, and a note on the "
+                          "selected viewpoint (the Record panel)", "editRecord")
         self.a_print = A("&Print record…", self.ask_print, QKeySequence.StandardKey.Print,
                          "Print the inspection record, with a preview", "printReport")
         self.a_report_arrow = A("Record: print the selected viewpoint's arrow", None, None,
@@ -367,6 +370,8 @@ class MainWindow(QMainWindow):
         e = mb.addMenu("&Edit")
         e.addAction(self.a_undo)
         e.addAction(self.a_redo)
+        e.addSeparator()
+        e.addAction(self.a_record)
         v = mb.addMenu("&View")
         for a in (self.a_fit, self.a_zoom_in, self.a_zoom_out):
             v.addAction(a)

@@ -31,7 +31,13 @@ class RecordPanel(QWidget):
         for w, name in ((self.site, "Site"), (self.inspector, "Inspector"),
                         (self.notes, "Notes"), (self.vp_note, "Viewpoint note")):
             w.setAccessibleName(name)
+        # the walk's date, from its clocks (not typed: the record's date is the walk's)
+        self.date = QLabel("")
+        self.date.setObjectName("recordDate")
+        self.date.setWordWrap(True)
+        self.date.setAccessibleName("Date of the walk")
         form = QFormLayout()
+        form.addRow("Date", self.date)
         form.addRow("&Site", self.site)
         form.addRow("&Inspector", self.inspector)
         form.addRow("N&otes", self.notes)
@@ -48,6 +54,15 @@ class RecordPanel(QWidget):
         doc.loaded.connect(self.refresh)
         doc.selectionChanged.connect(lambda _i: self.refresh())
         self.refresh()
+
+    def edit(self) -> None:
+        """Edit ▸ Inspection record: the panel brought forward, the site to type."""
+        if self.window_ is not None:
+            dock = self.window_.docks["record"]
+            dock.show()
+            dock.raise_()
+        self.site.setFocus()
+        self.site.selectAll()
 
     def _set(self, field, text):
         if self._showing:
@@ -74,6 +89,11 @@ class RecordPanel(QWidget):
         self._showing = True
         try:
             has = doc.walk is not None
+            if has:
+                from sims_core.photos import clock
+                self.date.setText(clock.date_words(doc.walk, doc.match))
+            else:
+                self.date.setText("no walk open")
             for w in (self.site, self.inspector, self.notes):
                 w.setEnabled(has)
             for w, f in ((self.site, "site"), (self.inspector, "inspector")):

@@ -203,3 +203,25 @@ def test_sims_report_takes_the_record(tmp_path):
                    check=True)
     assert QImage(str(tmp_path / "p-01.png") if (tmp_path / "p-01.png").exists()
                   else str(tmp_path / "p-1.png")).width() > 0
+
+
+def test_the_record_is_one_shortcut_away_and_shows_the_walks_date(win, qtbot):
+    """Edit ▸ Inspection record (Ctrl+E) brings the Record panel forward with the site to
+    type, wherever its tab had gone; the panel shows the walk's date from its clocks."""
+    from PySide6.QtCore import Qt
+    from PySide6.QtWidgets import QApplication
+    mw = win.window
+    mw.docks["categories"].raise_()
+    win.wait()
+    assert mw.a_record.shortcut().toString() == "Ctrl+E"
+    assert mw.a_record in mw.menuBar().actions()[1].menu().actions()        # Edit
+    mw.route.setFocus()
+    qtbot.keyClick(mw.route, Qt.Key.Key_E, Qt.KeyboardModifier.ControlModifier)
+    win.wait()
+    panel = mw.record
+    from PySide6.QtWidgets import QTabBar
+    bar = next(b for b in mw.findChildren(QTabBar)
+               if "Record" in [b.tabText(i) for i in range(b.count())])
+    assert panel.isVisible() and bar.tabText(bar.currentIndex()) == "Record"
+    assert QApplication.focusWidget() is panel.site
+    assert panel.date.text().startswith("2011-08-14 22:4") and "camera clock" in panel.date.text()
