@@ -217,6 +217,7 @@ class Markers(_PixelSized):
         # each marker's viewpoint number beside it (the report: "Viewpoint 7" is found on
         # the map); a number that would overlap one drawn already is left out
         self.numbered = False
+        self.words: list = []        # (x, y, text, anchor): words over the route to avoid
         self.last_clusters: list = []     # the heaps the last paint counted
         self.text_colour = QColor(LIGHT["text"])
         self.halo_colour = QColor(LIGHT["background"])
@@ -300,6 +301,8 @@ class Markers(_PixelSized):
         if not len(self._x):
             return
         tr = p.transform()
+        # data → device, for the words' boxes: a copy (the painter's own is reset below)
+        self._paint_tr = QTransform(tr)
         X, Y = _map_points(tr, self._x, self._y)
         p.save()
         p.resetTransform()
@@ -400,9 +403,13 @@ class Markers(_PixelSized):
         return [g[0] for g in groups if len(g) == 1]
 
     def _draw_numbers(self, p, X, Y, order, r, k):
-        """Viewpoint numbers (1-based) to the upper right of the markers in `order`, on a
-        halo of the background; in viewpoint order, each on the first side of its marker
-        where no number is yet (a number with no free side is left out)."""
+        """Viewpoint numbers (1-based) beside the markers in `order`, on a halo of the
+        background. In viewpoint order, each takes the first place around its marker
+        (upper right first, then the other sides, then further out with a short leader)
+        that covers no other marker, no number drawn and neither "start" nor "end": a
+        number lying on a neighbour's marker read as that marker's. The record
+        (`numbered`) never leaves a number out; the screen leaves out one with no free
+        place (zoomed in, each then finds one)."""
         from PySide6.QtGui import QFont
         font = QFont()
         font.setPointSizeF(7.5)
@@ -412,28 +419,92 @@ class Markers(_PixelSized):
         s = max(k, 1.0)
         big = font if k <= 1 else _scaled(font, k)
         cell = 40.0 * s
-        taken: dict = {}             # grid cell -> the number boxes drawn there
+        taken: dict = {}             # grid cell -> the boxes covered (numbers, words)
+        discs: dict = {}             # grid cell -> the markers whose disc is there
+        for j in order:
+            discs.setdefault((int(X[j] // cell), int(Y[j] // cell)), []).append(j)
+        for box in self._word_boxes(self._paint_tr, k):
+            taken.setdefault((int(box.left() // cell), int(box.top() // cell)), []).append(box)
         halo = QPen(self.halo_colour, 3 * s)
+        lead = QPen(self.text_colour, 0.8 * s)
+        rr = r + 1.5 * s             # a disc with its outline
+        # where each number went, in device pixels, with the markers' centres and the
+        # words' boxes (the tests read what was drawn)
+        self.number_boxes: dict = {}
+        self.number_scene = (X, Y, rr, self._word_boxes(self._paint_tr, k))
+
+        def clear(i, box):
+            cx, cy = int(box.left() // cell), int(box.top() // cell)
+            mx, my = box.center().x(), box.center().y()
+            own = (mx - X[i]) ** 2 + (my - Y[i]) ** 2
+            for dx in (-2, -1, 0, 1, 2):
+                for dy in (-2, -1, 0, 1, 2):
+                    for b in taken.get((cx + dx, cy + dy), ()):
+                        if box.intersects(b):
+                            return False
+                    for j in discs.get((cx + dx, cy + dy), ()):
+                        if j == i:
+                            continue
+                        nx = min(max(X[j], box.left()), box.right())
+                        ny = min(max(Y[j], box.top()), box.bottom())
+                        if (X[j] - nx) ** 2 + (Y[j] - ny) ** 2 < rr * rr:
+                            return False
+                        # nearer its own marker than any other, or it reads as the other's
+                        if (mx - X[j]) ** 2 + (my - Y[j]) ** 2 < 1.3 * own:
+                            return False
+            return True
+
         for i in sorted(order):
             label = str(i + 1)
             w, h = fm.horizontalAdvance(label) * s, fm.height() * s
-            # upper right of the marker, else lower right, upper left, lower left
-            for bx, by in ((X[i] + 0.7 * r, Y[i] - 0.7 * r - h), (X[i] + 0.7 * r, Y[i] + 0.7 * r),
-                           (X[i] - 0.7 * r - w, Y[i] - 0.7 * r - h),
-                           (X[i] - 0.7 * r - w, Y[i] + 0.7 * r)):
-                box = QRectF(bx, by, w, h)
-                cx, cy = int(box.left() // cell), int(box.top() // cell)
-                near = [b for dx in (-1, 0, 1) for dy in (-1, 0, 1)
-                        for b in taken.get((cx + dx, cy + dy), ())]
-                if not any(box.intersects(b) for b in near):
+            spot = None
+            for ring, far in ((0.7, False), (1.6, True), (2.6, True)):
+                d = ring * r
+                for bx, by in ((X[i] + d, Y[i] - d - h), (X[i] + d, Y[i] + d),
+                               (X[i] - d - w, Y[i] - d - h), (X[i] - d - w, Y[i] + d),
+                               (X[i] + d + 0.3 * r, Y[i] - h / 2),
+                               (X[i] - d - 0.3 * r - w, Y[i] - h / 2),
+                               (X[i] - w / 2, Y[i] - d - 0.3 * r - h),
+                               (X[i] - w / 2, Y[i] + d + 0.3 * r)):
+                    box = QRectF(bx, by, w, h)
+                    if clear(i, box):
+                        spot = (box, far)
+                        break
+                if spot is not None:
                     break
-            else:
-                continue
-            taken.setdefault((cx, cy), []).append(box.adjusted(-1, -1, 1, 1))
+            if spot is None:
+                if not self.numbered:
+                    continue
+                spot = (QRectF(X[i] + 0.7 * r, Y[i] - 0.7 * r - h, w, h), False)
+            box, far = spot
+            self.number_boxes[i] = box
+            taken.setdefault((int(box.left() // cell), int(box.top() // cell)),
+                             []).append(box.adjusted(-1, -1, 1, 1))
+            if far:                  # a leader from the marker's edge to its number
+                c = box.center()
+                dx, dy = c.x() - X[i], c.y() - Y[i]
+                n = max((dx * dx + dy * dy) ** 0.5, 1e-9)
+                p.setPen(lead)
+                p.drawLine(QPointF(X[i] + dx / n * r, Y[i] + dy / n * r),
+                           QPointF(c.x() - dx / n * 0.5 * max(w, h),
+                                   c.y() - dy / n * 0.5 * max(w, h)))
             path = QPainterPath()
             path.addText(box.left(), box.bottom() - fm.descent() * s, big, label)
             p.strokePath(path, halo)
             p.fillPath(path, QBrush(self.text_colour))
+
+    def _word_boxes(self, tr, k) -> list:
+        """Device boxes of the words drawn over the route ("start", "end"), from
+        `words`: (x, y, text, anchor) in data coordinates, as pg.TextItem anchors them."""
+        from PySide6.QtGui import QFont, QFontMetricsF
+        fm = QFontMetricsF(QFont())
+        s = max(k, 1.0)
+        out = []
+        for x, y, text, (ax, ay) in self.words:
+            pt = tr.map(QPointF(float(x), float(y)))
+            w, h = (fm.horizontalAdvance(text) + 4) * s, fm.height() * s
+            out.append(QRectF(pt.x() - ax * w, pt.y() - ay * h, w, h))
+        return out
 
 
 class Drawn(pg.ScatterPlotItem):
@@ -673,6 +744,8 @@ class RouteFigure:
                             "brush": pg.mkBrush(c["outline"]), "pen": pg.mkPen(c["outline"])}])
         self.start_label.setPos(*self._start)
         self.end_label.setPos(x, y)
+        self.markers.words = [(*self._start, "start", (-0.25, 1.1)),
+                              (x, y, "end", (-0.25, -0.1))]
 
     def set_plan(self, plan):
         """The floor plan beneath (a `FloorPlan`, or None for none). In the dark theme

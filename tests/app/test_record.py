@@ -225,3 +225,46 @@ def test_the_record_is_one_shortcut_away_and_shows_the_walks_date(win, qtbot):
     assert panel.isVisible() and bar.tabText(bar.currentIndex()) == "Record"
     assert QApplication.focusWidget() is panel.site
     assert panel.date.text().startswith("2011-08-14 22:4") and "camera clock" in panel.date.text()
+
+
+def test_a_number_is_placed_where_it_reads_as_its_own_markers(qtbot):
+    """Markers that overlap (a spot photographed on two laps) and one beside the "start"
+    and "end" words: each number lies off every other marker and off the words, nearer
+    its own marker than any other, and the record leaves none out."""
+    import numpy as np
+    from PySide6.QtCore import QPointF, Qt
+    from app.views.route_figure import RouteFigure
+    fig = RouteFigure()
+    fig.plot.setAttribute(Qt.WidgetAttribute.WA_DontShowOnScreen)
+    fig.plot.resize(640, 480)
+    fig.plot.show()
+    try:
+        xs = np.array([0.0, 3.0, 3.0, 0.0, 0.02])
+        ys = np.array([0.0, 0.0, 3.0, 3.0, 0.01])
+        # 0, 1, 4 overlap; 3 and 5 lie on the start and end; 7 stands up and to the right
+        # of 6, where 6's number would go first (and read as 7's)
+        mx = np.array([2.9, 2.93, 1.5, 0.12, 2.95, 0.1, 1.0, 1.195])
+        my = np.array([1.5, 1.45, 3.0, 0.05, 1.55, 0.09, 1.0, 1.094])
+        cats = [(1,), (2,), (1,), (1,), (1, 2), (1,), (2,), (2,)]
+        brushes = {c: fig.brush(col) for c, col in ((1, "#d55e00"), (2, "#0072b2"))}
+        fig.markers.numbered = True
+        fig.set_route(xs, ys, mx, my, cats, np.ones(8, bool), brushes, -1, "m")
+        fig.fit()
+        assert fig.image(1800) is not None
+        m = fig.markers
+        X, Y, rr, words = m.number_scene
+        assert sorted(m.number_boxes) == list(range(8))          # none left out
+        assert len(words) == 2
+        for i, box in m.number_boxes.items():
+            c = box.center()
+            d = np.hypot(X - c.x(), Y - c.y())
+            assert np.argmin(d) == i, (i, d)
+            for j in range(8):
+                if j != i:
+                    nx = min(max(X[j], box.left()), box.right())
+                    ny = min(max(Y[j], box.top()), box.bottom())
+                    assert np.hypot(X[j] - nx, Y[j] - ny) >= rr, (i, j)
+            assert not any(box.intersects(w) for w in words), i
+            assert not any(box.intersects(b) for j, b in m.number_boxes.items() if j != i)
+    finally:
+        fig.plot.close()
