@@ -164,3 +164,52 @@ def test_a_read_only_library_is_a_message_in_the_window(qtbot, drive, tmp_path, 
             w.close()
     finally:
         subprocess.run(["umount", str(ro)])
+
+
+def test_cancel_mid_import_keeps_no_half_walk_and_the_next_import_resumes(qtbot, drive,
+                                                                         monkeypatch):
+    """Cancel in the import's progress dialog, with some of the drive's files copied: the
+    library lists nothing, what was copied waits in its partial folder, the status bar says
+    how to resume, and importing the drive again finishes the walk without copying those
+    files a second time."""
+    import threading
+    from sims_core import library as core
+    real = core._copy
+    copied, gate, reached = [], threading.Event(), threading.Event()
+
+    def held(src, dst, check=None, done_bytes=None):
+        if len(copied) == 4:                  # four files in: wait for the user's Cancel
+            reached.set()
+            gate.wait(30)
+        out = real(src, dst, check, done_bytes)
+        copied.append(os.path.basename(dst))
+        return out
+    monkeypatch.setattr(core, "_copy", held)
+    w = _blank(qtbot)
+    try:
+        mw = w.window
+        mw.quiet = False
+        mw.importer.start(drive, open_after=False)
+        qtbot.waitUntil(reached.is_set, timeout=30_000)
+        qtbot.waitUntil(lambda: mw.progress is not None, timeout=30_000)
+        assert mw.progress.windowTitle() == "SIMS — importing"
+        from PySide6.QtWidgets import QPushButton
+        mw.progress.findChild(QPushButton).click()    # the dialog's Cancel button
+        gate.set()
+        qtbot.waitUntil(lambda: "Import cancelled" in mw.statusBar().currentMessage(),
+                        timeout=30_000)
+        mw.quiet = True
+        w.wait()
+        assert w.library() == []
+        lib = os.environ["SIMS_LIBRARY"]
+        partial = [n for n in os.listdir(lib) if n.startswith(".partial-")]
+        assert len(partial) == 1
+        first = list(copied)
+        assert len(first) >= 4
+        del copied[:]
+        paths = w.import_drive(drive)
+        assert len(paths) == 1 and len(w.library()) == 1
+        assert not [n for n in os.listdir(lib) if n.startswith(".partial-")]
+        assert not set(first) & set(copied)               # resumed, not copied again
+    finally:
+        w.close()
