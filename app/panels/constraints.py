@@ -11,6 +11,7 @@ from PySide6.QtWidgets import (QAbstractItemView, QCheckBox, QDialog, QDialogBut
                                QVBoxLayout, QWidget)
 
 from sims_core.errors import SimsError
+from sims_core.photos.clock import plural
 
 
 class PinDialog(QDialog):
@@ -206,7 +207,7 @@ class ConstraintsPanel(QWidget):
         self._looking = False
         self._found = list(found)
         self._show_suggestions()
-        self.info.setText(f"{len(found)} revisit(s) suggested: select one, Accept makes it "
+        self.info.setText(f"{plural(len(found), 'revisit')} suggested: select one, Accept makes it "
                           f"a same-place constraint, Reject drops it" if found else
                           "No revisit suggested: no two viewpoints close as walked have "
                           "photos that face the same way and look alike")

@@ -27,6 +27,7 @@ from PySide6.QtWidgets import (QComboBox, QDoubleSpinBox, QFileDialog, QFormLayo
 from sims_core.errors import SimsError
 from sims_core.settings import METHODS, Settings, numeric_names
 
+from sims_core.photos.clock import plural
 from .. import prefs
 from .running import RunControls
 from .walks import WalkList
@@ -239,7 +240,7 @@ class SweepsPanel(QWidget):
         self.last_error = None
         self.controls.started(len(walks))
         self.summary.setText(f"Sweeping {self.setting.currentText()} over {len(values)} "
-                             f"values on {len(walks)} walk(s)…")
+                             f"values on {plural(len(walks), 'walk')}…")
         self._swept = walks
         self.task = self.doc.run(sweep_job, walks, self.setting.currentText(), values,
                                  self.metric_box.currentData(), self.doc.settings,
@@ -291,9 +292,9 @@ class SweepsPanel(QWidget):
         self.plot.setLabel("bottom", r["setting"] + (f" ({unit})" if unit else ""))
         self.plot.setLabel("left", f"{r['metric']} (mean ± sd)")
         self.plot.autoRange()
-        skipped = f"; {len(r['skipped'])} walk(s) skipped" if r.get("skipped") else ""
+        skipped = f"; {plural(len(r['skipped']), 'walk')} skipped" if r.get("skipped") else ""
         self.summary.setText(
-            f"{r['setting']} on {len(r['walks'])} walk(s), {r['method']}, {r['metric']}: "
+            f"{r['setting']} on {plural(len(r['walks']), 'walk')}, {r['method']}, {r['metric']}: "
             f"best {b['value']:g} (mean {b['mean']:.4g} ± {b['sd']:.3g}){skipped} · "
             f"{r['elapsed_s']:.1f} s")
         for w in (self.apply_btn, self.csv_btn, self.png_btn):

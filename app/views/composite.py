@@ -14,6 +14,7 @@ from PySide6.QtWidgets import (QCheckBox, QComboBox, QGraphicsLineItem, QGraphic
                                QHBoxLayout, QLabel, QListWidget, QListWidgetItem, QToolButton,
                                QVBoxLayout, QWidget)
 
+from sims_core.photos.clock import plural
 from app.document.images import THUMB_SIZE
 from app.views.photo import PhotoDialog
 
@@ -306,7 +307,7 @@ class CompositePanel(QWidget):
         vp = doc.processed.route.viewpoints[s.viewpoint]
         self.view.show_composite(s.image, lay, s.drawn)
         lo, hi = lay.yaw_min % 360, lay.yaw_max % 360
-        self.title.setText(f"<b>Viewpoint {s.viewpoint + 1}</b> — {len(s.drawn)} photo(s) at "
+        self.title.setText(f"<b>Viewpoint {s.viewpoint + 1}</b> — {plural(len(s.drawn), 'photo')} at "
                            f"({vp.x:.1f}, {vp.y:.1f}), {vp.t_s:.1f} s; yaw {lo:.0f}° to "
                            f"{hi:.0f}°. Move the mouse over it: the arrow on the route "
                            f"follows.")

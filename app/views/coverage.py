@@ -9,6 +9,7 @@ from PySide6.QtCore import QTimer
 from PySide6.QtGui import QColor
 from PySide6.QtWidgets import QVBoxLayout, QWidget
 
+from sims_core.photos.clock import plural
 from .steady import SteadyText
 
 
@@ -139,7 +140,7 @@ class CoverageView(QWidget):
         if cov.now is not None:
             c = self._in_window(cov.now)
             self.now.setData(c[:, 0], c[:, 1])
-        self.caption.setText(f"{len(cov.shots)} photo(s) at this spot, around "
+        self.caption.setText(f"{plural(len(cov.shots), 'photo')} at this spot, around "
                              f"{cov.centre_yaw:.0f}°; the bold frame is the camera now. "
                              f"A step starts the next spot.")
 
