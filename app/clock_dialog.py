@@ -215,7 +215,7 @@ class ClockDialog(QDialog):
             f"With this offset: <b>{m.matched} of {n} photos</b> match a snapshot (now "
             f"{before})" + (f"; not matched: {shown}" if un else "") + ".<br>"
             + clock.describe(self.doc.walk, m, "given").split(";")[0].capitalize()
-            + (f": the walk then starts {clock.date_words(self.doc.walk, m)}"
+            + (f": the walk then runs {clock.date_words(self.doc.walk, m)}"
                if m.offset_s is not None else "")
             + f".<br><small>Details: {_offset_words(off)}</small>")
 

@@ -30,7 +30,7 @@ def test_the_preview_says_what_then_matches_and_ok_is_undoable(win, dlg):
     assert "30 of 31 photos" in dlg.preview.text() and "SAM_0001.JPG" in dlg.preview.text()
     # what the offset means first (the walk's date), its raw value only in the details
     main, _, details = dlg.preview.text().partition("Details:")
-    assert "the walk then starts 2011-08-14 22:4" in main and "camera − rig" not in main
+    assert "the walk then runs 2011-08-14 22:4" in main and "camera − rig" not in main
     assert details.strip().startswith("camera − rig = ")
     # a wrong snapshot: the preview says how few then match
     dlg.snapshot.setCurrentIndex((dlg.snaps.index(int(r)) + 7) % len(dlg.snaps))
