@@ -29,8 +29,13 @@ def application(argv=None):
 def apply_palette(app: QApplication, dark: bool) -> None:
     """Fusion with a light or a dark palette (the same look on every platform)."""
     app.setStyle("Fusion")
+    from . import theme
     if not dark:
-        app.setPalette(app.style().standardPalette())
+        p = app.style().standardPalette()
+        # hints in empty fields at 4.5:1 too (Fusion's own are lighter)
+        p.setColor(QPalette.ColorRole.PlaceholderText, QColor(theme.TONES["muted"][False]))
+        app.setPalette(p)
+        theme.retone(False)
         return
     p = QPalette()
     base, window, text = QColor("#232629"), QColor("#2d3034"), QColor("#e8e8e8")
@@ -50,4 +55,6 @@ def apply_palette(app: QApplication, dark: bool) -> None:
     for role in (QPalette.ColorRole.Text, QPalette.ColorRole.ButtonText,
                  QPalette.ColorRole.WindowText):
         p.setColor(QPalette.ColorGroup.Disabled, role, QColor("#7f7f7f"))
+    p.setColor(QPalette.ColorRole.PlaceholderText, QColor(theme.TONES["muted"][True]))
     app.setPalette(p)
+    theme.retone(True)

@@ -29,6 +29,62 @@ METHOD_COLOURS = {
 }
 
 
+#: the window's own text in a tone (a found value's note, a warning, an error): each at
+#: least 4.5:1 on the window's background in its theme
+TONES = {
+    "muted": {False: "#5f5f5f", True: "#a0a0a0"},
+    "warning": {False: "#7a5a00", True: "#e0b84a"},
+    "error": {False: "#b00020", True: "#ff8a80"},
+}
+_toned = None            # weakref.WeakKeyDictionary: widget -> tone
+_dark = False
+
+
+def tone(widget, name: str) -> None:
+    """Draw `widget`'s text in the tone `name` of TONES, in whichever theme is in force,
+    now and after a switch (`retone`): a style sheet's fixed colour ("color: gray") stays
+    the same on the dark background, where it no longer reads."""
+    global _toned
+    import weakref
+    from PySide6.QtGui import QPalette
+    if _toned is None:
+        _toned = weakref.WeakKeyDictionary()
+    _toned[widget] = name
+    _apply_tone(widget, name, QPalette)
+
+
+def _apply_tone(widget, name, QPalette):
+    from PySide6.QtGui import QColor
+    pal = widget.palette()
+    pal.setColor(QPalette.ColorRole.WindowText, QColor(TONES[name][_dark]))
+    pal.setColor(QPalette.ColorRole.Text, QColor(TONES[name][_dark]))
+    widget.setPalette(pal)
+
+
+def retone(dark: bool) -> None:
+    """The theme switched (`qapp.apply_palette`): every toned widget takes its tone's new
+    colour, and rich text (a link) is laid out again in the new palette's link colour,
+    which a label keeps from when its text was set."""
+    global _dark
+    _dark = bool(dark)
+    from PySide6.QtGui import QPalette
+    from PySide6.QtWidgets import QApplication, QLabel
+    for widget, name in list((_toned or {}).items()):
+        try:
+            _apply_tone(widget, name, QPalette)
+        except RuntimeError:           # its C++ side is gone
+            pass
+    app = QApplication.instance()
+    if app is None:
+        return
+    for top in app.topLevelWidgets():
+        for label in top.findChildren(QLabel):
+            text = label.text()
+            if "<a " in text:
+                label.setText("")
+                label.setText(text)
+
+
 def _lum(colour: str) -> float:
     h = colour.lstrip("#")
     r, g, b = (int(h[i:i + 2], 16) / 255 for i in (0, 2, 4))

@@ -19,6 +19,8 @@ from PySide6.QtWidgets import (QAbstractSpinBox, QCheckBox, QDoubleSpinBox,
 
 from sims_core.errors import SimsError
 
+from .. import theme
+
 #: which panel a field belongs to: by explicit name or by name prefix (a field's metadata may
 #: also say `panel="steps"` or `panel="heading"`); fields of neither (photos) have no panel
 GROUPS = {
@@ -178,7 +180,7 @@ class _Binding:
             self.note = QLabel("")
             self.note.setWordWrap(True)
             self.note.setObjectName(f"setting_{f.name}_estimate")
-            self.note.setStyleSheet("color: gray")
+            theme.tone(self.note, "muted")
 
     # --- the document → the widget --------------------------------------------------------
     def value_shown(self):
@@ -326,7 +328,7 @@ class CalibrationPanel(QWidget):
         self.message = QLabel("")
         self.message.setObjectName(f"calibration_{panel}_message")
         self.message.setWordWrap(True)
-        self.message.setStyleSheet("color: #b00020")
+        theme.tone(self.message, "error")
         self.reset = QPushButton("Reset to the defaults")
         self.reset.setObjectName(f"calibration_{panel}_reset")
         self.reset.setToolTip(f"Every {TITLES.get(panel, panel).lower()} setting back to its "

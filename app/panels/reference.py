@@ -21,7 +21,7 @@ from PySide6.QtWidgets import (QComboBox, QFileDialog, QFormLayout, QHBoxLayout,
 from sims_core.errors import SimsError
 from sims_core.processing.steps import route_unit
 
-from .. import prefs
+from .. import prefs, theme
 from .running import RunControls
 from .walks import WalkList
 
@@ -75,7 +75,7 @@ class ReferencePanel(QWidget):
             self.values[key] = v
         self.notes = QLabel("")
         self.notes.setWordWrap(True)
-        self.notes.setStyleSheet("color: #806000;")
+        theme.tone(self.notes, "warning")
 
         # the method comparison across walks
         self.walks = WalkList(doc)

@@ -44,13 +44,28 @@ def test_every_plot_takes_the_theme(win, dark):
 
 
 @pytest.mark.parametrize("dark", [False, True])
-def test_colours_meet_the_contrast_they_need(dark):
+def test_colours_meet_the_contrast_they_need(dark, qapp):
     bg = theme.PLOT[dark]["background"]
     assert theme.contrast(theme.PLOT[dark]["text"], bg) >= 4.5
     assert theme.contrast(theme.PLOT[dark]["axis"], bg) >= 4.5
     cols = theme.METHOD_COLOURS[dark]
     for m, c in cols.items():
         assert theme.contrast(c, bg) >= 3.0, m
+    # the window's toned text (a found value, a warning, an error) on its window colour
+    from PySide6.QtGui import QPalette
+    from PySide6.QtWidgets import QApplication
+    from app.qapp import apply_palette
+    app = QApplication.instance()
+    apply_palette(app, dark)
+    try:
+        window = app.palette().color(QPalette.ColorRole.Window).name()
+        for name, tones in theme.TONES.items():
+            assert theme.contrast(tones[dark], window) >= 4.5, name
+        placeholder = app.palette().color(QPalette.ColorRole.PlaceholderText).name()
+        base = app.palette().color(QPalette.ColorRole.Base).name()
+        assert theme.contrast(placeholder, base) >= 4.5
+    finally:
+        apply_palette(app, False)
     route = DARK if dark else LIGHT
     assert theme.contrast(route["path"], route["background"]) >= 3.0
     assert theme.contrast(route["text"], route["background"]) >= 4.5
@@ -128,3 +143,57 @@ def test_no_wall_at_a_wrap_however_far_out_the_view_is(win, qtbot):
         jumps = np.abs(np.diff(y))[ok[1:] & ok[:-1]]
         assert c.opts["downsample"] >= 1 and len(y) > 10
         assert (jumps <= 180).all(), c.opts["downsample"]
+
+
+def _pixels(img):
+    from PySide6.QtGui import QImage
+    img = img.convertToFormat(QImage.Format.Format_RGB888)
+    w, h, bpl = img.width(), img.height(), img.bytesPerLine()
+    a = np.frombuffer(img.constBits(), np.uint8, count=bpl * h).reshape(h, bpl)
+    return a[:, :w * 3].reshape(h, w, 3).astype(float)
+
+
+def _luminance(rgb):
+    c = rgb / 255.0
+    c = np.where(c <= 0.03928, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    return c @ np.array([0.2126, 0.7152, 0.0722])
+
+
+@pytest.mark.parametrize("dark", [False, True])
+def test_every_text_in_sight_reads_at_4_5_to_1_on_the_rendered_pixels(win, dark):
+    """Each dock brought forward in turn, the window grabbed: every label and enabled
+    button in full sight has a pixel (its glyphs' cores) at 4.5:1 or more against its
+    background, the colour it covers most. A fixed colour (a style sheet's gray, a link
+    laid out in the light theme's blue) fails this in the other theme."""
+    from PySide6.QtWidgets import QAbstractButton, QLabel
+    mw = win.window
+    mw.set_dark(dark)
+    win.wait()
+    worst, checked = {}, set()
+    for key, dock in mw.docks.items():
+        dock.show()
+        dock.raise_()
+        win.wait()
+        full = _pixels(mw.grab().toImage())
+        for w in mw.findChildren(QLabel) + mw.findChildren(QAbstractButton):
+            if not (w.isVisible() and w.isEnabled() and any(c.isalnum() for c in w.text())):
+                continue                  # ("…": three dots too small for a glyph's core)
+            if isinstance(w, QLabel) and w.pixmap() is not None and not w.pixmap().isNull():
+                continue
+            seen = w.visibleRegion().boundingRect()
+            if seen.size() != w.size() or w.width() < 6 or w.height() < 6:
+                continue                              # not in full sight (scrolled, hidden)
+            tl = w.mapTo(mw, seen.topLeft())
+            a = full[tl.y():tl.y() + w.height(), tl.x():tl.x() + w.width()].reshape(-1, 3)
+            if len(a) < w.width() * w.height():
+                continue                              # partly outside the window
+            vals, counts = np.unique(a, axis=0, return_counts=True)
+            lb = _luminance(vals[counts.argmax()][None])[0]
+            lum = _luminance(a)
+            ratio = max((lum.max() + 0.05) / (lb + 0.05), (lb + 0.05) / (lum.min() + 0.05))
+            name = f"{type(w).__name__} {w.objectName() or w.text()[:40]!r}"
+            checked.add(name)
+            worst[name] = min(ratio, worst.get(name, 99.0))
+    assert len(checked) > 60                       # the window's texts, not a handful
+    low = {n: round(r, 2) for n, r in worst.items() if r < 4.5}
+    assert not low, low
