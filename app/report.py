@@ -576,6 +576,8 @@ def print_report(doc, parent, progress=None, report_options: Options | None = No
             _previews[:] = [e for e in _previews if e[0] is not dlg]
             dlg.deleteLater()
         dlg.finished.connect(closed)
+        from . import theme
+        theme.style_preview(dlg)
         dlg.resize(900, 1000)
         dlg.open()
         if shown is not None:

@@ -85,6 +85,22 @@ def retone(dark: bool) -> None:
                 label.setText(text)
 
 
+def is_dark() -> bool:
+    """Whether the dark theme is in force (`qapp.apply_palette`)."""
+    return _dark
+
+
+def style_preview(dialog) -> None:
+    """A print preview in the theme: its pages stay paper (what is printed), the desk
+    around them the theme's background (Qt paints it a fixed light grey, glaring in the
+    dark)."""
+    from PySide6.QtGui import QBrush, QColor
+    from PySide6.QtWidgets import QGraphicsView
+    for view in dialog.findChildren(QGraphicsView):
+        view.setBackgroundBrush(QBrush(QColor(PLOT[True]["background"])) if _dark
+                                else QBrush(QColor("#a0a0a4")))
+
+
 def _lum(colour: str) -> float:
     h = colour.lstrip("#")
     r, g, b = (int(h[i:i + 2], 16) / 255 for i in (0, 2, 4))

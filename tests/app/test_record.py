@@ -187,6 +187,27 @@ def test_print_opens_a_preview_of_every_page(win, qtbot, tmp_path):
     dlg.reject()
 
 
+@pytest.mark.parametrize("dark", [False, True])
+def test_the_print_preview_takes_the_theme(win, qtbot, dark):
+    """The desk around the pages in the theme's background (the dark theme's, not Qt's
+    light grey); the pages stay paper."""
+    from PySide6.QtPrintSupport import QPrintPreviewWidget
+    from PySide6.QtWidgets import QGraphicsView
+    from app import theme
+    win.window.set_dark(dark)
+    win.window.ask_print()
+    win.wait()
+    dlg = win.window.print_preview
+    qtbot.waitUntil(lambda: dlg.findChild(QPrintPreviewWidget).pageCount() > 0, timeout=20000)
+    desk = dlg.findChild(QGraphicsView).backgroundBrush().color().name()
+    page = theme.PLOT[True]["background"]
+    assert (desk == page) == dark
+    if dark:
+        assert theme.contrast(desk, "#ffffff") > 10          # white paper on a dark desk
+    dlg.reject()
+    win.window.set_dark(False)
+
+
 def test_sims_report_takes_the_record(tmp_path):
     out = tmp_path / "r.pdf"
     r = subprocess.run([sys.executable, "-m", "sims_core.cli.main", "report", SAMPLE,
