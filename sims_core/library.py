@@ -505,6 +505,9 @@ def set_site(folder: str, site: str) -> None:
 
 
 def matches(w: dict, query: str) -> bool:
-    """Whether a library walk matches a search: every word in its date, site or folder."""
-    hay = " ".join(str(w.get(k) or "") for k in ("date", "site", "path")).lower()
+    """Whether a library walk matches a search: every word in its date, site or folder's
+    name (not the library's own path: a library in /tmp/pytest-1121/ matched every walk
+    for "11")."""
+    hay = " ".join((str(w.get("date") or ""), str(w.get("site") or ""),
+                    os.path.basename(str(w.get("path") or "")))).lower()
     return all(word in hay for word in query.lower().split())

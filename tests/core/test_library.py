@@ -255,7 +255,7 @@ def test_a_drive_without_a_walk_is_a_message(tmp_path):
 
 
 def test_the_list_is_newest_first_and_searchable(two_walks, tmp_path):
-    root = str(tmp_path / "lib")
+    root = str(tmp_path / "lib 2026-03-02 11")       # the library's own path is no match
     got = library.import_walks(library.survey(str(two_walks), root), root)
     ws = library.walks(root)
     assert [w["date"][:13] for w in ws] == ["2026-03-02 11", "2026-03-02 09"]
