@@ -31,10 +31,10 @@ screenshots: setup
 # random order (pytest-randomly; the seed it prints reruns that order: add --randomly-seed=N
 # to the pytest line), to show that no test leans on another having run first
 test: setup system-deps
-	$(BIN)/python -m pytest -p no:randomly -n 2
+	SIMS_STRICT_SKIPS=1 $(BIN)/python -m pytest -p no:randomly -n 2
 
 test-random: setup system-deps
-	$(BIN)/python -m pytest -n 2
+	SIMS_STRICT_SKIPS=1 $(BIN)/python -m pytest -n 2
 
 # mutation testing of the core's critical modules ([tool.mutmut] in pyproject.toml), with
 # the kernels in plain Python so that each mutant runs; not part of make test (hours for

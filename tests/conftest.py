@@ -8,6 +8,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SAMPLE = os.path.join(ROOT, "resources", "sample_walk")
 SIMS = os.path.join(os.path.dirname(sys.executable), "sims")
 
+pytest_plugins = ["tests.strict_skips"]     # an unexpected skip fails `make test`
+
 from sims_core.formats.walklog import encode_records  # noqa: E402,F401
 from sims_core.sim.synthetic import T0, random_records  # noqa: E402,F401
 

@@ -107,7 +107,8 @@ def test_a_killed_capturer_leaves_a_file_with_every_record_up_to_the_last_second
             seen = int(line.split(" bytes, ")[1].split(" records")[0])
             if seen > 1500:
                 break
-    time.sleep(1.0)           # a second after the last report: all of it must be on disk
+    # what it reported is on disk (it writes through as bytes arrive): then killed
+    _until(lambda: len(decode_bytes(out.read_bytes()).records) >= seen, 30)
     p.send_signal(signal.SIGKILL)
     p.wait(10)
     assert seen > 1500, "".join(lines)
@@ -201,7 +202,7 @@ def test_the_reader_decodes_in_batches_not_a_record_at_a_time(rigs, tmp_path):
     reader.decoder.feed = lambda data: calls.append(len(data)) or feed(data)
     reader.start()
     t0 = time.monotonic()
-    time.sleep(2.0)
+    _until(lambda: reader.stats()["records"] > 1_500, 30)
     reader.stop()
     took = time.monotonic() - t0
     records = reader.stats()["records"]
@@ -271,7 +272,7 @@ def test_a_pseudo_terminal_name_taken_by_another_is_not_reconnected(tmp_path):
         while r.stats()["bytes"] < len(src) and time.monotonic() < deadline:
             time.sleep(0.05)
         os.close(master)                  # the rig's end closes: its name is free
-        time.sleep(0.5)
+        _until(lambda: not r.stats()["connected"], 30)
         held = []                         # open pseudo-terminals until one takes the name
         try:
             for _ in range(64):
@@ -283,8 +284,9 @@ def test_a_pseudo_terminal_name_taken_by_another_is_not_reconnected(tmp_path):
                 pytest.skip(f"no new pseudo-terminal was named {path}")
             assert ident.replaced() and ident.resolve([]) is None
             os.write(held[-1][0], b"\xa5\x5a another program's bytes " * 200)
-            time.sleep(1.0)
-            notes = [m for _, m in r.events()]
+            notes = []                    # (events() hands each event over once)
+            _until(lambda: notes.extend(m for _, m in r.events())
+                   or any("does not reconnect" in m for m in notes), 30)
             assert any("does not reconnect" in m for m in notes), notes
             assert not any(m.startswith("reconnected") for m in notes), notes
         finally:
