@@ -4,10 +4,15 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
+AOT    := sims_core/_kernels_aot.json
+KERNEL_SOURCES := sims_core/formats/walklog_scan.py sims_core/processing/steps.py \
+	sims_core/processing/heading/state.py sims_core/processing/heading/compass.py \
+	sims_core/processing/heading/filters.py sims_core/processing/heading/adaptive.py \
+	sims_core/analysis/sweep.py sims_core/photos/composite.py
 
-.PHONY: setup run test test-random mutation system-deps bench sample clean screenshots bundle bundle-check
+.PHONY: setup run test test-random mutation system-deps bench sample clean screenshots bundle bundle-check kernels
 
-setup: $(STAMP)
+setup: $(STAMP) $(AOT)
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -15,8 +20,17 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[test]'
 	@touch $(STAMP)
 
+# the kernels compiled ahead of time (sims_core/_aot.py): the first long walk then runs at
+# full speed with no compiling, and numba is never imported; built again when a kernel's
+# source changes (until then that module's kernels fall back to the JIT)
+$(AOT): $(STAMP) sims_core/_aot.py sims_core/_aot_build.py $(KERNEL_SOURCES)
+	$(BIN)/python -m sims_core._aot_build
+
 system-deps:
 	@sh scripts/system-deps.sh
+
+kernels: $(STAMP)
+	$(BIN)/python -m sims_core._aot_build
 
 SAMPLE := resources/sample_walk
 
@@ -69,7 +83,7 @@ sample: setup
 	$(BIN)/sims simulate resources/sample_walk --seed 1 --laps 10
 
 clean:
-	rm -rf $(VENV) build *.egg-info .pytest_cache .hypothesis
+	rm -rf $(VENV) build *.egg-info .pytest_cache .hypothesis sims_core/_kernels_aot*
 
 # the PyInstaller one-folder bundle (installer/): dist/sims/, built in its own environment
 BUNDLE_VENV := build/bundle-venv

@@ -9,8 +9,14 @@ a second; plain Python decodes and processes the bundled sample walk in a fracti
 so small inputs never pay it. The results are identical either way: the tests compare the
 two through `.py_func`.
 
-SIMS_NO_JIT=1 keeps everything plain Python; SIMS_JIT_MIN_ITEMS=N moves the threshold
-(0 compiles from the first call).
+Where the kernels were compiled ahead of time (`_aot`: an extension module built by
+`make setup` or the installer), a kernel runs its compiled form from the first call, small
+input or large, and numba is never imported; an argument of a type the build did not
+compile for falls back to the JIT (or, without numba, to Python, counted in `fallbacks`).
+
+SIMS_NO_JIT=1 keeps everything plain Python (the compiled module too: mutation testing
+runs the source); SIMS_JIT_MIN_ITEMS=N moves the threshold (0 compiles from the first
+call); SIMS_NO_AOT=1 leaves the compiled module aside.
 """
 from __future__ import annotations
 
@@ -34,6 +40,39 @@ MIN_ITEMS = int(os.environ.get("SIMS_JIT_MIN_ITEMS", 1_000_000))
 _numba = None
 _active = False
 _lock = threading.Lock()
+_aot = None                  # (module, {"module:kernel": signatures}) once looked for
+#: calls of a kernel the compiled module holds that it did not take ("module:kernel": n)
+fallbacks: dict = {}
+
+
+def aot():
+    """(the module of kernels compiled ahead of time, the kernels it holds fresh), or
+    (None, {}) (`_aot.load`); looked for once."""
+    global _aot
+    if _aot is None:
+        if DISABLED or os.environ.get("SIMS_NO_AOT") == "1":
+            _aot = (None, {})
+        else:
+            from . import _aot as build
+            _aot = build.load()
+    return _aot
+
+
+def compiled_available(k) -> bool:
+    """Whether kernel `k` runs compiled in this process (numba, or compiled ahead of time):
+    code that picks between a kernel and a library routine (the composite's warp) asks."""
+    return HAVE_JIT or (isinstance(k, Kernel) and bool(k.ahead())) or \
+        (_active and not isinstance(k, Kernel))
+
+
+def aot_ready() -> bool:
+    """Whether every kernel SIMS calls is compiled ahead of time and fresh: nothing to
+    compile or load (the window's warm-up has nothing to do)."""
+    mod, kernels = aot()
+    if mod is None:
+        return False
+    from . import _aot as build
+    return set(build.signatures_names()) <= set(kernels)
 
 
 class Kernel:
@@ -44,6 +83,18 @@ class Kernel:
         self.py_func = fn
         self._inline = inline
         self._compiled = None
+        self._ahead = None       # the compiled-ahead forms, one per signature built
+        self.qualname = f"{fn.__module__}:{fn.__name__}"
+
+    def ahead(self) -> list:
+        """The forms of this kernel compiled ahead of time ([] where there are none)."""
+        if self._ahead is None:
+            mod, kernels = aot()
+            n = kernels.get(self.qualname, 0)
+            from . import _aot as build
+            self._ahead = [getattr(mod, build.export_name(self.qualname, k))
+                           for k in range(n)] if mod is not None else []
+        return self._ahead
 
     def compiled(self):
         """The numba dispatcher of this kernel (created on first use; compiled lazily)."""
@@ -54,6 +105,14 @@ class Kernel:
 
     def __call__(self, *args):
         if not _active:
+            ahead = self.ahead()
+            for f in ahead:
+                try:
+                    return f(*args)
+                except TypeError:        # not the types this form was compiled for
+                    continue
+            if ahead:
+                fallbacks[self.qualname] = fallbacks.get(self.qualname, 0) + 1
             if not (HAVE_JIT and _large(args)):
                 return self.py_func(*args)
             activate()
@@ -107,7 +166,7 @@ def kernel(fn=None, *, inline=False):
     """
     if fn is None:
         return lambda f: kernel(f, inline=inline)
-    if not HAVE_JIT:
+    if not HAVE_JIT and (DISABLED or aot()[0] is None):
         fn.py_func = fn
         return fn
     k = Kernel(fn, inline)

@@ -629,7 +629,8 @@ def sweep(walks, setting: str, values, metric: str | None = None,
     if not cases:
         raise SimsError("a sweep needs at least one walk")
     if len(cases) * len(plan.values) > 20:
-        _jit.activate()  # many small runs: worth the compiled kernels' one-off load
+        if not _jit.aot_ready():   # compiled ahead of time: nothing to load
+            _jit.activate()  # many small runs: worth the compiled kernels' one-off load
     rows, signed_rows, notes, used = [], [], list(plan.notes), []
     for i, case in enumerate(cases):
         try:

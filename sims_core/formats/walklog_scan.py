@@ -207,7 +207,7 @@ def _scan(b, n, pos, sync, final, runs, exc, state):
             # time would take too, and leaves that one to the careful path
             while (k > 0 and run_len > 0 and run_start + run_len * RECORD_SIZE == pos
                    and pos + RECORD_SIZE * (BATCH - 1) <= limit):
-                first_bad = BATCH
+                first_bad = np.int64(BATCH)     # one integer type for pycc too
                 prev = last_t
                 p = pos
                 j = 0

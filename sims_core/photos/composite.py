@@ -49,7 +49,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from PIL import Image, ImageDraw
 
-from .._jit import HAVE_JIT, kernel
+from .. import _jit
+from .._jit import kernel
 from ..errors import SimsError
 from ..output import Outputs
 
@@ -484,7 +485,7 @@ def _paste(canvas: np.ndarray, img: Image.Image, p: Placement, bicubic: bool) ->
             canvas[cut[0]] = np.asarray(img)[cut[1]]
         return
     a, b, c, d, e, f = _photo_coeffs(p, img.size)
-    if HAVE_JIT and not bicubic:
+    if _jit.compiled_available(_warp_bilinear) and not bicubic:
         _warp_bilinear(canvas, np.asarray(img), a, b, c, d, e, f,
                        p.x, p.y, p.x + p.width, p.y + p.height)
         return
@@ -505,7 +506,8 @@ def _slack(p: Placement, o: CompositeOptions) -> float:
     """How much larger than its canvas size a photo may stay when decoded: a turned photo
     that the compiled kernel resamples anyway is taken straight from a decode within 4/3
     of its size (one bilinear resampling instead of a resize and then a second one)."""
-    turned = p.item.roll != 0 and HAVE_JIT and not o.full_resolution
+    turned = p.item.roll != 0 and _jit.compiled_available(_warp_bilinear) \
+        and not o.full_resolution
     return _SLACK if turned else 1.0
 
 

@@ -256,7 +256,12 @@ def warm_up() -> bool:
 def _warm_up() -> bool:
     global _warmed
     from .. import _jit
-    if _warmed or not _jit.activate():
+    if _warmed:
+        return True
+    if not _jit.active() and _jit.aot_ready():
+        _warmed = True          # compiled ahead of time: nothing to compile or load
+        return True
+    if not _jit.activate():
         return _warmed
     from ..formats.records import encode_records
     from ..formats.walklog_scan import decode_bytes

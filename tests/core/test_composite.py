@@ -390,14 +390,14 @@ def test_the_compiled_warp_matches_pillow_and_its_python_form(tmp_path, monkeypa
     bg = np.zeros((lay.height, lay.width, 3), np.uint8)
     pil = bg.copy()
     with monkeypatch.context() as m:
-        m.setattr(cp, "HAVE_JIT", False)
+        m.setattr(cp._jit, "compiled_available", lambda k: False)    # Pillow's path
         cp._paste(pil, img, p, bicubic=False)
     jit = bg.copy()
     cp._paste(jit, img, p, bicubic=False)
     inside = binary_erosion(pil.any(axis=2), iterations=2)
     assert inside.sum() > 0.8 * p.image_width * p.image_height
     assert np.abs(pil.astype(int) - jit.astype(int))[inside].max() <= 1
-    if cp.HAVE_JIT:
+    if cp._jit.HAVE_JIT:
         from sims_core import _jit
         assert _jit.activate() and not isinstance(cp._warp_bilinear, _jit.Kernel)
         py = bg.copy()

@@ -264,5 +264,8 @@ def test_process_of_the_sample_stays_plain_python():
 
 @pytest.mark.skipif(os.environ.get("SIMS_NO_JIT") == "1", reason="numba disabled")
 def test_a_large_input_switches_to_compiled_kernels():
-    got = _probe("decode", os.path.join(SAMPLE, "walk.dat"), SIMS_JIT_MIN_ITEMS="1000")
+    """(Without the kernels compiled ahead of time, which take any input from the first
+    call and never import numba: tests/core/test_aot.py.)"""
+    got = _probe("decode", os.path.join(SAMPLE, "walk.dat"), SIMS_JIT_MIN_ITEMS="1000",
+                 SIMS_NO_AOT="1")
     assert got["code"] == 0 and got["numba"] is True and got["active"] is True

@@ -1,0 +1,167 @@
+"""The kernels compiled ahead of time (sims_core/_aot.py): every kernel SIMS calls, for
+every signature it calls it with, gives the JIT's results bit for bit, with numba never
+imported and no kernel falling back to Python (which would cost 100× unnoticed); a build
+whose source changed since is not used."""
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from tests.conftest import ROOT, SAMPLE
+
+pytestmark = pytest.mark.skipif(os.environ.get("SIMS_NO_JIT") == "1",
+                                reason="numba disabled")
+
+#: a workload that reaches every kernel: decoding a damaged log from bytes and a file and
+#: as a stream, steps by every sensor and detector, every heading method, live processing,
+#: a threshold sweep and a composite; prints what it got (a digest) and what ran
+WORKLOAD = r"""
+import hashlib, json, os, sys
+block_numba = sys.argv[1] == "no-numba"
+if block_numba:
+    sys.modules["numba"] = None            # the bundle: no numba to import
+from sims_core import _jit
+if block_numba:
+    _jit.HAVE_JIT = False
+import numpy as np
+from sims_core.formats.records import encode_records
+from sims_core.formats.walklog_scan import decode_bytes
+from sims_core.formats.walklog_stream import StreamDecoder
+from sims_core.processing.walk import Walk
+from sims_core.processing.pipeline import process
+from sims_core.processing.pipeline import LiveProcessor
+from sims_core.analysis.sweep import threshold_counts
+from sims_core.photos.composite import CompositeOptions, layout, render
+from sims_core.photos import photowalk
+from sims_core.settings import Settings, METHODS
+from sims_core.sim.synthetic import random_records
+h = hashlib.sha256()
+stages = []
+def eat(a):
+    b = np.ascontiguousarray(np.asarray(a, dtype=np.float64)).tobytes()
+    h.update(b)
+    stages.append(hashlib.sha256(b).hexdigest()[:10])
+data = bytearray(encode_records(random_records(3000)))
+data[1000:1003] = b"\xab\xab\x00"
+data[40_000:40_020] = b"\x00" * 20
+d = decode_bytes(bytes(data))                       # read-only bytes
+eat(d.records["timestamp"]); eat([d.skipped_bytes])
+d2 = decode_bytes(bytearray(data))                  # a writable buffer
+eat(d2.records["timestamp"])
+s = StreamDecoder()
+for i in range(0, len(data), 7000):
+    s.feed(bytes(data[i:i + 7000]))
+s.finish()
+walk = Walk.load(os.path.join(sys.argv[2], "walk.dat"))
+for sensor in ("legs", "accnorm", "accz"):
+    for method in ("threshold", "zero_crossing"):
+        for m in METHODS:
+            p = process(walk, Settings().replace(method=m, step_sensor=sensor,
+                                                 step_method=method))
+            eat(p.heading); eat(p.route.x); eat(p.route.y)
+live = LiveProcessor(Settings(), source="t")
+live.feed(walk.records[:2000]); live.feed(walk.records[2000:])
+r = live.result(); eat(r.heading)
+eat(threshold_counts(walk, [Settings().replace(leg_threshold=float(v))
+                            for v in (90, 110, 130)]))
+match = photowalk.match_folder(walk, os.path.join(sys.argv[2], "photos"), Settings())
+p = process(walk, Settings())
+opts = CompositeOptions(canvas_width=400)
+img = render(layout(photowalk.viewpoint_items(p, match, 1), opts), opts)
+eat(np.asarray(img, dtype=np.float64).ravel()[::97])
+out = {"digest": h.hexdigest(), "stages": stages, "numba": "numba" in sys.modules and sys.modules["numba"] is not None,
+       "fallbacks": _jit.fallbacks, "active": _jit.active()}
+if not block_numba and _jit.active():
+    import numba
+    sigs = {}
+    for name, mod in list(sys.modules.items()):
+        if mod is None or not name.startswith("sims_core"):
+            continue
+        for attr, v in list(vars(mod).items()):
+            if isinstance(v, numba.core.registry.CPUDispatcher) and v.__module__ == name:
+                sigs[f"{name}:{attr}"] = [str(v.overloads[g].signature) for g in v.signatures]
+    out["signatures"] = sigs
+print(json.dumps(out))
+"""
+
+
+def _run(mode, env_extra=None, cwd=ROOT):
+    env = {**os.environ, **(env_extra or {})}
+    env.pop("SIMS_NO_JIT", None)
+    r = subprocess.run([sys.executable, "-c", WORKLOAD, mode, SAMPLE], cwd=cwd,
+                       capture_output=True, text=True, env=env, timeout=900)
+    assert r.returncode == 0, r.stderr[-3000:]
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+@pytest.fixture(scope="module")
+def built():
+    from sims_core import _aot
+    mod, kernels = _aot.load()
+    if mod is None or set(kernels) != set(_aot.KERNELS):
+        pytest.fail("the kernels compiled ahead of time are missing or stale: make setup "
+                    "builds them (python -m sims_core._aot_build)")
+    return kernels
+
+
+@pytest.fixture(scope="module")
+def jit_run():
+    """The workload on the JIT alone, compiling from the first call."""
+    return _run("jit", {"SIMS_NO_AOT": "1", "SIMS_JIT_MIN_ITEMS": "0"})
+
+
+def test_without_numba_every_kernel_runs_compiled_and_gives_the_jits_results(built, jit_run):
+    got = _run("no-numba")
+    assert got["numba"] is False and got["active"] is False
+    assert got["fallbacks"] == {}          # no kernel fell back to Python
+    assert got["digest"] == jit_run["digest"]
+
+
+def test_the_build_covers_every_signature_the_jit_compiles(built, jit_run):
+    """What the JIT compiled for the workload is what the build compiled: a signature
+    missing from `_aot.signatures` would run 100× slower in a bundle without numba."""
+    import re
+    from sims_core import _aot
+    want = {q: {str(s) for s in sigs} for q, sigs in _aot.signatures().items()}
+    for qual, sigs in jit_run["signatures"].items():
+        for s in sigs:
+            # a literal a kernel passes to a helper is the helper's type in the build
+            s = re.sub(r"Literal\[bool\]\((True|False)\)", "bool", s)
+            s = re.sub(r"Literal\[int\]\(-?\d+\)", "int64", s)
+            assert s in want.get(qual, set()), (qual, s)
+    assert set(_aot.KERNELS) == set(want)
+
+
+def test_with_numba_the_compiled_module_is_used_and_numba_is_not_imported(built, jit_run):
+    got = _run("default")
+    assert got["numba"] is False and got["fallbacks"] == {}
+    assert got["digest"] == jit_run["digest"]
+
+
+def test_a_kernel_whose_source_changed_since_the_build_is_not_taken_from_it(tmp_path):
+    """A copy of the package whose steps.py differs from what was built: its kernels fall
+    back (to the JIT), the other modules' are still taken from the build."""
+    from sims_core import _aot
+    pkg = tmp_path / "sims_core"
+    shutil.copytree(os.path.join(ROOT, "sims_core"), pkg,
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    with open(pkg / "processing" / "steps.py", "a") as fh:
+        fh.write("\n# changed since the build\n")
+    code = ("import json, sys; sys.path.insert(0, sys.argv[1]); from sims_core import _aot; "
+            "mod, k = _aot.load(); print(json.dumps(sorted(k)))")
+    r = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True,
+                       text=True, cwd=str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    fresh = set(json.loads(r.stdout))
+    steps = {q for q in _aot.KERNELS if q.startswith("sims_core.processing.steps:")}
+    assert steps and not fresh & steps
+    assert fresh == set(_aot.KERNELS) - steps
+
+
+def test_the_check_says_what_the_build_covers(built):
+    r = subprocess.run([sys.executable, "-m", "sims_core._aot_build", "--check"], cwd=ROOT,
+                       capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout.startswith("25 of 25 kernels"), r.stdout
