@@ -26,6 +26,7 @@ import importlib
 import importlib.util
 import json
 import os
+import sys
 
 NAME = "_kernels_aot"
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -137,11 +138,16 @@ def load():
         mod = importlib.import_module(f"sims_core.{NAME}")
     except (OSError, ValueError, ImportError):
         return None, {}
-    try:
-        now = source_hashes(tuple(meta["sources"]))
-    except (OSError, AttributeError, KeyError):
-        return None, {}
-    fresh = {m for m, h in meta["sources"].items() if now.get(m) == h}
+    if getattr(sys, "frozen", False):
+        # a bundle (PyInstaller): its modules are in its archive, not source files, and
+        # were built together with this module: all of it is fresh
+        fresh = set(meta.get("sources", {}))
+    else:
+        try:
+            now = source_hashes(tuple(meta["sources"]))
+        except (OSError, AttributeError, KeyError, TypeError):
+            return None, {}
+        fresh = {m for m, h in meta["sources"].items() if now.get(m) == h}
     kernels = {q: int(n) for q, n in meta.get("kernels", {}).items()
                if q.split(":")[0] in fresh}
     return mod, kernels

@@ -165,3 +165,14 @@ def test_the_check_says_what_the_build_covers(built):
     r = subprocess.run([sys.executable, "-m", "sims_core._aot_build", "--check"], cwd=ROOT,
                        capture_output=True, text=True)
     assert r.returncode == 0 and r.stdout.startswith("25 of 25 kernels"), r.stdout
+
+
+def test_a_bundle_takes_the_build_whole(monkeypatch, built):
+    """In a PyInstaller bundle the modules are in its archive, not source files: the build,
+    made with the bundle, is taken whole instead of being found stale."""
+    from sims_core import _aot
+    monkeypatch.setattr(_aot, "source_hashes", lambda *_a: (_ for _ in ()).throw(OSError()))
+    assert _aot.load() == (None, {})                    # a checkout: unreadable is stale
+    monkeypatch.setattr(sys, "frozen", True, raising=False)
+    mod, kernels = _aot.load()
+    assert mod is not None and set(kernels) == set(_aot.KERNELS)
