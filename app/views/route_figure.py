@@ -219,6 +219,7 @@ class Markers(_PixelSized):
         self.numbered = False
         self.words: list = []        # (x, y, text, anchor): words over the route to avoid
         self.last_clusters: list = []     # the heaps the last paint counted
+        self.badge_boxes: list = []       # where their counts were drawn (device pixels)
         self.text_colour = QColor(LIGHT["text"])
         self.halo_colour = QColor(LIGHT["background"])
 
@@ -343,10 +344,10 @@ class Markers(_PixelSized):
         if self.numbered:
             self._draw_numbers(p, X, Y, order, r, k)
         elif not exporting and order:
-            alone = self._draw_clusters(p, X, Y, order, r)
+            alone, badges = self._draw_clusters(p, X, Y, order, r)
             # zoomed in far enough that few markers are in sight: each says its number
             if len(order) <= NUMBERED_IN_VIEW and alone:
-                self._draw_numbers(p, X, Y, alone, r, 1.0)
+                self._draw_numbers(p, X, Y, alone, r, 1.0, badges)
         p.restore()
 
     def clusters(self, X, Y, order, r) -> list:
@@ -382,27 +383,41 @@ class Markers(_PixelSized):
         from PySide6.QtGui import QFont
         groups = self.clusters(X, Y, order, r)
         self.last_clusters = [g for g in groups if len(g) > 1]
+        self.badge_boxes = []
         if not self.last_clusters:
-            return [g[0] for g in groups]
+            return [g[0] for g in groups], []
         font = QFont()
         font.setPointSizeF(7.0)
         font.setBold(True)
         p.setFont(font)
         fm = p.fontMetrics()
+        words = self._word_boxes(self._paint_tr, 1.0)
         for g in self.last_clusters:
             top = g[-1]
             label = str(len(g))
             w = max(fm.horizontalAdvance(label) + 6, fm.height())
-            box = QRectF(X[top] + 0.35 * r, Y[top] - r - fm.height() * 0.5, w, fm.height())
+            h = fm.height()
+            # upper right of the heap, else another side clear of "start", "end" and the
+            # badges drawn (a badge on "end" hid both)
+            for bx, by in ((X[top] + 0.35 * r, Y[top] - r - h * 0.5),
+                           (X[top] + 0.35 * r, Y[top] + r - h * 0.5),
+                           (X[top] - 0.35 * r - w, Y[top] - r - h * 0.5),
+                           (X[top] - 0.35 * r - w, Y[top] + r - h * 0.5)):
+                box = QRectF(bx, by, w, h)
+                if not any(box.intersects(o) for o in words + self.badge_boxes):
+                    break
+            else:
+                box = QRectF(X[top] + 0.35 * r, Y[top] - r - h * 0.5, w, h)
+            self.badge_boxes.append(box)
             p.setPen(QPen(self.halo_colour, 1.2))
             p.setBrush(QBrush(self.text_colour))
             p.drawRoundedRect(box, box.height() / 2, box.height() / 2)
             p.setPen(QPen(self.halo_colour))
             p.drawText(box, int(Qt.AlignmentFlag.AlignCenter), label)
         p.setBrush(Qt.BrushStyle.NoBrush)
-        return [g[0] for g in groups if len(g) == 1]
+        return [g[0] for g in groups if len(g) == 1], list(self.badge_boxes)
 
-    def _draw_numbers(self, p, X, Y, order, r, k):
+    def _draw_numbers(self, p, X, Y, order, r, k, avoid=()):
         """Viewpoint numbers (1-based) beside the markers in `order`, on a halo of the
         background. In viewpoint order, each takes the first place around its marker
         (upper right first, then the other sides, then further out with a short leader)
@@ -423,7 +438,7 @@ class Markers(_PixelSized):
         discs: dict = {}             # grid cell -> the markers whose disc is there
         for j in order:
             discs.setdefault((int(X[j] // cell), int(Y[j] // cell)), []).append(j)
-        for box in self._word_boxes(self._paint_tr, k):
+        for box in self._word_boxes(self._paint_tr, k) + list(avoid):   # and the badges
             taken.setdefault((int(box.left() // cell), int(box.top() // cell)), []).append(box)
         halo = QPen(self.halo_colour, 3 * s)
         lead = QPen(self.text_colour, 0.8 * s)

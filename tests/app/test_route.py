@@ -499,13 +499,21 @@ def test_markers_on_one_spot_show_a_count_and_markers_apart_their_numbers(win, q
     before = view.plot.viewport().grab().toImage()
     orig = type(view.markers)._draw_clusters
     try:
-        type(view.markers)._draw_clusters = lambda self, p, X, Y, order, r: [
-            g[0] for g in self.clusters(X, Y, order, r) if len(g) == 1]
+        type(view.markers)._draw_clusters = lambda self, p, X, Y, order, r: ([
+            g[0] for g in self.clusters(X, Y, order, r) if len(g) == 1], [])
         view.plot.viewport().repaint()
         bare = view.plot.viewport().grab().toImage()
     finally:
         type(view.markers)._draw_clusters = orig
     assert before != bare
+    # each count is clear of "start" and "end" and of the other counts (on the sample a
+    # "2" lay on "end")
+    words = view.markers._word_boxes(view.markers._paint_tr, 1.0)
+    badges = view.markers.badge_boxes
+    assert len(badges) == len(heaps) and len(words) == 2
+    for k, b in enumerate(badges):
+        assert not any(b.intersects(w) for w in words), k
+        assert not any(b.intersects(o) for j, o in enumerate(badges) if j != k), k
     # zoomed in on one marker far from the others: its number is drawn beside it
     m = win.markers()[16]
     view.vb.setRange(xRange=(m["x"] - 0.15, m["x"] + 0.15),
