@@ -24,7 +24,8 @@ $(STAMP): pyproject.toml
 # full speed with no compiling, and numba is never imported; built again when a kernel's
 # source changes (until then that module's kernels fall back to the JIT)
 $(AOT): $(STAMP) sims_core/_aot.py sims_core/_aot_build.py $(KERNEL_SOURCES)
-	$(BIN)/python -m sims_core._aot_build
+	@$(BIN)/python -m sims_core._aot_build || echo "make: the kernels were not compiled \
+	ahead of time (is a C compiler installed?); SIMS runs them with numba's JIT instead" >&2
 
 system-deps:
 	@sh scripts/system-deps.sh

@@ -23,6 +23,7 @@ MACHINE_REASONS = (
     "no free X display number",
     "numba disabled",                       # SIMS_NO_JIT=1 asked for plain Python
     "the walk kept its viewpoints",         # a case the sample's geometry may not reach
+    "no C compiler",                        # the kernels run with the JIT instead
 )
 
 _skips: list = []

@@ -101,6 +101,8 @@ def _run(mode, env_extra=None, cwd=ROOT):
 def built():
     from sims_core import _aot
     mod, kernels = _aot.load()
+    if mod is None and not (shutil.which("cc") or shutil.which("gcc")):
+        pytest.skip("no C compiler: the kernels cannot be compiled ahead of time here")
     if mod is None or set(kernels) != set(_aot.KERNELS):
         pytest.fail("the kernels compiled ahead of time are missing or stale: make setup "
                     "builds them (python -m sims_core._aot_build)")
