@@ -284,8 +284,9 @@ def gather(doc, options: Options | None = None) -> dict:
         offset = "not found (no photo matches a snapshot)"
     else:
         from sims_core.photos import clock
+        from sims_core.words import plural
         offset = clock.describe(doc.walk, m, doc.offset_origin())  # raw: the appendix
-        matching = (f"{clock.plural(m.matched, 'photo')} matched to snapshots" + (
+        matching = (f"{plural(m.matched, 'photo')} matched to snapshots" + (
             "" if m.residual_s is None else f", within {m.residual_s:.1f} s (median)"))
     preset_name, settings = settings_rows(doc.settings, options.full_settings)
     rec = doc.record

@@ -8,7 +8,10 @@ signal, the headings, the sweep chart and the coverage guide take theirs from `P
 """
 from __future__ import annotations
 
+import weakref
+
 import pyqtgraph as pg
+from PySide6.QtGui import QColor, QPalette
 
 PLOT = {
     False: dict(background="#fbfbf8", axis="#404040", text="#202020", grid=0.2,
@@ -36,7 +39,7 @@ TONES = {
     "warning": {False: "#7a5a00", True: "#e0b84a"},
     "error": {False: "#b00020", True: "#ff8a80"},
 }
-_toned = None            # weakref.WeakKeyDictionary: widget -> tone
+_toned: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()   # widget -> tone
 _dark = False
 
 
@@ -44,17 +47,11 @@ def tone(widget, name: str) -> None:
     """Draw `widget`'s text in the tone `name` of TONES, in whichever theme is in force,
     now and after a switch (`retone`): a style sheet's fixed colour ("color: gray") stays
     the same on the dark background, where it no longer reads."""
-    global _toned
-    import weakref
-    from PySide6.QtGui import QPalette
-    if _toned is None:
-        _toned = weakref.WeakKeyDictionary()
     _toned[widget] = name
-    _apply_tone(widget, name, QPalette)
+    _apply_tone(widget, name)
 
 
-def _apply_tone(widget, name, QPalette):
-    from PySide6.QtGui import QColor
+def _apply_tone(widget, name):
     pal = widget.palette()
     pal.setColor(QPalette.ColorRole.WindowText, QColor(TONES[name][_dark]))
     pal.setColor(QPalette.ColorRole.Text, QColor(TONES[name][_dark]))
@@ -67,11 +64,10 @@ def retone(dark: bool) -> None:
     which a label keeps from when its text was set."""
     global _dark
     _dark = bool(dark)
-    from PySide6.QtGui import QPalette
     from PySide6.QtWidgets import QApplication, QLabel
-    for widget, name in list((_toned or {}).items()):
+    for widget, name in list(_toned.items()):
         try:
-            _apply_tone(widget, name, QPalette)
+            _apply_tone(widget, name)
         except RuntimeError:           # its C++ side is gone
             pass
     app = QApplication.instance()
@@ -83,11 +79,6 @@ def retone(dark: bool) -> None:
             if "<a " in text:
                 label.setText("")
                 label.setText(text)
-
-
-def is_dark() -> bool:
-    """Whether the dark theme is in force (`qapp.apply_palette`)."""
-    return _dark
 
 
 def style_preview(dialog) -> None:

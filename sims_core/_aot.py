@@ -86,12 +86,8 @@ def signatures() -> dict:
     }
 
 
-def signatures_names() -> tuple:
-    """The kernels `signatures` lists, without importing numba."""
-    return KERNELS
-
-
-#: "module:kernel" of every kernel compiled ahead of time (`signatures`' keys)
+#: "module:kernel" of every kernel compiled ahead of time: `signatures`' keys, named here
+#: without importing numba (tests/core/test_aot.py checks that the two agree)
 KERNELS = (
     "sims_core.formats.walklog_scan:_scan", "sims_core.formats.walklog_scan:_pack_runs",
     "sims_core.formats.walklog_scan:_keep", "sims_core.formats.walklog_scan:_keep_each",

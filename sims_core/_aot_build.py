@@ -10,12 +10,12 @@ from ._aot import HERE, MODULES, NAME, export_name, load, signatures, source_has
 
 
 def build(output_dir: str = HERE, quiet: bool = False) -> str:
-    """Compile every kernel of `signatures` into `output_dir`/_kernels_aot; its path."""
+    """Compile every kernel of `signatures` into `output_dir`/_kernels_aot; the folder."""
     import warnings
-    os.environ.pop("SIMS_NO_JIT", None)
     from . import _jit
     if not _jit.activate():
-        raise RuntimeError("numba is needed to build the kernels ahead of time")
+        raise RuntimeError("numba is needed to build the kernels ahead of time (and "
+                           "SIMS_NO_JIT=1 turns it off)")
     for name in MODULES:
         importlib.import_module(name)
     with warnings.catch_warnings():
@@ -33,7 +33,6 @@ def build(output_dir: str = HERE, quiet: bool = False) -> str:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         cc.compile()
-    path = cc.output_file if hasattr(cc, "output_file") else output_dir
     with open(os.path.join(output_dir, NAME + ".json"), "w", encoding="utf-8") as fh:
         json.dump({"sources": source_hashes(),
                    "kernels": {q: len(v) for q, v in sigs.items()}}, fh, indent=1)
@@ -41,7 +40,7 @@ def build(output_dir: str = HERE, quiet: bool = False) -> str:
     if not quiet:
         print(f"kernels compiled ahead of time: {sum(len(v) for v in sigs.values())} "
               f"signatures of {len(sigs)} kernels in {output_dir}")
-    return path
+    return output_dir
 
 
 def main(argv=None) -> int:

@@ -61,8 +61,7 @@ def aot():
 def compiled_available(k) -> bool:
     """Whether kernel `k` runs compiled in this process (numba, or compiled ahead of time):
     code that picks between a kernel and a library routine (the composite's warp) asks."""
-    return HAVE_JIT or (isinstance(k, Kernel) and bool(k.ahead())) or \
-        (_active and not isinstance(k, Kernel))
+    return HAVE_JIT or (isinstance(k, Kernel) and bool(k.ahead()))
 
 
 def aot_ready() -> bool:
@@ -72,7 +71,7 @@ def aot_ready() -> bool:
     if mod is None:
         return False
     from . import _aot as build
-    return set(build.signatures_names()) <= set(kernels)
+    return set(build.KERNELS) <= set(kernels)
 
 
 class Kernel:

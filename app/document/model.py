@@ -1025,7 +1025,8 @@ class Document(TaskHost):
             text += " · not corrected (see Problems)"
         if self.match is not None:
             from sims_core.photos import clock
-            text += (f" · {clock.plural(self.match.matched, 'photo')} matched · "
+            from sims_core.words import plural
+            text += (f" · {plural(self.match.matched, 'photo')} matched · "
                      f"{clock.date_words(w, self.match)}")
         return text
 

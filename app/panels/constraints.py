@@ -11,7 +11,7 @@ from PySide6.QtWidgets import (QAbstractItemView, QCheckBox, QDialog, QDialogBut
                                QVBoxLayout, QWidget)
 
 from sims_core.errors import SimsError
-from sims_core.photos.clock import plural
+from sims_core.words import plural
 
 
 class PinDialog(QDialog):

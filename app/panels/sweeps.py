@@ -27,7 +27,7 @@ from PySide6.QtWidgets import (QComboBox, QDoubleSpinBox, QFileDialog, QFormLayo
 from sims_core.errors import SimsError
 from sims_core.settings import METHODS, Settings, numeric_names
 
-from sims_core.photos.clock import plural
+from sims_core.words import plural
 from .. import prefs
 from .running import RunControls
 from .walks import WalkList

@@ -14,7 +14,7 @@ from PySide6.QtWidgets import (QCheckBox, QComboBox, QGraphicsLineItem, QGraphic
                                QHBoxLayout, QLabel, QListWidget, QListWidgetItem, QToolButton,
                                QVBoxLayout, QWidget)
 
-from sims_core.photos.clock import plural
+from sims_core.words import plural
 from app.document.images import THUMB_SIZE
 from app.views.photo import PhotoDialog
 

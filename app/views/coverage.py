@@ -9,7 +9,7 @@ from PySide6.QtCore import QTimer
 from PySide6.QtGui import QColor
 from PySide6.QtWidgets import QVBoxLayout, QWidget
 
-from sims_core.photos.clock import plural
+from sims_core.words import plural
 from .steady import SteadyText
 
 

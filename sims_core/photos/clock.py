@@ -5,6 +5,7 @@ is described as what it is, its raw value kept for the details."""
 from __future__ import annotations
 
 from ..formats.records import TICKS_PER_SECOND
+from ..words import plural
 from .photowalk import rig_datetime
 
 #: a rig clock reading a year before this was never set
@@ -13,11 +14,6 @@ SET_FROM_YEAR = 1990
 #: more than any time zone's difference, so it is a clock set wrong (or reset), and the
 #: camera's, which the inspector sets, gives the times
 FAR_S = 86400.0
-
-
-def plural(n: int, word: str) -> str:
-    """'1 photo', '9 photos'."""
-    return f"{n} {word}" if n == 1 else f"{n} {word}s"
 
 
 def rig_clock_set(walk) -> bool:
