@@ -87,16 +87,29 @@ clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .hypothesis sims_core/_kernels_aot*
 
 # the PyInstaller one-folder bundle (installer/): dist/sims/, built in its own environment
+# (pip install . compiles the kernels into the wheel: setup.py), and the download made of it,
+# dist/sims-VERSION-linux-ARCH.tar.zst: the folder, the desktop files and install.sh
 BUNDLE_VENV := build/bundle-venv
+VERSION := $(shell sed -n 's/^version = "\(.*\)"/\1/p' pyproject.toml)
+ARCHIVE := sims-$(VERSION)-linux-$(shell uname -m)
 
 bundle:
 	@test -x $(BUNDLE_VENV)/bin/python || $(PYTHON) -m venv $(BUNDLE_VENV)
 	$(BUNDLE_VENV)/bin/python -m pip install --quiet --disable-pip-version-check . pyinstaller
 	$(BUNDLE_VENV)/bin/pyinstaller --noconfirm --log-level WARN --distpath dist \
 	    --workpath build/pyinstaller installer/sims.spec
+	@command -v zstd >/dev/null || { echo "make bundle: zstd is needed for the archive \
+	(apt-get install zstd)" >&2; exit 1; }
+	rm -rf build/archive dist/$(ARCHIVE).tar.zst
+	mkdir -p build/archive/$(ARCHIVE)/share
+	cp -a dist/sims build/archive/$(ARCHIVE)/sims
+	cp installer/linux/install.sh build/archive/$(ARCHIVE)/
+	cp installer/linux/org.sims.Sims.* build/archive/$(ARCHIVE)/share/
+	tar -C build/archive -I 'zstd -19 -T0 -q' -cf dist/$(ARCHIVE).tar.zst $(ARCHIVE)
+	@echo "make bundle: dist/sims/ and dist/$(ARCHIVE).tar.zst"
 
 # not part of `make test` (minutes): a clean environment, the bundle, and the bundle run
 bundle-check:
 	rm -rf $(BUNDLE_VENV) build/pyinstaller dist/sims
 	$(MAKE) bundle
-	$(PYTHON) installer/bundle_check.py dist/sims
+	$(PYTHON) installer/bundle_check.py dist/sims dist/$(ARCHIVE).tar.zst

@@ -16,6 +16,18 @@ HERE = os.path.abspath(SPECPATH)
 
 # one Qt binding only (PyInstaller aborts on two), and none of the Qt modules SIMS does not use
 EXCLUDES = [
+    # the kernels are compiled ahead of time into sims_core._kernels_aot (sims_core/_aot.py):
+    # no JIT, no LLVM (llvmlite alone was 160 MB)
+    "numba", "llvmlite",
+    # build tools nothing imports at run time (PyInstaller would add its pkg_resources hook)
+    # Qt's OpenGL binding (8.9 MB; see installer/rthook_qtopengl.py)
+    "PySide6.QtOpenGL",
+    "setuptools", "pkg_resources", "distutils", "_distutils_hack", "pip", "wheel",
+    # TLS and OpenSSL's hashes (4.6 MB of libcrypto): SIMS opens no network connection, and
+    # hashlib's own SHA-256 stands in for OpenSSL's
+    "ssl", "_ssl", "_hashlib",
+    # line editing for an interactive prompt (with libreadline and libtinfo)
+    "readline",
     "PyQt5", "PyQt6", "PySide2", "tkinter", "matplotlib", "IPython", "OpenGL", "pyqtgraph.opengl",
     "PySide6.QtQml", "PySide6.QtQuick", "PySide6.QtQuickWidgets", "PySide6.QtQuick3D",
     "PySide6.QtQuickControls2", "PySide6.QtWebEngineCore", "PySide6.QtWebEngineWidgets",
@@ -41,23 +53,36 @@ DROP = ("translations", "Qt6Qml", "Qt6Quick", "Qt6WebEngine", "Qt6Pdf", "Qt63D",
         # the GTK platform theme (native GTK dialogs; the portal theme stays) and the libraries
         # only it loads (found with ldd over the bundle): about 17 MB
         "libqgtk3", "libgtk-3", "libgdk-3", "libgdk_pixbuf", "libatk-", "libatspi", "libcairo",
-        "libpango", "libepoxy", "libharfbuzz", "libgraphite2", "libfribidi", "libthai",
+        "libpango", "libepoxy", "libharfbuzz.", "libgraphite2", "libfribidi", "libthai",
         "libdatrie", "libpixman", "libXcomposite", "libXcursor", "libXdamage", "libXinerama",
         "libXi.", "libXrandr",
         # embedded-Linux (EGLFS) display integrations
-        "egldeviceintegrations", "libQt6EglFs",
+        "egldeviceintegrations", "libQt6EglFs", "libQt6EglFS",
         # Qt's network stack (SIMS opens no sockets; pyqtgraph does not import QtNetwork), the
         # platforms of devices without a desktop (framebuffer, VNC, Vulkan display, EGL), and
         # the touch and keyboard input those platforms read from /dev/input
         "libQt6Network", "libqlinuxfb", "libqvnc", "libqvkkhrdisplay", "libqeglfs",
         "libqminimalegl",
         # Pillow's AVIF codec
-        "libavif")
+        "libavif",
+        # CUPS and what only it loads (TLS, Kerberos, Avahi: 9 MB). Qt's print plugin links
+        # the system's libcups, which every Linux that prints through CUPS has; without it
+        # the print dialog still prints to PDF
+        "libcups", "libgnutls", "libunistring", "libp11-kit", "libidn2", "libnettle",
+        "libhogweed", "libgmp", "libtasn1", "libgssapi_krb5", "libkrb5", "libk5crypto",
+        "libkeyutils", "libcom_err", "libavahi", "libresolv",
+        # libraries nothing in the bundle links (found with readelf over it): GIO with its
+        # mount and SELinux helpers, and the JPEG and GBM libraries of the dropped GTK
+        # theme and OpenGL integrations (Pillow and Qt carry their own JPEG code)
+        "libgio-2.0", "libgobject-2.0", "libgmodule-2.0", "libmount", "libblkid",
+        "libselinux", "libjpeg.so", "libgbm")
 
 
-# whole Qt plugin folders: network information and TLS (with the network stack), and the
-# touch, tablet and keyboard input of the framebuffer platforms
-DROP_PLUGINS = ("networkinformation", "tls", "generic")
+# whole Qt plugin folders: network information and TLS (with the network stack), the
+# touch, tablet and keyboard input of the framebuffer platforms, and Wayland's buffer
+# integrations for OpenGL windows (SIMS's widgets draw in software and reach Wayland
+# through shared memory)
+DROP_PLUGINS = ("networkinformation", "tls", "generic", "wayland-graphics-integration-client")
 
 
 def keep(entry):
@@ -69,19 +94,22 @@ def keep(entry):
     return not any(part.startswith(DROP) for part in parts)
 
 
-# pyqtgraph imports these with importlib, out of PyInstaller's sight
+# pyqtgraph imports these with importlib, out of PyInstaller's sight: QtOpenGLWidgets when its
+# plot curves are imported (a class of its OpenGL view, which SIMS never turns on, derives
+# from QOpenGLWidget; QtOpenGL itself is left out: installer/rthook_qtopengl.py), and QtSvg;
+# the compiled kernels are imported by name (sims_core/_aot.py)
 hidden = (collect_submodules("sims_core") + collect_submodules("app")
-          + ["PySide6.QtOpenGL", "PySide6.QtOpenGLWidgets", "PySide6.QtSvg"])
+          + ["PySide6.QtOpenGLWidgets", "PySide6.QtSvg", "sims_core._kernels_aot"])
 datas = collect_data_files("sims_core", excludes=["**/__pycache__"])
 
 
-def _repaired(path):
-    """A library a wheel repair (auditwheel's patchelf) rewrote: vendored into a `*.libs`
-    folder, or told to look for its libraries there through an $ORIGIN run path."""
-    if any(part.endswith(".libs") for part in path.replace("\\", "/").split("/")):
-        return True
-    out = subprocess.run(["readelf", "-d", path], capture_output=True, text=True).stdout
-    return "$ORIGIN" in out
+def _wheel_lib(path):
+    """A library vendored into a wheel's `*.libs` folder by its repair (auditwheel): numpy's
+    and scipy's OpenBLAS, libgfortran, Pillow's codecs. Stripping these breaks them
+    (OpenBLAS: "ELF load command address/offset not page-aligned"), since the repair's
+    patchelf moved their segments; the extension modules it only gave a run path strip
+    cleanly (`make bundle-check` imports every one the window and the core load)."""
+    return any(part.endswith(".libs") for part in path.replace("\\", "/").split("/"))
 
 
 def _elf(path):
@@ -93,13 +121,13 @@ STRIP_DIR = os.path.join(workpath, "stripped")
 
 
 def stripped(entry):
-    """The entry with its library stripped of symbols (libllvmlite loses 19 MB, libpython
-    17, the standard library's extensions 7, numba's 3.5), or unchanged where stripping is
-    unsafe (a repaired wheel library) or not done (not Linux: macOS signs its binaries)."""
+    """The entry with its library stripped of symbols (libpython loses 17 MB, the standard
+    library's extensions 7, numpy's, scipy's, Pillow's and Qt's extension modules 7), or
+    unchanged where stripping is unsafe (a wheel's `*.libs`) or not done (not Linux: macOS
+    signs its binaries)."""
     dest, src, kind = entry
-    tools = shutil.which("strip") and shutil.which("readelf")
-    if (not sys.platform.startswith("linux") or not tools or not os.path.isfile(src)
-            or not _elf(src) or _repaired(src)):
+    if (not sys.platform.startswith("linux") or not shutil.which("strip")
+            or not os.path.isfile(src) or not _elf(src) or _wheel_lib(dest) or _wheel_lib(src)):
         return entry
     out = os.path.join(STRIP_DIR, dest)
     if not os.path.exists(out) or os.path.getmtime(out) < os.path.getmtime(src):
@@ -112,22 +140,37 @@ def stripped(entry):
 def analysis(script):
     a = Analysis([os.path.join(HERE, script)], pathex=[], binaries=[], datas=datas,
                  hiddenimports=hidden, hookspath=[],
-                 runtime_hooks=[os.path.join(HERE, "rthook_numba.py")],
+                 runtime_hooks=[os.path.join(HERE, "rthook_qtopengl.py")],
                  excludes=EXCLUDES, noarchive=False)
     a.binaries = [stripped(b) for b in a.binaries if keep(b)]
     a.datas = [d for d in a.datas if keep(d)]
     return a
 
 
-main_a = analysis("sims_main.py")
-check_a = analysis("window_check.py")
+a = analysis("sims_main.py")
+# one executable: `sims --window-check OUT.png` is the bundle's own check (sims_main.py)
+exe = EXE(PYZ(a.pure), a.scripts, [], exclude_binaries=True, name="sims", console=True,
+          debug=False, strip=False, upx=False)
+COLLECT(exe, a.binaries, a.datas, strip=False, upx=False, name="sims")
 
 
-def exe(a, name):
-    return EXE(PYZ(a.pure), a.scripts, [], exclude_binaries=True, name=name, console=True,
-               debug=False, strip=False, upx=False)
+def link_duplicates(folder):
+    """Identical libraries collected twice (numpy's and scipy's wheels each vendor the same
+    libgfortran and libquadmath into their `*.libs`) become one file and a relative link."""
+    import hashlib
+    seen = {}
+    for d, _, files in sorted(os.walk(folder)):
+        for name in sorted(files):
+            path = os.path.join(d, name)
+            if os.path.islink(path) or not _elf(path):
+                continue
+            with open(path, "rb") as f:
+                key = (name, hashlib.sha256(f.read()).hexdigest())
+            if key in seen:
+                os.remove(path)
+                os.symlink(os.path.relpath(seen[key], d), path)
+            else:
+                seen[key] = path
 
 
-COLLECT(exe(main_a, "sims"), main_a.binaries, main_a.datas,
-        exe(check_a, "sims-window-check"), check_a.binaries, check_a.datas,
-        strip=False, upx=False, name="sims")
+link_duplicates(os.path.join(DISTPATH, "sims"))

@@ -16,7 +16,9 @@ compile for falls back to the JIT (or, without numba, to Python, counted in `fal
 
 SIMS_NO_JIT=1 keeps everything plain Python (the compiled module too: mutation testing
 runs the source); SIMS_JIT_MIN_ITEMS=N moves the threshold (0 compiles from the first
-call); SIMS_NO_AOT=1 leaves the compiled module aside.
+call); SIMS_NO_AOT=1 leaves the compiled module aside. SIMS_REQUIRE_COMPILED=1 makes a
+kernel that would run as plain Python raise `NotCompiled` instead (the bundle's check:
+a kernel left out of the build would otherwise cost 100× unnoticed).
 """
 from __future__ import annotations
 
@@ -36,6 +38,12 @@ HAVE_JIT = not DISABLED and importlib.util.find_spec("numba") is not None
 #: then the decoder has switched. Heavy work over many small inputs (sweeps) calls
 #: `activate` itself. Figures: `benchmarks/startup.py`.
 MIN_ITEMS = int(os.environ.get("SIMS_JIT_MIN_ITEMS", 1_000_000))
+#: a kernel about to run as plain Python raises NotCompiled (see the module's notes)
+REQUIRE_COMPILED = os.environ.get("SIMS_REQUIRE_COMPILED") == "1"
+
+
+class NotCompiled(RuntimeError):
+    """A kernel would have run as plain Python where SIMS_REQUIRE_COMPILED=1 forbids it."""
 
 _numba = None
 _active = False
@@ -113,6 +121,11 @@ class Kernel:
             if ahead:
                 fallbacks[self.qualname] = fallbacks.get(self.qualname, 0) + 1
             if not (HAVE_JIT and _large(args)):
+                if REQUIRE_COMPILED:
+                    why = ("no compiled form takes these arguments" if ahead
+                           else "not compiled ahead of time")
+                    raise NotCompiled(f"kernel {self.qualname} would run as plain Python "
+                                      f"({why})")
                 return self.py_func(*args)
             activate()
         return self.compiled()(*args)

@@ -178,3 +178,36 @@ def test_a_bundle_takes_the_build_whole(monkeypatch, built):
     monkeypatch.setattr(sys, "frozen", True, raising=False)
     mod, kernels = _aot.load()
     assert mod is not None and set(kernels) == set(_aot.KERNELS)
+
+
+REQUIRE = r"""
+import sys
+import numpy as np
+from sims_core import _jit
+from sims_core.formats.records import encode_records
+from sims_core.formats.walklog_scan import scan_bytes
+from sims_core.sim.synthetic import random_records
+try:
+    buf = np.frombuffer(bytes(encode_records(random_records(50))), dtype=np.uint8)
+    print(len(scan_bytes(buf).records))
+except _jit.NotCompiled as e:
+    print("NotCompiled:", e)
+"""
+
+
+@pytest.mark.parametrize("aot", [True, False])
+def test_a_kernel_that_would_run_as_python_fails_where_compiled_is_required(aot, built):
+    """SIMS_REQUIRE_COMPILED=1 (the bundle's check) turns a silent 100× slowdown into an
+    error naming the kernel; with the compiled module every kernel simply runs."""
+    env = {**os.environ, "SIMS_REQUIRE_COMPILED": "1"}
+    env.pop("SIMS_NO_JIT", None)
+    if not aot:
+        env["SIMS_NO_AOT"] = "1"
+    r = subprocess.run([sys.executable, "-c", REQUIRE], cwd=ROOT, capture_output=True,
+                       text=True, env=env, timeout=300)
+    assert r.returncode == 0, r.stderr
+    if aot:
+        assert r.stdout.strip() == "50"
+    else:
+        assert r.stdout.startswith("NotCompiled: kernel sims_core.formats.walklog_scan:_scan "
+                                   "would run as plain Python (not compiled ahead of time)")

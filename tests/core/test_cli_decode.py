@@ -77,3 +77,18 @@ def test_a_full_disk_is_one_line(tmp_path):
                            stderr=subprocess.PIPE, text=True, timeout=120)
     assert p.returncode == 1 and "cannot write the output" in p.stderr
     assert "Traceback" not in p.stderr
+
+
+def test_process_json_is_one_key_a_line_and_the_same_data():
+    """`--json` files are written by the C encoder (indentation would turn it off: 0.35 s
+    on a 10 MB walk) one top-level key a line, so they still read and diff by key."""
+    from sims_core.cli.main import dumps_readable
+    obj = {"records": 3, "heading": [0.5, 1.25, float(2)], "evaluation": {"a": None},
+           "notes": ["é \"quoted\"\nnewline"], "empty": {}}
+    text = dumps_readable(obj)
+    assert json.loads(text) == obj
+    lines = text.splitlines()
+    assert lines[0] == "{" and lines[-1] == "}" and len(lines) == len(obj) + 2
+    for line, key in zip(lines[1:-1], obj):
+        assert line.startswith(f' "{key}": ')
+    assert dumps_readable([1, 2]) == "[1, 2]" and dumps_readable({}) == "{}"

@@ -99,3 +99,26 @@ def test_the_installed_sims_imports_nothing_from_the_checkout(venv, tmp_path):
     for f in _run([str(venv / "bin" / "python"), "-c", probe], cwd=tmp_path,
                   env=_clean_env()).stdout.split():
         assert os.path.realpath(f).startswith(os.path.realpath(venv) + os.sep), f
+
+
+def test_the_wheel_ships_the_kernels_compiled_ahead_of_time(venv, tmp_path):
+    """Built with a C compiler, the wheel carries the compiled kernels (setup.py): the
+    installed SIMS runs every kernel from them, numba never imported, nothing in Python."""
+    import shutil
+    from sims_core import _aot
+    from tests.core.test_aot import WORKLOAD
+    if not (shutil.which("cc") or shutil.which("gcc")):
+        pytest.skip("no C compiler: the wheel is pure Python and SIMS compiles with the JIT")
+    py = str(venv / "bin" / "python")
+    probe = ("from sims_core import _jit; mod, k = _jit.aot(); print(mod.__file__); "
+             "print(_jit.aot_ready())")
+    where, ready = _run([py, "-c", probe], cwd=tmp_path, env=_clean_env()).stdout.split()
+    assert os.path.realpath(where).startswith(os.path.realpath(venv) + os.sep), where
+    assert os.path.basename(where).startswith(_aot.NAME + ".")
+    assert ready == "True"
+    env = _clean_env()
+    env.pop("SIMS_NO_JIT", None)
+    got = json.loads(_run([py, "-c", WORKLOAD, "default",
+                           os.path.join(ROOT, "resources", "sample_walk")],
+                          cwd=tmp_path, env=env).stdout.strip().splitlines()[-1])
+    assert got["numba"] is False and got["fallbacks"] == {} and got["active"] is False
