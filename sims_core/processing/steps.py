@@ -355,6 +355,15 @@ def _first_at_or_below(x: np.ndarray, level: float) -> int | None:
     return None
 
 
+def _max_between(x: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """max(x[s:e]) for each pair (every s < e <= len(x) - 1: x ends in a sentinel)."""
+    if len(starts) == 0:
+        return np.zeros(0)
+    idx = np.empty(2 * len(starts), dtype=np.int64)
+    idx[0::2], idx[1::2] = starts, ends
+    return np.maximum.reduceat(x, idx)[0::2]
+
+
 def _clean(x):
     """Non-finite samples (a damaged CSV) count as the signal's resting level."""
     bad = ~np.isfinite(x)
@@ -454,32 +463,48 @@ class StepDetector:
 
     def _judge(self, final: bool) -> None:
         """Decide the small lobes waiting whose lobe has ended and whose trunk window is in
-        (all of them when `final`); keep the records the rest still need."""
+        (all of them when `final`); keep the records the rest still need.
+
+        All at once, per signal: where each lobe ends (its first sample at or below rest),
+        its peak, the end of its trunk window and the trunk's largest movement in it (one
+        lobe at a time cost 0.27 s on a 10 MB walk)."""
         cal = self.calibration
         t, a = self._buf_t, self._buf_a
+        n = len(t)
         still = []
-        for j, idx in self._waiting:
-            c = cal.signals[j]
-            x = self._buf_x[j][idx - self._buf0:]
-            k = _first_at_or_below(x, c.rest)
-            if k is None and not final:
-                still.append((j, idx))
-                continue
-            if k is None:
-                k = len(x)
-            if float(x[:max(k, 1)].max()) >= c.rest + c.threshold:
-                continue                                   # a full swing: a step
-            i0 = idx - self._buf0
-            t_end = t[min(i0 + k, len(t) - 1)] + CONFIRM_S
-            i1 = int(np.searchsorted(t, t_end, side="right"))
-            if i1 >= len(t) and not final:
-                still.append((j, idx))
-                continue
-            moved = float(np.max(np.abs(a[i0:max(i1, i0 + 1)] - cal.acc_rest))) \
-                >= cal.moving_g
-            if not moved:
-                leg = j if self.s.step_sensor == "legs" else -1
-                self._rejected.add((idx, leg))
+        if self._waiting:
+            w = np.array(self._waiting, dtype=np.int64).reshape(-1, 2)
+            i0 = w[:, 1] - self._buf0
+            stay = np.zeros(len(w), dtype=bool)
+            reject = np.zeros(len(w), dtype=bool)
+            dev = np.append(np.abs(a - cal.acc_rest), -1.0)     # a sentinel past the end
+            for j in np.unique(w[:, 0]).tolist():
+                sel = np.flatnonzero(w[:, 0] == j)
+                c = cal.signals[j]
+                x = self._buf_x[j]
+                starts = i0[sel]
+                below = np.flatnonzero(x <= c.rest)
+                at = np.searchsorted(below, starts)
+                ended = at < len(below)
+                end = np.where(ended, below[np.minimum(at, max(len(below) - 1, 0))]
+                               if len(below) else n, n)
+                open_ = ~ended & (not final)             # the lobe goes on past the data
+                peak = _max_between(np.append(x, -np.inf), starts,
+                                    starts + np.maximum(end - starts, 1))
+                small = ~open_ & (peak < c.rest + c.threshold)   # else a full swing: a step
+                t_end = t[np.minimum(end, n - 1)] + CONFIRM_S
+                i1 = np.searchsorted(t, t_end, side="right")
+                waits = small & (i1 >= n) & (not final)  # its trunk window is not in yet
+                judge = small & ~waits
+                moved = _max_between(dev, starts, np.maximum(i1, starts + 1)) >= cal.moving_g
+                stay[sel] = open_ | waits
+                reject[sel] = judge & ~moved
+            legs = self.s.step_sensor == "legs"
+            for (j, idx), st, rej in zip(self._waiting, stay.tolist(), reject.tolist()):
+                if st:
+                    still.append((j, idx))
+                elif rej:
+                    self._rejected.add((idx, j if legs else -1))
         self._waiting = still
         keep = min((idx for _j, idx in still), default=self._n) - self._buf0
         keep = max(0, min(keep, len(t)))
