@@ -12,7 +12,6 @@ import datetime as _dt
 from dataclasses import asdict, dataclass, fields
 
 from ..errors import SimsError
-from .common import APPENDIX_D_START_TICKS, ticks_from_datetime
 
 ROUTES = ("table", "corridor")
 ELAN_TIMES = ("seconds", "hms")
@@ -81,6 +80,9 @@ class SimOptions:
 
 def rig_start_ticks(options: SimOptions) -> int:
     """.NET ticks of the first record."""
+    # here, not at the top: the command line's parser imports this module, and `common`
+    # brings numpy, which `sims --help` and `sims --version` never need
+    from .common import APPENDIX_D_START_TICKS, ticks_from_datetime
     if options.rig_start is None:
         return APPENDIX_D_START_TICKS
     return ticks_from_datetime(_parse_iso(options.rig_start))

@@ -92,3 +92,18 @@ def test_process_json_is_one_key_a_line_and_the_same_data():
     for line, key in zip(lines[1:-1], obj):
         assert line.startswith(f' "{key}": ')
     assert dumps_readable([1, 2]) == "[1, 2]" and dumps_readable({}) == "{}"
+
+
+@pytest.mark.parametrize("args", [["--help"], ["--version"], ["simulate", "--help"]])
+def test_the_command_lines_parser_loads_no_numerics(args):
+    """`sims --help` answers in a fifth of a second: building the parser (every command's
+    options, the simulator's too) imports neither numpy nor Qt."""
+    import sys
+    code = ("import sys; sys.argv = ['sims'] + sys.argv[1:]\n"
+            "from sims_core.cli.main import main\n"
+            "try:\n    main()\nexcept SystemExit:\n    pass\n"
+            "print(sorted(m for m in ('numpy', 'PySide6', 'scipy') if m in sys.modules))")
+    r = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip().splitlines()[-1] == "[]"
