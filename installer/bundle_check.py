@@ -140,9 +140,9 @@ def _compiled_runs(sims, env, work, sample, records):
           "sensors, a sweep and a composite")
 
 
-def _median_time(cmd, env, work, n=3, until=None):
+def _median_time(cmd, env, work, n=3, until=None, lines=None):
     """Median seconds of n fresh processes, each with a fresh user cache; `until` times to
-    the first line equal to it instead of to the exit."""
+    the first line equal to it instead of to the exit; `lines` gets the last one's output."""
     times = []
     for i in range(n):
         e = dict(env, XDG_CACHE_HOME=os.path.join(work, f"cache-{time.monotonic_ns()}"))
@@ -150,13 +150,17 @@ def _median_time(cmd, env, work, n=3, until=None):
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                 text=True, env=e, cwd=work)
         at = None
+        out = []
         for line in proc.stdout:
+            out.append(line.rstrip("\n"))
             if until is not None and line.strip() == until and at is None:
                 at = time.perf_counter() - start
         err = proc.stderr.read()
         if proc.wait(timeout=600) != 0 or (until is not None and at is None):
             _fail(f"{' '.join(cmd)} failed ({proc.returncode}):\n{err}")
         times.append(at if until is not None else time.perf_counter() - start)
+        if lines is not None:
+            lines[:] = out
     return statistics.median(times)
 
 
@@ -223,9 +227,13 @@ def main() -> int:
           f"(median of 3 fresh processes; goal under {GOAL_PROCESS_S} s)")
 
     png = os.path.join(work, "window.png")
+    said = []
     first_window = _median_time([sims, "--window-check", png],
                                 dict(env, SIMS_REQUIRE_COMPILED="1"), work,
-                                until="window shown")
+                                until="window shown", lines=said)
+    prefix = [line.split(": ", 1)[1] for line in said if line.startswith("qt prefix: ")]
+    if not prefix or not os.path.realpath(prefix[0]).startswith(os.path.realpath(bundle)):
+        _fail(f"Qt's prefix is not inside the bundle (qt.conf not registered): {prefix}")
     if not os.path.exists(png) or os.path.getsize(png) < 10_000:
         _fail(f"the screenshot {png} is missing or blank")
     print(f"bundle-check: window screenshot: {png} ({os.path.getsize(png)} bytes)")

@@ -140,8 +140,12 @@ def stripped(entry):
 def analysis(script):
     a = Analysis([os.path.join(HERE, script)], pathex=[], binaries=[], datas=datas,
                  hiddenimports=hidden, hookspath=[],
-                 runtime_hooks=[os.path.join(HERE, "rthook_qtopengl.py")],
+                 runtime_hooks=[os.path.join(HERE, "rthook_qtopengl.py"),
+                                os.path.join(HERE, "rthook_qt_lazy.py")],
                  excludes=EXCLUDES, noarchive=False)
+    # PyInstaller's PySide6 hook imports QtCore at every start (0.17 s): the lazy one in
+    # installer/rthook_qt_lazy.py does its work when Qt is first imported
+    a.scripts = [s for s in a.scripts if s[0] != "pyi_rth_pyside6"]
     a.binaries = [stripped(b) for b in a.binaries if keep(b)]
     a.datas = [d for d in a.datas if keep(d)]
     return a

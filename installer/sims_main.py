@@ -4,7 +4,8 @@
 
 which opens the real window on the bundled sample walk, shown (set QT_QPA_PLATFORM=offscreen
 without a screen), prints `window shown` once the first window has been drawn, saves a
-screenshot to OUT.png and exits: `make bundle-check` runs it.
+screenshot to OUT.png, prints Qt's prefix (which the bundle's qt.conf points into the
+bundle: installer/rthook_qt_lazy.py) and exits: `make bundle-check` runs it.
 """
 import os
 import sys
@@ -18,6 +19,8 @@ def window_check(png: str) -> int:
     win.wait()
     print("window shown", flush=True)
     print(win.grab(png), flush=True)
+    from PySide6.QtCore import QLibraryInfo
+    print("qt prefix:", QLibraryInfo.path(QLibraryInfo.LibraryPath.PrefixPath), flush=True)
     win.close()
     return 0
 
