@@ -91,7 +91,7 @@ clean:
 # dist/sims-VERSION-linux-ARCH.tar.zst: the folder, the desktop files and install.sh
 BUNDLE_VENV := build/bundle-venv
 VERSION := $(shell sed -n 's/^version = "\(.*\)"/\1/p' pyproject.toml)
-ARCHIVE := sims-$(VERSION)-linux-$(shell uname -m)
+ARCHIVE := sims-$(VERSION)-$(shell uname -s | tr A-Z a-z)-$(shell uname -m)
 
 bundle:
 	@test -x $(BUNDLE_VENV)/bin/python || $(PYTHON) -m venv $(BUNDLE_VENV)
