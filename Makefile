@@ -95,6 +95,7 @@ ARCHIVE := sims-$(VERSION)-$(shell uname -s | tr A-Z a-z)-$(shell uname -m)
 
 bundle:
 	@test -x $(BUNDLE_VENV)/bin/python || $(PYTHON) -m venv $(BUNDLE_VENV)
+	rm -rf build/lib build/bdist.*   # setuptools packs whatever an earlier build left there
 	$(BUNDLE_VENV)/bin/python -m pip install --quiet --disable-pip-version-check . pyinstaller
 	$(BUNDLE_VENV)/bin/pyinstaller --noconfirm --log-level WARN --distpath dist \
 	    --workpath build/pyinstaller installer/sims.spec

@@ -16,9 +16,6 @@ import sysconfig
 from setuptools import Distribution, setup
 from setuptools.command.build_py import build_py
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-
-
 def _compiler() -> bool:
     cc = (os.environ.get("CC") or sysconfig.get_config_var("CC") or "cc").split()[0]
     return shutil.which(cc) is not None

@@ -33,11 +33,19 @@ def _run(cmd, **kw):
 
 @pytest.fixture(scope="module")
 def venv(tmp_path_factory):
+    import shutil
     tmp = tmp_path_factory.mktemp("install")
     wheels = tmp / "wheels"
+    # from a copy of the checkout: setuptools builds in the source's build/ folder and packs
+    # whatever an earlier build left there, and the test writes nothing into the checkout
+    src = tmp / "src"
+    shutil.copytree(ROOT, src, symlinks=True, ignore=shutil.ignore_patterns(
+        ".git", ".venv", "build", "dist", "bench-data", "mutants", "*.egg-info",
+        "__pycache__", "_kernels_aot*", ".hypothesis", ".pytest_cache", "walks", "tagged",
+        "test-artifacts"))
     # built with the project's own build requirements (build isolation; pip caches them)
     _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--disable-pip-version-check",
-          "-q", "-w", str(wheels), ROOT])
+          "-q", "-w", str(wheels), str(src)])
     (wheel,) = wheels.glob("sims-*.whl")
     names = zipfile.ZipFile(wheel).namelist()
     for shipped in ("sims_core/_resources/cameras.json",
