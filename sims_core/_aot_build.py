@@ -1,12 +1,35 @@
 """Compile the kernels ahead of time (`_aot`): `python -m sims_core._aot_build`."""
 from __future__ import annotations
 
+import contextlib
 import importlib
 import json
 import os
 import sys
 
 from ._aot import HERE, MODULES, NAME, export_name, load, signatures, source_hashes
+
+
+@contextlib.contextmanager
+def _releasing_the_gil():
+    """Compile every export to release the GIL while it runs, as the JIT's kernels do
+    (`nogil=True`): pycc has no option for it, and without it the decoder's two threads
+    take turns instead of scanning the log's halves at once (0.87 s against 0.50 s for a
+    333 MB log). pycc builds its exports with numba's compiler flags; the flag that makes
+    the Python wrapper let go of the GIL around the compiled call is set on them here."""
+    from numba.pycc import compiler
+    plain = compiler.Flags
+
+    class Flags(plain):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            self.release_gil = True
+
+    compiler.Flags = Flags
+    try:
+        yield
+    finally:
+        compiler.Flags = plain
 
 
 def build(output_dir: str = HERE, quiet: bool = False) -> str:
@@ -30,7 +53,7 @@ def build(output_dir: str = HERE, quiet: bool = False) -> str:
         func = getattr(sys.modules[mod], fn).py_func
         for k, sig in enumerate(variants):
             cc.export(export_name(qual, k), sig)(func)
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), _releasing_the_gil():
         warnings.simplefilter("ignore")
         cc.compile()
     with open(os.path.join(output_dir, NAME + ".json"), "w", encoding="utf-8") as fh:

@@ -211,3 +211,46 @@ def test_a_kernel_that_would_run_as_python_fails_where_compiled_is_required(aot,
     else:
         assert r.stdout.startswith("NotCompiled: kernel sims_core.formats.walklog_scan:_scan "
                                    "would run as plain Python (not compiled ahead of time)")
+
+
+GIL = r"""
+import sys, threading
+import numpy as np
+from sims_core import _jit
+from sims_core.formats.records import encode_records
+from sims_core.formats import walklog_scan as ws
+from sims_core.sim.synthetic import random_records
+assert _jit.aot_ready() and not _jit.active()
+one = np.frombuffer(encode_records(random_records(20_000, np.random.default_rng(3),
+                                                  jitter=0.0, snapshot_rate=0.0)), np.uint8)
+buf = np.tile(one, 30)    # 40 MB: a scan of tens of milliseconds, longer than a wake-up
+runs, exc = ws._outputs(len(buf))
+started, done = threading.Event(), threading.Event()
+def scan():
+    started.set()
+    ws._scan(buf, len(buf), 0, True, True, runs, exc, ws._new_state())
+    done.set()
+# no thread gives up the GIL on a timer within the test: only a call that lets go of it
+# lets the other thread run
+sys.setswitchinterval(1.0)
+t = threading.Thread(target=scan)
+t.start()
+started.wait()
+n = 0
+while not done.is_set():
+    n += 1
+t.join()
+print(n)
+"""
+
+
+def test_the_compiled_kernels_let_go_of_the_gil_while_they_run(built):
+    """As the JIT's kernels (nogil): the decoder's two threads scan a big log's halves at
+    once only if the scan releases the GIL. Holding it, the loop beside it cannot run until
+    the scan has returned and its thread finished (the count stays 0)."""
+    env = {**os.environ}
+    env.pop("SIMS_NO_JIT", None)
+    r = subprocess.run([sys.executable, "-c", GIL], cwd=ROOT, capture_output=True, text=True,
+                       env=env, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert int(r.stdout) > 1000, r.stdout
