@@ -6,6 +6,11 @@ Writes (once) a clean log of the given size and a copy with 0.1 % of its bytes d
 (flips, plus insertions and deletions that force resynchronisation) under bench-data/, then
 reports MB/s for each reader, the ratio of np.fromfile's best time to the decoder's, and the
 decoder's peak memory (measured in a child process) as a multiple of the file size.
+
+It also times `sims decode --json` as a whole process (median of --repeat fresh processes,
+interleaved) on the clean log and on a tiny one (its first 100 records), and reports
+np.fromfile's median over the difference: what decoding a big log costs beyond starting
+the command, against reading it (the goal is at least 0.5).
 """
 from __future__ import annotations
 
@@ -115,6 +120,19 @@ def peak_memory(path):
     return int(out)
 
 
+def whole_process(path, tiny, repeat):
+    """Medians of `sims decode --json` of `path` and of `tiny`, fresh processes."""
+    sims = os.path.join(os.path.dirname(sys.executable), "sims")
+    cmd = [sims] if os.path.exists(sims) else [sys.executable, "-m", "sims_core.cli.main"]
+    big, small = [], []
+    for _ in range(repeat):
+        for p, out in ((path, big), (tiny, small)):
+            t0 = time.perf_counter()
+            subprocess.run(cmd + ["decode", "--json", p], check=True, capture_output=True)
+            out.append(time.perf_counter() - t0)
+    return statistics.median(big), statistics.median(small)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--size-mb", type=int, default=500)
@@ -145,6 +163,19 @@ def main():
               f"{mb / de_best:7.0f} MB/s (median {mb / de_med:.0f})  ratio {ff_best / de_best:.3f} "
               f"(median {ff_med / de_med:.3f})  peak {peak / (mb * 1e6):.2f}x file  "
               f"{len(r.records)} records, {len(r.gaps)} gaps", flush=True)
+    tiny = os.path.join(DATA, "tiny-100.dat")
+    with open(clean, "rb") as f, open(tiny, "wb") as g:
+        g.write(f.read(100 * RECORD_SIZE))
+    big_s, tiny_s = whole_process(clean, tiny, a.repeat)
+    _, ff_med = best_and_median(lambda: np.fromfile(clean, dtype=np.uint8), a.repeat)
+    net = big_s - tiny_s
+    fig["whole_process"] = {"decode_s_median": round(big_s, 3),
+                            "tiny_s_median": round(tiny_s, 3),
+                            "fromfile_s_median": round(ff_med, 3),
+                            "ratio_fromfile_over_net": round(ff_med / net, 3)}
+    print(f"whole process: sims decode of {os.path.getsize(clean) / 1e6:.0f} MB {big_s:.3f} s, "
+          f"of 100 records {tiny_s:.3f} s (medians); np.fromfile {ff_med:.3f} s; ratio "
+          f"{ff_med / net:.3f} (goal at least 0.5)", flush=True)
     lim = a.struct_mb * 1_000_000
     st_best, _ = best_and_median(lambda: struct_loop(clean, lim), 1)
     ff_best, _ = best_and_median(lambda: np.fromfile(clean, dtype=np.uint8, count=lim), a.repeat)
