@@ -59,7 +59,9 @@ def repeated_mask(records: np.ndarray) -> np.ndarray:
     out = np.zeros(n, dtype=bool)
     if n < 2:
         return out
-    t = records["timestamp"]
+    t = np.ascontiguousarray(records["timestamp"])   # one pass over the 66-byte stride
+    if (t[1:] > t[:-1]).all():      # time always advances (the common case): no repeats
+        return out
     back = np.zeros(n, dtype=bool)
     back[1:] = t[1:] <= np.maximum.accumulate(t)[:-1]
     if not back.any():

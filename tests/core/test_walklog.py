@@ -343,3 +343,20 @@ def test_clean_case_declines_every_implausible_field():
     data = bytearray(encode_records(recs))
     data[66 * 7 + 65] = 0  # a broken marker
     assert clean_exceptions(np.frombuffer(bytes(data), np.uint8)) is None
+
+
+def test_repeated_records_are_those_a_duplicated_block_brought_back_byte_for_byte():
+    from sims_core.formats.records import repeated_mask
+    from sims_core.sim.synthetic import random_records
+    r = random_records(300, np.random.default_rng(5))
+    assert not repeated_mask(r).any()                       # time always advances
+    dup = np.concatenate((r[:200], r[100:150], r[200:]))    # 50 records again, byte for byte
+    assert np.flatnonzero(repeated_mask(dup)).tolist() == list(range(200, 250))
+    stall = r.copy()
+    stall["timestamp"][10] = stall["timestamp"][9]          # the clock stands still once
+    assert not repeated_mask(stall).any()                   # other bytes differ: kept
+    back = r.copy()
+    back["timestamp"][20] = back["timestamp"][5]            # a damaged stamp, earlier
+    assert not repeated_mask(back).any()
+    same = np.concatenate((r[:10], r[9:10], r[10:]))        # one record twice in a row
+    assert np.flatnonzero(repeated_mask(same)).tolist() == [10]
