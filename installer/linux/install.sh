@@ -27,7 +27,16 @@ refresh() {
     fi
 }
 
+ours() {
+    # a folder this installer made: the bundle's program and its sims_core beside it
+    [ -x "$APP/sims" ] && [ -d "$APP/_internal/sims_core" ]
+}
+
 remove() {
+    if [ -e "$APP" ] && ! ours; then
+        echo "install.sh: $APP is not a SIMS this installer made; leaving it alone" >&2
+        exit 1
+    fi
     rm -rf "$APP"
     if [ -L "$BIN/sims" ]; then rm -f "$BIN/sims"; fi
     rm -f "$DATA/applications/org.sims.Sims.desktop" \

@@ -20,7 +20,7 @@ def _unpacked(tmp_path):
     """The archive's layout (Makefile, bundle): sims/ with the program, share/, install.sh;
     the program here is a script that says its version."""
     top = tmp_path / "sims-0.1.0-linux-x86_64"
-    (top / "sims" / "_internal").mkdir(parents=True)
+    (top / "sims" / "_internal" / "sims_core").mkdir(parents=True)
     prog = top / "sims" / "sims"
     prog.write_text("#!/bin/sh\necho 'sims 0.1.0'\n")
     prog.chmod(0o755)
@@ -85,6 +85,18 @@ def test_install_sh_refuses_to_replace_a_sims_command_it_did_not_install(tmp_pat
     assert r.returncode == 1 and "is not this installer's link" in r.stderr
     assert theirs.read_text() == "#!/bin/sh\n"
     assert not (home / ".local" / "lib" / "sims").exists()
+
+
+def test_install_sh_leaves_a_folder_it_did_not_make_alone(tmp_path):
+    top = _unpacked(tmp_path)
+    home = tmp_path / "home"
+    theirs = home / ".local" / "lib" / "sims"
+    theirs.mkdir(parents=True)
+    (theirs / "notes.txt").write_text("mine")
+    for args in ([top / "install.sh"], [top / "install.sh", "--remove"]):
+        r = _sh(args, home)
+        assert r.returncode == 1 and "is not a SIMS this installer made" in r.stderr
+        assert (theirs / "notes.txt").read_text() == "mine"
 
 
 def test_install_sh_outside_the_unpacked_archive_says_so(tmp_path):
