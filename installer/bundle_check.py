@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import statistics
 import subprocess
@@ -119,8 +120,12 @@ def _compiled_runs(sims, env, work, sample, records):
         _fail(f"decode of the damaged copy gave {out}")
     print(f"bundle-check: sims decode: {records} records; damaged copy: {out['records']} "
           f"records, {out['skipped_bytes']} bytes skipped")
-    methods = ("compass", "gyro", "compass2d", "complementary", "kalman", "toggle",
-               "compensating", "adaptive")
+    # every heading method the bundled command offers (its own list, so none is missed)
+    helptext = _run([sims, "process", "--help"], env, cwd=work).stdout
+    found = re.search(r"--method \{([^}]*)\}", helptext)
+    if not found:
+        _fail(f"sims process --help names no heading methods:\n{helptext}")
+    methods = found.group(1).split(",")
     for method in methods:
         _run([sims, "process", sample, "--method", method, "--json",
               os.path.join(work, f"p-{method}.json")], env, cwd=work)
@@ -144,7 +149,7 @@ def _median_time(cmd, env, work, n=3, until=None, lines=None):
     """Median seconds of n fresh processes, each with a fresh user cache; `until` times to
     the first line equal to it instead of to the exit; `lines` gets the last one's output."""
     times = []
-    for i in range(n):
+    for _ in range(n):
         e = dict(env, XDG_CACHE_HOME=os.path.join(work, f"cache-{time.monotonic_ns()}"))
         start = time.perf_counter()
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,

@@ -341,20 +341,6 @@ def _cadence_period(x, t):
     return float((lo + first) * dt)
 
 
-def _first_at_or_below(x: np.ndarray, level: float) -> int | None:
-    """The first index where x <= level, or None: looked for in growing windows, since a
-    lobe ends within a second or so and x may run to the walk's end (the whole walk at
-    once: comparing all of it for each small lobe took 37 s on an 8.8-hour walk)."""
-    start, n = 0, 256
-    while start < len(x):
-        hit = np.flatnonzero(x[start:start + n] <= level)
-        if len(hit):
-            return start + int(hit[0])
-        start += n
-        n *= 4
-    return None
-
-
 def _max_between(x: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
     """max(x[s:e]) for each pair (every s < e <= len(x) - 1: x ends in a sentinel)."""
     if len(starts) == 0:
