@@ -19,9 +19,9 @@ EXCLUDES = [
     # the kernels are compiled ahead of time into sims_core._kernels_aot (sims_core/_aot.py):
     # no JIT, no LLVM (llvmlite alone was 160 MB)
     "numba", "llvmlite",
-    # build tools nothing imports at run time (PyInstaller would add its pkg_resources hook)
     # Qt's OpenGL binding (8.9 MB; see installer/rthook_qtopengl.py)
     "PySide6.QtOpenGL",
+    # build tools nothing imports at run time (PyInstaller would add its pkg_resources hook)
     "setuptools", "pkg_resources", "distutils", "_distutils_hack", "pip", "wheel",
     # TLS and OpenSSL's hashes (4.6 MB of libcrypto): SIMS opens no network connection, and
     # hashlib's own SHA-256 stands in for OpenSSL's
