@@ -14,8 +14,8 @@ import numpy as np
 from .. import _jit
 from ..errors import SimsError
 from .records import RECORD_SIZE
-from .walklog_scan import (S_COUNT, S_EXC, S_RUNS, DecodeResult, _finish, _new_state, _outputs,
-                           _scan, clean_exceptions, decode_bytes, explain_empty)
+from .walklog_scan import (S_BACK, S_COUNT, S_EXC, S_RUNS, DecodeResult, _finish, _new_state,
+                           _outputs, _scan, clean_exceptions, decode_bytes, explain_empty)
 
 #: decode_file reads in chunks of this size and scans each while the next is read
 READ_CHUNK = 8 << 20
@@ -92,12 +92,12 @@ def decode_file(path) -> DecodeResult:
             except MemoryError:
                 raise SimsError(f"{path}: not enough memory to read {st.st_size / 1e9:.1f} "
                                 f"GB") from None
-            n, runs, exc = _read_and_scan(f, buf)
+            n, runs, exc, advancing = _read_and_scan(f, buf)
     except OSError as e:
         raise SimsError(f"{path}: cannot read: {e.strerror or e}") from None
     if not len(runs):
         raise SimsError(f"{path}: {explain_empty(buf[:n])}")
-    result = _finish(buf, n, runs, exc, owned=True)
+    result = _finish(buf, n, runs, exc, owned=True, advancing=advancing)
     if len(result.records) == 0:
         raise SimsError(f"{path}: no record survived the time check")
     return result
@@ -162,7 +162,8 @@ SPLICE_BYTES = 1 << 16
 def _read_and_scan(f, buf: np.ndarray):
     """Read the file into buf and scan it: two threads each read and scan one half as it
     arrives (the scanner releases the GIL), and are joined where they meet; failing that,
-    the first finishes alone. The result is that of one scan over the whole file."""
+    the first finishes alone. The result is that of one scan over the whole file: (bytes
+    read, runs, exceptions, whether time was seen to advance throughout)."""
     size = len(buf)
     fd = f.fileno()
     if size <= 2 * READ_CHUNK or not hasattr(os, "preadv"):
@@ -172,9 +173,9 @@ def _read_and_scan(f, buf: np.ndarray):
         if n < _jit.MIN_ITEMS:  # as decode_bytes: the clean case without the scanner
             clean = clean_exceptions(buf[:n])
             if clean is not None:
-                return n, np.array([[0, n // RECORD_SIZE]], dtype=np.int64), clean
+                return n, np.array([[0, n // RECORD_SIZE]], dtype=np.int64), clean, False
         _scan(buf, n, 0, True, True, runs, exc, state)
-        return n, runs[: state[S_RUNS]], exc[: state[S_EXC]]
+        return n, runs[: state[S_RUNS]], exc[: state[S_EXC]], bool(state[S_BACK] == 0)
 
     half = size // 2
     stop_a = half + SPLICE_BYTES
@@ -204,7 +205,11 @@ def _read_and_scan(f, buf: np.ndarray):
     joined = None
     if got_a >= stop_a and n > stop_a:
         joined = _splice(runs_a, exc_a, state_a, pos_a, sync_a, runs_b, exc_b, state_b)
+        # the second scan's candidates before the meeting point may have set its flag:
+        # then "not known", which only costs the look for repeats
+        advancing = joined is not None and state_a[S_BACK] == 0 and state_b[S_BACK] == 0
     if joined is None:  # the halves never met: the first scan finishes alone
         _scan(buf, n, pos_a, sync_a, True, runs_a, exc_a, state_a)
         joined = runs_a[: state_a[S_RUNS]], exc_a[: state_a[S_EXC]]
-    return n, joined[0], joined[1]
+        advancing = state_a[S_BACK] == 0
+    return n, joined[0], joined[1], bool(advancing)

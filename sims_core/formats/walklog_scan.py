@@ -129,8 +129,9 @@ def _near(a, b):
 
 # _scan's state vector (int64), kept between calls so a scan resumes where it stopped:
 # runs and exceptions written so far, candidates so far, the last candidate's timestamp,
-# and the open run (start, count) not yet written
-S_RUNS, S_EXC, S_COUNT, S_LAST_T, S_RUN_START, S_RUN_LEN = range(6)
+# and the open run (start, count) not yet written; 1 once a candidate's time has not been
+# later than the one before's (else `without_repeats` need not look for repeated stretches)
+S_RUNS, S_EXC, S_COUNT, S_LAST_T, S_RUN_START, S_RUN_LEN, S_BACK = range(7)
 
 
 @kernel(inline=True)
@@ -170,6 +171,7 @@ def _scan(b, n, pos, sync, final, runs, exc, state):
     """
     nruns, nexc, k, last_t = state[S_RUNS], state[S_EXC], state[S_COUNT], state[S_LAST_T]
     run_start, run_len = state[S_RUN_START], state[S_RUN_LEN]
+    back = state[S_BACK]
     known = False  # the block at pos is already known to be plausible
     known_bad = False  # ... or known not to be
     while True:
@@ -208,17 +210,29 @@ def _scan(b, n, pos, sync, final, runs, exc, state):
             while (k > 0 and run_len > 0 and run_start + run_len * RECORD_SIZE == pos
                    and pos + RECORD_SIZE * (BATCH - 1) <= limit):
                 first_bad = np.int64(BATCH)     # one integer type for pycc too
+                first_back = np.int64(BATCH)
                 prev = last_t
                 p = pos
                 j = 0
                 while j < BATCH:
+                    # never true, but it proves to the compiler that p is not negative:
+                    # numba reads b[i] as b[i + len(b) if i < 0 else i], and without that
+                    # select on every byte the loads of a field fuse (the scan runs 4x
+                    # faster: benchmarks/decode.py)
+                    if p < 0:
+                        first_bad = j
+                        break
                     t = _ticks(b, p)
                     good = _plausible(b, p + RECORD_SIZE) & _near(prev, t)
                     if not good and j < first_bad:
                         first_bad = j
+                    if t <= prev and j < first_back:
+                        first_back = j
                     prev = t
                     p += RECORD_SIZE
                     j += 1
+                if first_back < first_bad:
+                    back = 1
                 if first_bad > 0:
                     last_t = _ticks(b, pos + RECORD_SIZE * (first_bad - 1))
                     k += first_bad
@@ -228,6 +242,8 @@ def _scan(b, n, pos, sync, final, runs, exc, state):
                     next_bad = not _plausible(b, pos + RECORD_SIZE)
                     break
             if pos <= limit and not next_bad and _plausible(b, pos + RECORD_SIZE):
+                if k > 0 and _ticks(b, pos) <= last_t:
+                    back = 1
                 nruns, nexc, k, last_t, run_start, run_len = _emit(
                     b, pos, runs, exc, nruns, nexc, k, last_t, run_start, run_len)
                 pos += RECORD_SIZE
@@ -256,6 +272,8 @@ def _scan(b, n, pos, sync, final, runs, exc, state):
                     p = q
                     next_ok = True
                     break
+        if k > 0 and _ticks(b, p) <= last_t:
+            back = 1
         nruns, nexc, k, last_t, run_start, run_len = _emit(
             b, p, runs, exc, nruns, nexc, k, last_t, run_start, run_len)
         known_bad = not next_ok and p == pos and p + 2 * RECORD_SIZE <= n
@@ -267,6 +285,7 @@ def _scan(b, n, pos, sync, final, runs, exc, state):
         nruns += 1
     state[S_RUNS], state[S_EXC], state[S_COUNT], state[S_LAST_T] = nruns, nexc, k, last_t
     state[S_RUN_START], state[S_RUN_LEN] = 0, 0
+    state[S_BACK] = back
     return pos, sync
 
 
@@ -348,6 +367,8 @@ class DecodeResult:
     total_bytes: int
     partial_bytes: int = 0           # an incomplete last block
     gaps: list = field(default_factory=list)  # [(offset, length)] of skipped bytes
+    advancing: bool = False          # known that each record's time is later than the one
+                                     # before's (from the scan; False: not known)
 
     @cached_property
     def offsets(self) -> np.ndarray:
@@ -494,11 +515,12 @@ def _account(runs: np.ndarray, end: int):
 
 
 def _finish(buf: np.ndarray, n: int, runs: np.ndarray, exc: np.ndarray,
-            owned: bool = False) -> DecodeResult:
+            owned: bool = False, advancing: bool = False) -> DecodeResult:
     """Time check, byte account and records for the candidates found in buf[:n].
 
     With `owned`, the records are packed to the front of buf itself (no second copy of the
-    log in memory); otherwise into a new array.
+    log in memory); otherwise into a new array. `advancing`: the scan saw every candidate's
+    time later than the one before's (so the records', a subsequence of them, are too).
     """
     runs = _time_check(buf, _merge_runs(runs), exc)
     gaps, partial = _account(runs, n)
@@ -511,11 +533,11 @@ def _finish(buf: np.ndarray, n: int, runs: np.ndarray, exc: np.ndarray,
         dst = buf if owned else np.empty(m * RECORD_SIZE, dtype=np.uint8)
         _pack_runs(buf, dst, runs, owned)
         records = dst[: m * RECORD_SIZE].view(RECORD_DTYPE)
-    return DecodeResult(records, runs, n, int(partial), gaps)
+    return DecodeResult(records, runs, n, int(partial), gaps, advancing)
 
 
 def _new_state():
-    return np.zeros(6, dtype=np.int64)
+    return np.zeros(7, dtype=np.int64)
 
 
 def _outputs(nbytes: int):
@@ -589,7 +611,8 @@ def scan_bytes(buf: np.ndarray) -> DecodeResult:
     runs, exc = _outputs(n)
     state = _new_state()
     _scan(buf, n, 0, True, True, runs, exc, state)
-    return _finish(buf, n, runs[: state[S_RUNS]], exc[: state[S_EXC]])
+    return _finish(buf, n, runs[: state[S_RUNS]], exc[: state[S_EXC]],
+                   advancing=bool(state[S_BACK] == 0))
 
 
 def explain_empty(buf: np.ndarray) -> str:
@@ -614,6 +637,8 @@ def explain_empty(buf: np.ndarray) -> str:
 def without_repeats(result: DecodeResult, name: str = "the log") -> tuple:
     """(result, notes): the records of a duplicated block counted once, its bytes accounted
     as skipped, and a line for the user per repeated stretch."""
+    if result.advancing:    # the scan saw time advance throughout: nothing repeats
+        return result, []
     dup = repeated_mask(result.records)
     if not dup.any():
         return result, []

@@ -360,3 +360,71 @@ def test_repeated_records_are_those_a_duplicated_block_brought_back_byte_for_byt
     assert not repeated_mask(back).any()
     same = np.concatenate((r[:10], r[9:10], r[10:]))        # one record twice in a row
     assert np.flatnonzero(repeated_mask(same)).tolist() == [10]
+
+
+# --- the scan's word that time advanced: the look for repeated stretches skipped -----------
+
+def _repeat_cases():
+    from sims_core.sim.synthetic import random_records
+    r = random_records(3000, np.random.default_rng(8))
+    stall = r.copy()
+    stall["timestamp"][1800] = stall["timestamp"][1799]      # the clock stands still once
+    return {"clean": (r, True),
+            "a block again, in the second half": (np.concatenate((r[:2000], r[1900:1950],
+                                                                  r[2000:])), False),
+            "a block again, in the first half": (np.concatenate((r[:400], r[300:350],
+                                                                 r[400:])), False),
+            "one record twice": (np.concatenate((r[:2500], r[2499:2500], r[2500:])), False),
+            "the clock standing still": (stall, False)}
+
+
+@pytest.mark.parametrize("case", list(_repeat_cases()))
+@pytest.mark.parametrize("splice", [None, 0])
+def test_the_scan_says_whether_time_advanced_throughout(tmp_path, monkeypatch, case, splice):
+    """`advancing` is True only where every record's time is later than the one before's:
+    then `without_repeats` skips its look, and must lose nothing by it. Read in two threads
+    whose halves meet (or, splice 0, cannot), and by the scanner alone."""
+    from sims_core.formats import walklog_file
+    from sims_core.formats.records import repeated_mask
+    from sims_core.formats.walklog_scan import scan_bytes, without_repeats
+    recs, advancing = _repeat_cases()[case]
+    data = encode_records(recs)
+    path = tmp_path / "walk.dat"
+    path.write_bytes(data)
+    monkeypatch.setattr(walklog_file, "READ_CHUNK", 66 * 300)
+    if splice is not None:
+        monkeypatch.setattr(walklog_file, "SPLICE_BYTES", splice)
+    for result in (decode_file(path), scan_bytes(np.frombuffer(data, np.uint8))):
+        assert result.advancing is advancing
+        assert len(result.records) == len(recs)
+        kept, notes = without_repeats(result)
+        dup = repeated_mask(recs)
+        assert len(kept.records) == len(recs) - int(dup.sum())
+        assert bool(notes) == bool(dup.any())
+    if case.startswith("a block"):
+        assert dup.sum() == 50
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 2**32 - 1))
+def test_a_log_said_to_advance_never_holds_a_repeat(seed):
+    """Random damage, duplicated blocks and clock stalls: wherever the scan says time
+    advanced, the full look would have found nothing either."""
+    from sims_core.formats.records import repeated_mask
+    from sims_core.formats.walklog_scan import scan_bytes
+    from sims_core.sim.synthetic import random_records
+    rng = np.random.default_rng(seed)
+    r = random_records(int(rng.integers(20, 400)), rng)
+    if rng.random() < 0.4:
+        a = int(rng.integers(0, len(r) - 5))
+        r = np.concatenate((r[:a + 5], r[a:a + int(rng.integers(1, 5))], r[a + 5:]))
+    if rng.random() < 0.3:
+        k = int(rng.integers(1, len(r)))
+        r["timestamp"][k] = r["timestamp"][k - 1]
+    data = bytearray(encode_records(r))
+    for _ in range(int(rng.integers(0, 4))):
+        data[int(rng.integers(0, len(data)))] = int(rng.integers(0, 256))
+    result = scan_bytes(np.frombuffer(bytes(data), np.uint8))
+    if result.advancing:
+        assert np.all(np.diff(result.records["timestamp"]) > 0)
+        assert not repeated_mask(result.records).any()
