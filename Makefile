@@ -76,7 +76,7 @@ bench: setup
 
 accuracy: setup
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[test,bench]'
-	$(BIN)/python scripts/accuracy.py --walks 20 --laps 10
+	$(BIN)/python scripts/accuracy.py --walks 20 --laps 10 $(if $(GAIT_TRIALS),--gait-trials "$(GAIT_TRIALS)")
 
 # regenerate the bundled sample walk (deterministic: the same bytes every time)
 sample: setup

@@ -141,6 +141,9 @@ def main():
     ap.add_argument("--real", default=os.path.join(ROOT, "..", "shared", "real"),
                     help="the folder of real recordings (left out when missing)")
     ap.add_argument("--stress-seeds", type=int, default=3)
+    ap.add_argument("--gait-trials", metavar="SOURCE",
+                    help="a checkout (or git directory) of the IPOL gait data set: its usable "
+                         "trials measured too (scripts/gait_trials.py)")
     a = ap.parse_args()
     seeds = list(range(a.first_seed, a.first_seed + a.walks))
     from sims_core import _jit
@@ -160,9 +163,12 @@ def main():
                               step_errors(crowd, sensor, "auto")) for sensor in SENSORS}
         stress = peers.simulated(list(range(200, 200 + a.stress_seeds)), 4, tmp)
     real = real_recordings(a.real)
+    gait = gait_trial_lines(a.gait_trials) if a.gait_trials else None
     took = time.perf_counter() - t0
     cmd = (f"python scripts/accuracy.py --walks {a.walks} --laps {a.laps} "
            f"--hard-walks {a.hard_walks}")
+    if a.gait_trials:
+        cmd += " --gait-trials SOURCE"
     lines = [
         "# Accuracy on simulated walks",
         "",
@@ -342,6 +348,8 @@ def main():
     lines += found_lines(found, found_pop, real, a.walks)
     lines += stress_lines(stress, a.stress_seeds)
     lines += real_lines(real)
+    lines += gait or ["## The whole gait data set", "",
+                      "(not measured this time: give `--gait-trials SOURCE`)", ""]
     os.makedirs(os.path.dirname(a.out), exist_ok=True)
     with open(a.out, "w") as f:
         f.write("\n".join(lines))
@@ -418,6 +426,26 @@ def method_table(first, methods, rows):
              "|---|" + "---|" * len(methods)]
             + [f"| {name} | " + " | ".join(f"{v:.1f}" for v in vals) + " |"
                for name, vals in rows])
+
+
+def gait_trial_lines(source):
+    """The section on every usable trial of the IPOL gait data set (scripts/gait_trials.py)."""
+    import gait_trials
+    with tempfile.TemporaryDirectory() as tmp:
+        folders, skipped = gait_trials.write_trials(gait_trials.Source(source), tmp, 0.01)
+        if not folders:
+            return ["## The whole gait data set", "", "(no usable trial in the source given)", ""]
+        return [
+            "## The whole gait data set (scripts/gait_trials.py)",
+            "",
+            f"The {len(folders)} trials of the IPOL data set five of ../shared/real/ come from "
+            f"that lost at most 1 % of any sensor's packets ({len(skipped)} others did), "
+            "converted in memory as ../shared/real/ was (the leg gyros' axis found from each "
+            "foot's rotation, so it may differ slightly from the official conversion's) and "
+            "read from a checkout of the data set, not the project. SIMS's defaults; steps "
+            "against the annotated footsteps; U-turn as above.",
+            "",
+        ] + gait_trials.step_table(folders) + [""] + gait_trials.turn_table(folders) + [""]
 
 
 def real_lines(real):
