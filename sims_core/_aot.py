@@ -21,9 +21,7 @@ asks it at import), and `_aot_build` compiles.
 """
 from __future__ import annotations
 
-import hashlib
 import importlib
-import importlib.util
 import json
 import os
 import sys
@@ -115,13 +113,28 @@ def export_name(qual: str, k: int) -> str:
     return f"{mod.removeprefix('sims_core.').replace('.', '_')}__{fn}__{k}"
 
 
+def _source(name: str) -> str:
+    """The source file of kernel module `name`, found without importing its packages."""
+    return os.path.join(HERE, *name.split(".")[1:]) + ".py"
+
+
 def source_hashes(modules=MODULES) -> dict:
     """{module: SHA-256 of its source file}."""
+    import hashlib      # only when a file's size or time changed: OpenSSL takes 20 ms to load
     out = {}
     for name in modules:
-        spec = importlib.util.find_spec(name)
-        with open(spec.origin, "rb") as fh:
+        with open(_source(name), "rb") as fh:
             out[name] = hashlib.sha256(fh.read()).hexdigest()
+    return out
+
+
+def source_stats(modules=MODULES) -> dict:
+    """{module: [size, mtime in ns] of its source file}: where both are as at the build,
+    the file is taken as unchanged without reading it."""
+    out = {}
+    for name in modules:
+        st = os.stat(_source(name))
+        out[name] = [st.st_size, st.st_mtime_ns]
     return out
 
 
@@ -140,10 +153,15 @@ def load():
         fresh = set(meta.get("sources", {}))
     else:
         try:
-            now = source_hashes(tuple(meta["sources"]))
+            built = meta.get("stats", {})
+            fresh = {m for m, st in source_stats(tuple(meta["sources"])).items()
+                     if built.get(m) == st}
+            unsure = tuple(m for m in meta["sources"] if m not in fresh)
+            if unsure:       # touched, copied or installed since: its content decides
+                now = source_hashes(unsure)
+                fresh |= {m for m in unsure if now.get(m) == meta["sources"][m]}
         except (OSError, AttributeError, KeyError, TypeError):
             return None, {}
-        fresh = {m for m, h in meta["sources"].items() if now.get(m) == h}
     kernels = {q: int(n) for q, n in meta.get("kernels", {}).items()
                if q.split(":")[0] in fresh}
     return mod, kernels

@@ -7,7 +7,8 @@ import json
 import os
 import sys
 
-from ._aot import HERE, MODULES, NAME, export_name, load, signatures, source_hashes
+from ._aot import (HERE, MODULES, NAME, export_name, load, signatures, source_hashes,
+                   source_stats)
 
 
 @contextlib.contextmanager
@@ -57,7 +58,7 @@ def build(output_dir: str = HERE, quiet: bool = False) -> str:
         warnings.simplefilter("ignore")
         cc.compile()
     with open(os.path.join(output_dir, NAME + ".json"), "w", encoding="utf-8") as fh:
-        json.dump({"sources": source_hashes(),
+        json.dump({"sources": source_hashes(), "stats": source_stats(),
                    "kernels": {q: len(v) for q, v in sigs.items()}}, fh, indent=1)
         fh.write("\n")
     if not quiet:

@@ -173,7 +173,9 @@ def test_a_bundle_takes_the_build_whole(monkeypatch, built):
     """In a PyInstaller bundle the modules are in its archive, not source files: the build,
     made with the bundle, is taken whole instead of being found stale."""
     from sims_core import _aot
-    monkeypatch.setattr(_aot, "source_hashes", lambda *_a: (_ for _ in ()).throw(OSError()))
+    unreadable = lambda *_a: (_ for _ in ()).throw(OSError())  # noqa: E731
+    monkeypatch.setattr(_aot, "source_hashes", unreadable)
+    monkeypatch.setattr(_aot, "source_stats", unreadable)
     assert _aot.load() == (None, {})                    # a checkout: unreadable is stale
     monkeypatch.setattr(sys, "frozen", True, raising=False)
     mod, kernels = _aot.load()
@@ -254,3 +256,22 @@ def test_the_compiled_kernels_let_go_of_the_gil_while_they_run(built):
                        env=env, timeout=300)
     assert r.returncode == 0, r.stderr
     assert int(r.stdout) > 1000, r.stdout
+
+
+def test_sources_as_built_are_not_read_and_a_touched_one_is_hashed(monkeypatch, tmp_path, built):
+    """Each kernel module whose size and time are as at the build is fresh without being
+    read (hashing loads OpenSSL: 20 ms of every big decode); one touched since is read, and
+    is fresh when its content is what was built."""
+    from sims_core import _aot
+    hashed = []
+    real = _aot.source_hashes
+    monkeypatch.setattr(_aot, "source_hashes", lambda mods: hashed.append(mods) or real(mods))
+    mod, kernels = _aot.load()
+    assert mod is not None and set(kernels) == set(_aot.KERNELS) and hashed == []
+    stats = _aot.source_stats()
+    touched = "sims_core.processing.steps"
+    size, mtime = stats[touched]
+    monkeypatch.setattr(_aot, "source_stats", lambda mods: {
+        m: ([size, mtime + 1] if m == touched else stats[m]) for m in mods})
+    mod, kernels = _aot.load()
+    assert hashed == [(touched,)] and set(kernels) == set(_aot.KERNELS)
