@@ -9,8 +9,11 @@ decoder's peak memory (measured in a child process) as a multiple of the file si
 
 It also times `sims decode --json` as a whole process (median of --repeat fresh processes,
 interleaved) on the clean log and on a tiny one (its first 100 records), and reports
-np.fromfile's median over the difference: what decoding a big log costs beyond starting
-the command, against reading it (the goal is at least 0.5).
+np.fromfile's median (in this process) over the difference: what decoding a big log costs
+beyond starting the command, against reading it (the goal is at least 0.5). Beside it, like
+for like: a fresh process that only reads each file with np.fromfile, the same difference
+(a fresh process's first touch of 333 MB of memory and its exit cost more than this warm
+process's reads, and they are in both).
 """
 from __future__ import annotations
 
@@ -120,17 +123,25 @@ def peak_memory(path):
     return int(out)
 
 
+READ_CHILD = "import sys, numpy as np; np.fromfile(sys.argv[1], dtype=np.uint8)"
+
+
 def whole_process(path, tiny, repeat):
-    """Medians of `sims decode --json` of `path` and of `tiny`, fresh processes."""
+    """Medians of `sims decode --json` of `path` and of `tiny`, and of a process that only
+    reads each with np.fromfile (the same start, fresh memory and exit), fresh processes
+    interleaved: (decode big, decode tiny, read big, read tiny)."""
     sims = os.path.join(os.path.dirname(sys.executable), "sims")
     cmd = [sims] if os.path.exists(sims) else [sys.executable, "-m", "sims_core.cli.main"]
-    big, small = [], []
+    runs = {k: [] for k in ("decode big", "decode tiny", "read big", "read tiny")}
     for _ in range(repeat):
-        for p, out in ((path, big), (tiny, small)):
+        for key, argv in (("decode big", cmd + ["decode", "--json", path]),
+                          ("decode tiny", cmd + ["decode", "--json", tiny]),
+                          ("read big", [sys.executable, "-c", READ_CHILD, path]),
+                          ("read tiny", [sys.executable, "-c", READ_CHILD, tiny])):
             t0 = time.perf_counter()
-            subprocess.run(cmd + ["decode", "--json", p], check=True, capture_output=True)
-            out.append(time.perf_counter() - t0)
-    return statistics.median(big), statistics.median(small)
+            subprocess.run(argv, check=True, capture_output=True)
+            runs[key].append(time.perf_counter() - t0)
+    return tuple(statistics.median(v) for v in runs.values())
 
 
 def main():
@@ -166,16 +177,23 @@ def main():
     tiny = os.path.join(DATA, "tiny-100.dat")
     with open(clean, "rb") as f, open(tiny, "wb") as g:
         g.write(f.read(100 * RECORD_SIZE))
-    big_s, tiny_s = whole_process(clean, tiny, a.repeat)
+    big_s, tiny_s, read_big, read_tiny = whole_process(clean, tiny, a.repeat)
     _, ff_med = best_and_median(lambda: np.fromfile(clean, dtype=np.uint8), a.repeat)
     net = big_s - tiny_s
+    read_net = read_big - read_tiny
     fig["whole_process"] = {"decode_s_median": round(big_s, 3),
                             "tiny_s_median": round(tiny_s, 3),
                             "fromfile_s_median": round(ff_med, 3),
-                            "ratio_fromfile_over_net": round(ff_med / net, 3)}
+                            "ratio_fromfile_over_net": round(ff_med / net, 3),
+                            "read_process_net_s": round(read_net, 3),
+                            "ratio_read_process_over_net": round(read_net / net, 3)}
     print(f"whole process: sims decode of {os.path.getsize(clean) / 1e6:.0f} MB {big_s:.3f} s, "
           f"of 100 records {tiny_s:.3f} s (medians); np.fromfile {ff_med:.3f} s; ratio "
           f"{ff_med / net:.3f} (goal at least 0.5)", flush=True)
+    print(f"  like for like: a process that only reads the 333 MB with np.fromfile takes "
+          f"{read_net:.3f} s more than one reading the tiny log ({read_big:.3f} s against "
+          f"{read_tiny:.3f} s); decoding's {net:.3f} s is {read_net / net:.2f}x that",
+          flush=True)
     lim = a.struct_mb * 1_000_000
     st_best, _ = best_and_median(lambda: struct_loop(clean, lim), 1)
     ff_best, _ = best_and_median(lambda: np.fromfile(clean, dtype=np.uint8, count=lim), a.repeat)
