@@ -495,8 +495,8 @@ def heading_table(walk, plan: Plan) -> np.ndarray:
                 hf.compensating_kernel(c, w, dt, p.anorm, p.mnorm, float(s.comp_field),
                                        float(s.comp_c), st, out[j])
             elif method == "adaptive":
-                from ..processing.heading.adaptive import whole_walk
-                out[j] = whole_walk(c, w, dt, p.anorm, p.mnorm, p.sdip, p.gangle, s, p.t_s)
+                from ..processing.heading.adaptive import gate_field, whole_walk
+                out[j] = whole_walk(c, w, dt, p.anorm, *gate_field(p, s), p.gangle, s, p.t_s)
             else:
                 raise SimsError(f"unknown heading method {method!r}")
     for j in range(len(sv)):

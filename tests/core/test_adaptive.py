@@ -437,3 +437,51 @@ def test_the_compass_lag_is_found_from_the_walk_and_taken_out():
     syn.records["compass_heading"] = np.mod(h, 360.0)
     p = H.prepare(syn, S.replace(gyro_bias=0.0))
     assert compass_lag(p.compass, p.rate, p.dt) < 0.02
+
+
+# --- the rig's own iron taken out of the gate's field (a whole walk) -------------------------
+
+def test_the_circle_the_horizontal_field_traces_is_found_with_a_disturbance_beside_it():
+    from sims_core.processing.heading.adaptive import rig_iron_xy
+    rng = np.random.default_rng(4)
+    turned = np.linspace(0.0, 3 * 360.0, 6000)           # three turns
+    h = np.radians(turned)
+    mx = 0.2 * np.cos(h) + 0.085 + rng.normal(0, 0.002, len(h))
+    my = -0.2 * np.sin(h) - 0.06 + rng.normal(0, 0.002, len(h))
+    mx[1000:1400] += 0.12                                 # a disturbance, 7 % of the walk
+    cx, cy = rig_iron_xy(mx, my, turned)
+    assert cx == pytest.approx(0.085, abs=0.004) and cy == pytest.approx(-0.06, abs=0.004)
+    # a walk that never faced every way (out, a U-turn, back) leaves the circle open
+    assert rig_iron_xy(mx[:1500], my[:1500], turned[:1500] * 0.9) is None
+    assert rig_iron_xy(mx[:10], my[:10], turned[:10] * 100) is None
+
+
+def test_the_gate_sees_a_steady_field_with_the_rigs_iron_taken_out():
+    """Hard iron on the rig swings the raw |m| by ±9 % as the walker turns; taken out,
+    the gate's |m| is steady; the forward pass alone (a live filter's) keeps the raw."""
+    from sims_core.processing.heading.adaptive import gate_field
+    t = np.arange(0, 120, 1 / 30)
+    syn = synthetic_walk(12.0 * t, bias=0.0)            # four turns
+    syn.records["mag_x"] += 0.09
+    syn.records["mag_y"] -= 0.07
+    p = H.prepare(syn, S.replace(gyro_bias=0.0))
+    raw = np.asarray(p.mnorm)
+    m, sdip = gate_field(p, S)
+    assert np.ptp(raw) / np.mean(raw) > 0.15
+    assert np.ptp(m) / np.mean(m) < 0.005
+    assert np.allclose(m, 0.489, rtol=0.005)
+    assert np.allclose(np.degrees(np.arcsin(np.abs(sdip))), 66.0, atol=0.5)
+    assert gate_field(p, FWD)[0] is p.mnorm
+
+
+def test_a_walk_begun_where_the_rigs_iron_weakens_the_field_keeps_the_compass(tmp_path):
+    """Seed 117 starts at a photo spot where the rig's iron, at that heading, leaves |m| 12 %
+    below what the rest of the lap reads: with the first record's field as the gate's, the
+    gate shut at the other spot, whose compass was right, and the heading kept the start's
+    +5° for the whole walk (5.7° rms)."""
+    simulate(tmp_path, SimOptions(seed=117, laps=10, photos=False), progress=lambda m: None)
+    w = Walk.load(tmp_path / "walk.dat")
+    truth = json.loads((tmp_path / "truth.json").read_text())
+    base = preset("thesis").replace(stride_mode="unit")
+    e = (process(w, base, "adaptive").heading - _true(w, truth) + 180.0) % 360.0 - 180.0
+    assert float(np.sqrt(np.mean(e * e))) < 3.0

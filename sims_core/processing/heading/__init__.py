@@ -73,8 +73,8 @@ def compass_problem(walk) -> str | None:
 
 def _series(method, p, settings, source) -> np.ndarray:
     if method == "adaptive":        # the walk is whole: filtered both ways
-        from .adaptive import whole_walk
-        out = whole_walk(p.compass, p.rate, p.dt, p.anorm, p.mnorm, p.sdip, p.gangle,
+        from .adaptive import gate_field, whole_walk
+        out = whole_walk(p.compass, p.rate, p.dt, p.anorm, *gate_field(p, settings), p.gangle,
                          settings, p.t_s)
     else:
         out = run_method(method, p, settings, new_state(method))

@@ -40,7 +40,10 @@ FIELD-NOTES are Fusion/imufusion and VQF):
   both low-passed over `adaptive_field_lp_s` so the walking tilt averages out) are compared
   with the local field, learnt at the first record and then, while trusted, following |m|
   and the dip with time constant `adaptive_field_ref_tau_s` (VQF's magRefTau), so the rig's
-  own iron, which moves |m| with the heading, does not gate the correction. While |m|
+  own iron, which moves |m| with the heading, does not gate the correction (a whole walk
+  filtered both ways that has faced every way takes that iron out first: `gate_field`,
+  from the circle the horizontal field traces, so that a walk begun where the iron weakens
+  |m| does not take that for the local field). While |m|
   departs by more than `adaptive_mag_tol` (a fraction) or the dip by more than
   `adaptive_dip_tol_deg`, the compass correction is off (VQF flags a disturbance at 10 % and
   10°); it resumes as soon as both are back. A departure lasting `adaptive_recover_s` is
@@ -364,6 +367,76 @@ def whole_walk(c, w, dt, anorm, mnorm, sdip, g, settings, t_s=None) -> np.ndarra
     adaptive_kernel(ca, w, dt, anorm, mnorm, sdip, g, prm, end, forward)
     return smooth(ca, w, dt, anorm, mnorm, sdip, g, prm, end, forward,
                   float(settings.adaptive_smooth_s), t_s, ok)
+
+
+#: intervals this long or longer are pauses of the rig, not turned through (walk.PAUSE_S)
+PAUSE_S = 2.0
+#: `rig_iron_xy`: the walk has faced every way once the gyro's integrated heading spans
+#: this much (degrees)
+IRON_TURN_DEG = 360.0
+#: ... and the fit is made again without the readings farthest from the first circle (the
+#: disturbances'): this share of them is kept
+IRON_KEEP = 0.9
+
+
+def rig_iron_xy(mx, my, turned):
+    """The centre (gauss) of the circle the magnetometer's horizontal components trace as
+    the walk turns, or None when the walk has not faced every way (then the circle is not
+    determined: an out-and-back walk traces two short arcs). `turned`: the heading as the
+    gyro integrates it, degrees, from any start (not the compass's: a disturbed compass
+    sweeps through headings the walker never faced).
+
+    The rig's own iron (hard iron, and the Earth's vertical field the torso's lean puts on
+    the x axis) shifts that circle off zero, so that the raw |m| rises and falls with the
+    heading by ±10 % and more, as much as the disturbances the gate looks for: taking the
+    centre out makes |m| steady around a lap (the gate's field need not be the Earth's,
+    only steady). Least squares on x² + y² = 2ax + 2by + c, fitted again on the
+    IRON_KEEP of readings nearest the first circle. (Medians per 10° of the turned heading,
+    which would weigh a long rest as one sector, did worse where the gyro's bias is wrong:
+    its integral then misplaces the sectors.)"""
+    ok = np.isfinite(mx) & np.isfinite(my) & np.isfinite(turned)
+    n = int(ok.sum())
+    if n < 16:
+        return None
+    if float(np.ptp(turned[ok])) < IRON_TURN_DEG:
+        return None
+    x, y = mx[ok], my[ok]
+    keep = np.ones(n, dtype=bool)
+    for _ in range(2):
+        a = np.column_stack((2.0 * x[keep], 2.0 * y[keep], np.ones(int(keep.sum()))))
+        cx, cy, c = np.linalg.lstsq(a, x[keep] ** 2 + y[keep] ** 2, rcond=None)[0]
+        r = math.sqrt(max(c + cx * cx + cy * cy, 0.0))
+        off = np.abs(np.hypot(x - cx, y - cy) - r)
+        keep = off <= np.quantile(off, IRON_KEEP)
+    return float(cx), float(cy)
+
+
+def gate_field(p, settings):
+    """(|m|, sin dip) for the gate of a whole walk (`Prepared` p) filtered both ways: with
+    the rig's iron taken out (`rig_iron_xy`) where the walk determines it and no
+    magnetometer calibration is given (which takes it out already). The forward pass alone
+    (adaptive_smooth_s = 0) is what a live filter gives, which cannot fit the walk's circle
+    before the walk is over: it keeps p's own, as the live filter does."""
+    if settings.adaptive_smooth_s <= 0.0:
+        return p.mnorm, p.sdip
+    if "gate_field" in p._cache:
+        return p._cache["gate_field"]
+    out = p.mnorm, p.sdip
+    if p.cal is None and "mag_x" in p.a and "gyro_rate" in p.a:
+        mx, my, mz = (p._get(f) for f in ("mag_x", "mag_y", "mag_z"))
+        r = np.where(np.isfinite(p.rate), p.rate, 0.0)
+        dt = np.where(np.isfinite(p.dt) & (p.dt > 0.0) & (p.dt < PAUSE_S), p.dt, 0.0)
+        turned = np.concatenate(([0.0], np.cumsum(0.5 * (r[1:] + r[:-1]) * dt[1:])))
+        centre = rig_iron_xy(mx, my, turned)
+        if centre is not None:
+            mx, my = mx - centre[0], my - centre[1]
+            m = np.sqrt(mx * mx + my * my + mz * mz)
+            ax, ay, az = (p._get(f) for f in ("acc_x", "acc_y", "acc_z"))
+            with np.errstate(invalid="ignore", divide="ignore"):
+                sd = (mx * ax + my * ay + mz * az) / (m * p.anorm)
+            out = np.ascontiguousarray(m), np.ascontiguousarray(sd)
+    p._cache["gate_field"] = out
+    return out
 
 
 #: `compass_lag`: the means taken out over this long (s) before the regression
