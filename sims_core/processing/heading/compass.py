@@ -97,8 +97,7 @@ def compass2d_raw(mag_x, mag_y, declination: float) -> np.ndarray:
     """Eq. 4.2: heading = atan2(m_y, m_x) + declination, degrees in [0, 360) (NaN where a
     component is not finite). The magnetometer's body axes are x forward and y left, so a
     level rig facing magnetic east has m_y > 0 and reads 90°."""
-    with np.errstate(invalid="ignore"):
-        h = np.degrees(np.arctan2(np.asarray(mag_y, np.float64), np.asarray(mag_x, np.float64)))
+    h = np.degrees(np.arctan2(np.asarray(mag_y, np.float64), np.asarray(mag_x, np.float64)))
     return wrap360(h + float(declination))
 
 
@@ -147,9 +146,8 @@ def still_periods(t_s, dt_s, rate, acc_norm, settings) -> list:
     if not fin.any():
         return []
     med = float(np.median(rate[fin]))
-    with np.errstate(invalid="ignore"):
-        ok = fin & (np.abs(rate - med) <= settings.still_rate_dps) \
-            & (np.abs(acc_norm - 1.0) <= settings.still_acc_g)
+    ok = fin & (np.abs(rate - med) <= settings.still_rate_dps) \
+        & (np.abs(acc_norm - 1.0) <= settings.still_acc_g)
     # a run starts where ok begins or where the rig paused (dt 0 after the first record)
     start = ok.copy()
     start[1:] &= ~ok[:-1] | (np.asarray(dt_s)[1:] <= 0)
