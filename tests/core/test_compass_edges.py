@@ -114,11 +114,11 @@ def _walk_at_rest(rate, acc_xyz=(0.6, 0.8, 0.0), dt=0.1, source="rest.dat"):
 
 
 def test_the_offset_is_the_mean_rate_over_exactly_the_still_records():
-    """A rig lying on its side (|a| 1 g from x and y alone) still for 2 s, its rate varying
-    within the still band, then moving: the offset is minus the mean over the still
+    """A rig lying on its side (|a| 1 g from x and y alone), turning, still for 2 s with its
+    rate varying within the still band, then turning again: the offset is minus the mean over the still
     records, no more and no fewer, and still_s their span."""
     still = [1.0, 2.0, 3.0, 2.5, 1.5] * 4 + [0.5]            # 21 records, 2.0 s
-    b = estimate_gyro_bias(_walk_at_rest(still + [60.0] * 5), Settings())
+    b = estimate_gyro_bias(_walk_at_rest([60.0] * 5 + still + [60.0] * 5), Settings())
     assert b.source == "auto"
     assert float(b) == pytest.approx(-np.mean(still), abs=1e-6)
     assert b.still_s == pytest.approx(2.0) and b.samples == len(still)
