@@ -10,7 +10,7 @@ import sys
 
 import numpy as np
 import pytest
-from hypothesis import given, settings as hsettings, strategies as st
+from hypothesis import example, given, settings as hsettings, strategies as st
 from scipy.signal import lfilter
 
 from sims_core.processing import heading as H
@@ -456,6 +456,7 @@ def test_bad_method_and_bad_calibration_file(tmp_path, sim1):
 
 @hsettings(max_examples=40, deadline=None)
 @given(cuts=st.lists(st.integers(0, 1000), max_size=10))
+@example(cuts=[249, 250])       # a chunk of one record (the calibrated magnetometer's case)
 def test_chunked_live_filters_equal_the_batch_series(damaged, sim1, cuts):
     walk = Walk(damaged)
     n = len(walk)

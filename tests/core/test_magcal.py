@@ -100,6 +100,21 @@ def test_apply_shapes_and_components():
     assert np.allclose(x, [2, 0]) and np.allclose(y, [0, 1]) and np.allclose(z, [0, 0.5])
 
 
+def test_a_reading_corrected_alone_is_corrected_as_among_many():
+    """A live filter corrects one record at a time; the batch, the whole walk at once: the
+    two must agree to the last bit (a matrix product does not: BLAS takes another kernel
+    for one row, and then about two rows in three differed in the last bit)."""
+    rng = np.random.default_rng(1)
+    s = rng.normal(size=(3, 3))
+    cal = MagCalibration(rng.normal(size=3), s @ s.T + np.eye(3))
+    m = rng.normal(size=(852, 3))
+    whole = cal.apply(m)
+    alone = np.vstack([cal.apply(m[i:i + 1]) for i in range(len(m))])
+    assert np.array_equal(whole, alone)
+    assert np.array_equal(cal.apply(m[5]), whole[5])
+    np.testing.assert_allclose(whole, (m - cal.hard_iron) @ cal.soft_iron, rtol=1e-12)
+
+
 def test_json_round_trip(spun, tmp_path):
     path = tmp_path / "c.json"
     spun["cal"].to_json(path)

@@ -73,9 +73,14 @@ class MagCalibration:
 
     # --- use ------------------------------------------------------------------------------
     def apply(self, mag) -> np.ndarray:
-        """Corrected readings, (n, 3) or (3,) like `mag`: (m − hard_iron) @ soft_iron."""
-        m = np.asarray(mag, dtype=np.float64)
-        return (m - self.hard_iron) @ self.soft_iron
+        """Corrected readings, (n, 3) or (3,) like `mag`: (m − hard_iron) @ soft_iron.
+
+        Summed term by term in a fixed order rather than by the matrix product: BLAS takes
+        another kernel for one row than for many, whose last bits differ, and a live filter
+        fed one record at a time must give exactly the batch series."""
+        d = np.asarray(mag, dtype=np.float64) - self.hard_iron
+        s = self.soft_iron
+        return (d[..., 0:1] * s[0] + d[..., 1:2] * s[1]) + d[..., 2:3] * s[2]
 
     def apply_xyz(self, mx, my, mz):
         """`apply` on separate component arrays; returns three arrays."""
