@@ -117,12 +117,19 @@ def test_sibling_and_folder_targets(tree):
 
 def test_a_device_or_a_pipe_is_written_in_place_and_stays_one(tmp_path):
     """Renaming over /dev/null would replace the device with a file: devices and pipes are
-    written directly (there is no half of a device to leave)."""
+    written directly (there is no half of a device to leave). As root the device is a
+    null device of the test's own (a mutation run once renamed a file over the machine's
+    /dev/null); elsewhere /dev/null, which a rename by anyone else cannot replace."""
     import stat
     import threading
     out = Outputs()
-    out.write_text(os.devnull, "discarded")
-    assert stat.S_ISCHR(os.stat(os.devnull).st_mode)
+    null = tmp_path / "null"
+    try:
+        os.mknod(null, stat.S_IFCHR | 0o666, os.makedev(1, 3))
+    except (PermissionError, AttributeError):
+        null = os.devnull
+    out.write_text(null, "discarded")
+    assert stat.S_ISCHR(os.stat(null).st_mode)
     fifo = tmp_path / "pipe"
     os.mkfifo(fifo)
     got = []
@@ -131,4 +138,5 @@ def test_a_device_or_a_pipe_is_written_in_place_and_stays_one(tmp_path):
     out.write_bytes(fifo, b"through the pipe")
     reader.join(10)
     assert got == [b"through the pipe"] and stat.S_ISFIFO(os.stat(fifo).st_mode)
-    assert os.listdir(tmp_path) == ["pipe"]
+    assert sorted(os.listdir(tmp_path)) == (["null", "pipe"] if null != os.devnull
+                                            else ["pipe"])
