@@ -369,8 +369,6 @@ def whole_walk(c, w, dt, anorm, mnorm, sdip, g, settings, t_s=None) -> np.ndarra
                   float(settings.adaptive_smooth_s), t_s, ok)
 
 
-#: intervals this long or longer are pauses of the rig, not turned through (walk.PAUSE_S)
-PAUSE_S = 2.0
 #: `rig_iron_xy`: the walk has faced every way once the gyro's integrated heading spans
 #: this much (degrees)
 IRON_TURN_DEG = 360.0
@@ -382,9 +380,9 @@ IRON_KEEP = 0.9
 def rig_iron_xy(mx, my, turned):
     """The centre (gauss) of the circle the magnetometer's horizontal components trace as
     the walk turns, or None when the walk has not faced every way (then the circle is not
-    determined: an out-and-back walk traces two short arcs). `turned`: the heading as the
-    gyro integrates it, degrees, from any start (not the compass's: a disturbed compass
-    sweeps through headings the walker never faced).
+    determined: an out-and-back walk traces two short arcs). `turned`: the gyro method's
+    heading, degrees, unwrapped, NaN before it starts (not the compass's: a disturbed
+    compass sweeps through headings the walker never faced).
 
     The rig's own iron (hard iron, and the Earth's vertical field the torso's lean puts on
     the x axis) shifts that circle off zero, so that the raw |m| rises and falls with the
@@ -413,30 +411,13 @@ def rig_iron_xy(mx, my, turned):
 
 def gate_field(p, settings):
     """(|m|, sin dip) for the gate of a whole walk (`Prepared` p) filtered both ways: with
-    the rig's iron taken out (`rig_iron_xy`) where the walk determines it and no
-    magnetometer calibration is given (which takes it out already). The forward pass alone
+    the rig's iron taken out (`rig_iron_xy`, through p's `iron_free`) where the walk
+    determines it and no magnetometer calibration is given. The forward pass alone
     (adaptive_smooth_s = 0) is what a live filter gives, which cannot fit the walk's circle
     before the walk is over: it keeps p's own, as the live filter does."""
     if settings.adaptive_smooth_s <= 0.0:
         return p.mnorm, p.sdip
-    if "gate_field" in p._cache:
-        return p._cache["gate_field"]
-    out = p.mnorm, p.sdip
-    if p.cal is None and "mag_x" in p.a and "gyro_rate" in p.a:
-        mx, my, mz = (p._get(f) for f in ("mag_x", "mag_y", "mag_z"))
-        r = np.where(np.isfinite(p.rate), p.rate, 0.0)
-        dt = np.where(np.isfinite(p.dt) & (p.dt > 0.0) & (p.dt < PAUSE_S), p.dt, 0.0)
-        turned = np.concatenate(([0.0], np.cumsum(0.5 * (r[1:] + r[:-1]) * dt[1:])))
-        centre = rig_iron_xy(mx, my, turned)
-        if centre is not None:
-            mx, my = mx - centre[0], my - centre[1]
-            m = np.sqrt(mx * mx + my * my + mz * mz)
-            ax, ay, az = (p._get(f) for f in ("acc_x", "acc_y", "acc_z"))
-            with np.errstate(invalid="ignore", divide="ignore"):
-                sd = (mx * ax + my * ay + mz * az) / (m * p.anorm)
-            out = np.ascontiguousarray(m), np.ascontiguousarray(sd)
-    p._cache["gate_field"] = out
-    return out
+    return p.iron_free
 
 
 #: `compass_lag`: the means taken out over this long (s) before the regression

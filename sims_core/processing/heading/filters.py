@@ -270,10 +270,30 @@ def _sin_dip(p):
         mx, my, mz = m[:, 0], m[:, 1], m[:, 2]
     else:
         mx, my, mz = p._get("mag_x"), p._get("mag_y"), p._get("mag_z")
+    return _sin_dip_of(p, mx, my, mz, p.mnorm)
+
+
+def _sin_dip_of(p, mx, my, mz, mnorm):
     ax, ay, az = p._get("acc_x"), p._get("acc_y"), p._get("acc_z")
     with np.errstate(invalid="ignore", divide="ignore"):
-        s = (mx * ax + my * ay + mz * az) / (p.mnorm * p.anorm)
+        s = (mx * ax + my * ay + mz * az) / (mnorm * p.anorm)
     return np.ascontiguousarray(s)
+
+
+def _iron_free(p):
+    """(|m|, sin dip) with the rig's iron taken out (`adaptive.rig_iron_xy`, fitted along
+    the gyro's own heading) where the walk determines it and no calibration is given (which
+    takes it out already); else (mnorm, sdip)."""
+    if p.cal is None and "mag_x" in p.a and "gyro_rate" in p.a:
+        from .adaptive import rig_iron_xy
+        mx, my, mz = p._get("mag_x"), p._get("mag_y"), p._get("mag_z")
+        turned = run_method("gyro", p, None, new_state("gyro"))
+        centre = rig_iron_xy(mx, my, turned)
+        if centre is not None:
+            mx, my = mx - centre[0], my - centre[1]
+            m = np.ascontiguousarray(np.sqrt(mx * mx + my * my + mz * mz))
+            return m, _sin_dip_of(p, mx, my, mz, m)
+    return p.mnorm, p.sdip
 
 
 def _gyro_angle(p):
@@ -296,6 +316,7 @@ _DERIVED = {
                                + p._get("acc_z") ** 2),
     "mnorm": _mnorm,
     "sdip": _sin_dip,
+    "iron_free": _iron_free,
 }
 
 
